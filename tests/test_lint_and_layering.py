@@ -41,3 +41,15 @@ def test_core_modules_never_import_ros():
         if bad:
             offenders.append(f"{rel}: {sorted(bad)}")
     assert not offenders, "pure modules import ROS:\n" + "\n".join(offenders)
+
+
+def test_requirements_pin_versions_not_local_files():
+    """A `pkg @ file:///...` line only installs on the machine that froze it (a fresh clone's
+    `make setup` failed on two such lines): every requirement must be a plain version pin."""
+    bad = []
+    for path in sorted((ROOT / "requirements").glob("*.txt")):
+        for n, line in enumerate(path.read_text().splitlines(), 1):
+            text = line.split("#", 1)[0].strip()
+            if text and ("://" in text or " @ " in text):
+                bad.append(f"{path.name}:{n}: {text}")
+    assert not bad, "requirements must pin versions (name==x.y), not URLs or files:\n" + "\n".join(bad)
