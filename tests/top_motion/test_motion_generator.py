@@ -12,6 +12,7 @@ from top_motion.clip import DT, MAX_FRAMES, finite_difference
 from top_motion.generator import (
     CATEGORIES,
     POSITION_QUANTUM,
+    SETS,
     GeneratorConfig,
     MotionGenerator,
     min_jerk,
@@ -30,7 +31,7 @@ def kin():
 
 @pytest.fixture(scope="module")
 def gens(kin):
-    return {s: MotionGenerator(s, kinematics=kin) for s in ("M", "T")}
+    return {s: MotionGenerator(s, kinematics=kin) for s in SETS}
 
 
 @pytest.fixture(scope="module")
@@ -40,11 +41,11 @@ def clips(gens):
 
 
 def all_clips(clips):
-    return clips["M"] + clips["T"]
+    return [c for s in SETS for c in clips[s]]
 
 
 def test_every_category_is_generated_with_its_metadata(clips):
-    for s in ("M", "T"):
+    for s in SETS:
         assert [c.category for c in clips[s]] == list(CATEGORIES[s])
         for i, c in enumerate(clips[s]):
             m = c.metadata
@@ -60,7 +61,18 @@ def test_every_category_is_generated_with_its_metadata(clips):
 
 
 def test_sets_use_different_categories():
-    assert not set(CATEGORIES["M"]) & set(CATEGORIES["T"])
+    names = [c for s in SETS for c in CATEGORIES[s]]
+    assert len(names) == len(set(names))
+
+
+def test_random_poses_reach_far_beyond_m_and_t(gens, kin):
+    """Set R exists to cover postures M and T never visit: over a few clips its keyposes span more
+    than a third of every joint's safe range, and it is generated deterministically too."""
+    r = [gens["R"].clip(i, SEED, "train") for i in range(4)]
+    q = np.concatenate([c.positions for c in r])
+    span = (q.max(axis=0) - q.min(axis=0)) / (kin.safe_upper - kin.safe_lower)
+    assert np.all(span > 0.35), dict(zip(kin.joint_names, np.round(span, 2), strict=True))
+    assert np.array_equal(gens["R"].clip(2, SEED, "train").positions, r[2].positions)
 
 
 def test_positions_stay_inside_limits_with_margin(clips, kin):

@@ -109,7 +109,8 @@ def to_dict(cfg: Any) -> Any:
     return cfg
 
 
-def load_yaml(cls: type[T], path: str) -> T:
+def read_yaml_mapping(path: str) -> dict:
+    """The top-level mapping of a YAML file (an empty file is an empty mapping)."""
     try:
         with open(path, encoding="utf-8") as f:
             data = yaml.safe_load(f)
@@ -117,7 +118,27 @@ def load_yaml(cls: type[T], path: str) -> T:
         raise ConfigError(f"config file {path} does not exist") from None
     except yaml.YAMLError as e:
         raise ConfigError(f"config file {path} is not valid YAML: {e}") from None
-    return from_dict(cls, data, where=path)
+    if data is None:
+        return {}
+    if not isinstance(data, dict):
+        raise ConfigError(f"config file {path}: expected a mapping at the top level, got {type(data).__name__}")
+    return data
+
+
+def load_yaml(cls: type[T], path: str) -> T:
+    return from_dict(cls, read_yaml_mapping(path), where=path)
+
+
+def overlay(base: dict, overrides: dict) -> dict:
+    """``base`` with ``overrides`` merged in, nested mappings key by key (a copy; neither input
+    changes). Unknown keys pass through so that :func:`from_dict` rejects them by name."""
+    out = dict(base)
+    for key, value in overrides.items():
+        if isinstance(value, dict) and isinstance(out.get(key), dict):
+            out[key] = overlay(out[key], value)
+        else:
+            out[key] = value
+    return out
 
 
 def check_range(where: str, value: float, lo: float, hi: float) -> None:

@@ -22,7 +22,7 @@ from top_motion.bagio import BagSummary, bag_info, write_clips
 from top_motion.clip import DT, Clip
 from top_motion.generator import GENERATOR_VERSION, SPLITS, GeneratorConfig, MotionGenerator
 
-DATASET_SETS = ("M", "T", "demo")
+DATASET_SETS = ("M", "T", "R", "demo")
 DEFAULT_CACHE = Path("cache") / "datasets"
 # The demo: long clips of the showiest T categories.
 DEMO_CATEGORIES = ("dance", "overhead")
@@ -126,7 +126,7 @@ def register(subparsers) -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="dataset_command", required=True)
 
     g = sub.add_parser("generate", help="generate a motion set into a rosbag2 (MCAP) bag")
-    g.add_argument("--set", required=True, choices=DATASET_SETS, help="M: manipulation; T: unseen, harder; demo")
+    g.add_argument("--set", required=True, choices=DATASET_SETS, help="M: manipulation; T: unseen, harder; R: random poses (training only); demo")
     g.add_argument("--out", default="", help=f"bag folder to create (default: {DEFAULT_CACHE}/<set>_<split>_s<seed>_n<N>)")
     g.add_argument("--clips", type=int, default=50, help="number of clips (default 50)")
     g.add_argument("--seed", type=int, default=0, help="random seed (default 0)")

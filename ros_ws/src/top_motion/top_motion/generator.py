@@ -1,6 +1,7 @@
 """Seeded, reproducible generation of upper-body motion clips (waist yaw + both arms, 100 Hz).
 
-Two sets with different generators, so that T is never a time-scaled copy of M:
+Two evaluation sets with different generators, so that T is never a time-scaled copy of M,
+and one training-only set:
 
 - **M** (manipulation-like, moderate speed): hand targets sampled in the workspace in front
   of the robot, solved by inverse kinematics, joined by minimum-jerk segments; categories
@@ -9,6 +10,10 @@ Two sets with different generators, so that T is never a time-scaled copy of M:
 - **T** (unseen, harder): joint-space keyposes and rhythmic oscillations, faster and larger;
   categories ``overhead`` (both arms above the head), ``conducting``, ``dance``,
   ``asymmetric_swing`` and ``sudden_stop`` (fast moves that stop abruptly).
+- **R** (training augmentation, never evaluated): keyposes drawn uniformly inside the safe
+  joint limits (every joint, waist included), joined by minimum-jerk moves at moderate speed
+  with holds between them; category ``random_pose``. It covers the postures a teleoperator
+  can reach that neither M nor T visits, so that the balance policy has seen them.
 
 Every clip starts and ends in the rest pose, stays inside the joint limits shrunk by a margin
 and below a fraction of the velocity limits, and has no self-collision at any frame (MuJoCo
@@ -34,11 +39,12 @@ from top_motion.clip import DT, MAX_FRAMES, Clip, motion_statistics
 from top_motion.kinematics import ARM_ROLES, SIDES, UpperBodyKinematics, reach
 
 GENERATOR_VERSION = 1
-SETS = ("M", "T")
+SETS = ("M", "T", "R")  # R: training-only augmentation (see the module docstring)
 SPLITS = ("train", "val", "test")
 CATEGORIES: dict[str, tuple[str, ...]] = {
     "M": ("reach", "grasp_place", "handover", "wipe", "pour"),
     "T": ("overhead", "conducting", "dance", "asymmetric_swing", "sudden_stop"),
+    "R": ("random_pose",),
 }
 POSITION_QUANTUM = 2.0**-17  # rad
 
@@ -198,6 +204,7 @@ class MotionGenerator:
             "wipe": self._m_wipe, "pour": self._m_pour,
             "overhead": self._t_overhead, "conducting": self._t_conducting, "dance": self._t_dance,
             "asymmetric_swing": self._t_asymmetric_swing, "sudden_stop": self._t_sudden_stop,
+            "random_pose": self._r_random_pose,
         }
 
     @property
@@ -275,7 +282,8 @@ class MotionGenerator:
             raise _Reject("velocity limit")
 
     def _return_speed(self, rng: np.random.Generator) -> float:
-        return float(rng.uniform(0.6, 1.0) if self.set_name == "M" else rng.uniform(2.0, 4.0))
+        lo, hi = {"M": (0.6, 1.0), "T": (2.0, 4.0), "R": (1.5, 2.5)}[self.set_name]
+        return float(rng.uniform(lo, hi))
 
     # ------------------------------------------------------------ pose helpers
     def _arm(self, side: str, roles: tuple[str, ...] = ARM_ROLES) -> np.ndarray:
@@ -657,6 +665,25 @@ class MotionGenerator:
             q = self._t_pose(rng, sides, base=track.q)
             track.move(q, v, profile="sudden_stop", accel=rng.uniform(0.25, 0.45), decel=rng.uniform(0.05, 0.1))
             track.hold(rng.uniform(0.15, 0.7))
+
+    # ------------------------------------------------------------ set R
+    def _r_random_pose(self, rng, track: _Track, tries: int = 25) -> None:
+        """Uniform keyposes in the safe limits; a keypose whose move collides is drawn again
+        (the track only grows by segments that passed their checks)."""
+        lo, hi = self.kin.safe_lower, self.kin.safe_upper
+        for i in range(12):
+            if i > 0 and track.remaining() < 5.0:  # room for the return to rest
+                break
+            for _ in range(tries):
+                q = rng.uniform(lo, hi)
+                try:
+                    track.move(q, float(rng.uniform(1.0, 2.5)), min_time=0.8)
+                    break
+                except _Reject:
+                    continue
+            else:
+                raise _Reject("no collision-free keypose")
+            track.hold(rng.uniform(0.3, 1.5))
 
 
 def _rotz(yaw: float) -> np.ndarray:

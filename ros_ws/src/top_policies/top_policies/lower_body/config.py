@@ -109,5 +109,5 @@ class PPOConfig:
 class LowerBodyTrainConfig:
     env: LowerBodyEnvConfig = field(default_factory=LowerBodyEnvConfig)
     ppo: PPOConfig = field(default_factory=PPOConfig)
-    dataset: str = "cache/datasets/M_train"
+    dataset: str = "cache/datasets/M_train"  # one bag folder, or several joined by commas
     encoder: str = "models/vae"      # VAE model folder (ignored when env.use_latent is false)

@@ -21,7 +21,7 @@ import time
 import numpy as np
 import yaml
 
-from top_core.config import from_dict, load_yaml, to_dict
+from top_core.config import from_dict, overlay, read_yaml_mapping, to_dict
 from top_policies.lower_body.config import LowerBodyTrainConfig
 
 
@@ -47,13 +47,31 @@ def rsl_rl_config(cfg: LowerBodyTrainConfig) -> dict:
     }
 
 
+def dataset_paths(dataset: str) -> list[str]:
+    """``dataset`` is one bag folder or several joined by commas (e.g. the M and T training splits)."""
+    paths = [p.strip() for p in dataset.split(",")]
+    if not paths or any(not p for p in paths):
+        from top_core.errors import ConfigError
+
+        raise ConfigError(f"dataset {dataset!r}: expected a bag folder or comma-separated bag folders, "
+                          "with no empty entries")
+    return paths
+
+
 def load_motions(dataset: str, encoder: str, use_latent: bool):
-    """Training clips (a dataset bag), with VAE latents per source frame when the policy uses them.
-    Shared by `top train lower` and `top train top`."""
+    """Training clips (one or several dataset bags, see :func:`dataset_paths`), with VAE latents
+    per source frame when the policy uses them. Shared by `top train lower` and `top train top`."""
     from top_motion.bagio import load_clips
     from top_policies.lower_body.env import MotionLibrary
 
-    clips = load_clips(dataset)
+    clips = [c for path in dataset_paths(dataset) for c in load_clips(path)]
+    ids = [c.source_id for c in clips]
+    if len(set(ids)) != len(ids):
+        from top_core.errors import ConfigError
+
+        dup = sorted({i for i in ids if ids.count(i) > 1})[:5]
+        raise ConfigError(f"dataset {dataset!r}: clip source ids appear more than once ({dup}); "
+                          "list each bag once")
     latents = None
     if use_latent:
         from top_policies.latents import clip_latents
@@ -100,10 +118,12 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
 
     os.makedirs(args.out, exist_ok=True)
-    base = to_dict(load_yaml(LowerBodyTrainConfig, args.config) if args.config else LowerBodyTrainConfig())
+    # the defaults, or on --resume the run's saved config; --config overrides either, key by key
+    base = to_dict(LowerBodyTrainConfig())
     if args.resume and os.path.exists(os.path.join(args.out, "config.yaml")):
-        with open(os.path.join(args.out, "config.yaml"), encoding="utf-8") as f:
-            base = yaml.safe_load(f)
+        base = read_yaml_mapping(os.path.join(args.out, "config.yaml"))
+    if args.config:
+        base = overlay(base, read_yaml_mapping(args.config))
     if args.iterations is not None:
         base["ppo"]["iterations"] = args.iterations
     if args.seed is not None:
@@ -145,6 +165,9 @@ def train(cfg: LowerBodyTrainConfig, out: str, motions, resume: bool = False, co
         infos = runner.load(ckpt) or {}
         if "curriculum_alpha" in infos and len(infos["curriculum_alpha"]) == env.env.alpha.size:
             env.env.alpha[:] = infos["curriculum_alpha"]  # the curriculum resumes where it was
+        elif "curriculum_alpha" in infos:
+            print(f"[train lower] the dataset changed ({len(infos['curriculum_alpha'])} -> {env.env.alpha.size} clips): "
+                  f"the curriculum restarts at alpha {cfg.env.curriculum.initial}", flush=True)
         print(f"[train lower] resumed from {ckpt} (iteration {runner.current_learning_iteration})", flush=True)
     from top_policies.lower_body.export import export
 

@@ -49,6 +49,6 @@ class TopTrainConfig:
     ppo: PPOConfig = field(default_factory=lambda: PPOConfig(iterations=600, init_std=0.3, hidden_dims=(256, 256, 128)))
     supervised_coef: float = 0.1     # L_total = supervised_coef * L_sup + rl_coef * L_RL
     rl_coef: float = 0.5
-    dataset: str = "cache/datasets/M_train"
+    dataset: str = "cache/datasets/M_train"  # one bag folder, or several joined by commas
     encoder: str = "models/vae"
     lower_policy: str = "models/lower_body"

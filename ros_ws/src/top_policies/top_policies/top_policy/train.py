@@ -19,7 +19,7 @@ from dataclasses import replace
 import numpy as np
 import yaml
 
-from top_core.config import from_dict, load_yaml, to_dict
+from top_core.config import from_dict, overlay, read_yaml_mapping, to_dict
 from top_policies.lower_body.train import CsvLog, _plot, _prune, latest_checkpoint
 from top_policies.top_policy.config import TopTrainConfig
 
@@ -137,10 +137,12 @@ def main(argv=None) -> int:
     ap.add_argument("--no-latent", action="store_true", help="the w/o motion prior ablation")
     ap.add_argument("--resume", action="store_true")
     args = ap.parse_args(argv)
-    base = to_dict(load_yaml(TopTrainConfig, args.config) if args.config else TopTrainConfig())
+    # the defaults, or on --resume the run's saved config; --config overrides either, key by key
+    base = to_dict(TopTrainConfig())
     if args.resume and os.path.exists(os.path.join(args.out, "config.yaml")):
-        with open(os.path.join(args.out, "config.yaml"), encoding="utf-8") as f:
-            base = yaml.safe_load(f)
+        base = read_yaml_mapping(os.path.join(args.out, "config.yaml"))
+    if args.config:
+        base = overlay(base, read_yaml_mapping(args.config))
     if args.iterations is not None:
         base["ppo"]["iterations"] = args.iterations
     if args.seed is not None:
