@@ -14,3 +14,9 @@ env:
   randomization:
     push_velocity: 0.3
     disturbance_torque: 5.0
+  # The dataset changed, so the per-clip amplitude curriculum restarts; from 0.5 (the first try)
+  # it hardly moved: 650 clips, each drawn about once per 200 iterations, gaining +0.2 per
+  # success and losing 0.1 per fall at a 0.55 fall rate (alpha 0.50 -> 0.51 in 75 iterations).
+  # Restart at 0.8, where M's clips had plateaued.
+  curriculum:
+    initial: 0.8

@@ -58,13 +58,15 @@ def dataset_paths(dataset: str) -> list[str]:
     return paths
 
 
-def load_motions(dataset: str, encoder: str, use_latent: bool):
+def load_motions(dataset: str, encoder: str, use_latent: bool, latent_cache: str | None = "cache/latents"):
     """Training clips (one or several dataset bags, see :func:`dataset_paths`), with VAE latents
-    per source frame when the policy uses them. Shared by `top train lower` and `top train top`."""
+    per source frame when the policy uses them, cached per bag (:func:`cached_clip_latents`).
+    Shared by `top train lower` and `top train top`."""
     from top_motion.bagio import load_clips
     from top_policies.lower_body.env import MotionLibrary
 
-    clips = [c for path in dataset_paths(dataset) for c in load_clips(path)]
+    bags = [load_clips(path) for path in dataset_paths(dataset)]
+    clips = [c for bag in bags for c in bag]
     ids = [c.source_id for c in clips]
     if len(set(ids)) != len(ids):
         from top_core.errors import ConfigError
@@ -74,11 +76,11 @@ def load_motions(dataset: str, encoder: str, use_latent: bool):
                           "list each bag once")
     latents = None
     if use_latent:
-        from top_policies.latents import clip_latents
+        from top_policies.latents import cached_clip_latents
         from top_policies.vae.runtime import EncoderRuntime
 
         enc = EncoderRuntime(encoder)
-        latents = [clip_latents(enc, c.positions, c.velocities) for c in clips]
+        latents = [z for bag in bags for z in cached_clip_latents(enc, bag, latent_cache)]
     return MotionLibrary.from_clips(clips, latents)
 
 

@@ -18,7 +18,10 @@ class TopRewardWeights:
     - upright, base_ang_vel: balance (the paper's E_g).
     - tracking: upper-body joint error against the re-timed target (precision).
     - dt_smooth: change of the predicted chunk between ticks.
-    - termination: a fall.
+    - termination: a fall. -1000 (x 0.02 s per tick: 20 reward units per fall) since the second
+      TOP run; at -200 (4 units) a fall cost about as much as playing one episode at dt 0.03, and
+      the first run traded stability for speed while it learned: from iteration 100 to 475 its
+      training fall rate rose from 0.12 to 0.24-0.27 as the mean dt fell from 0.015 to 0.0118 s.
     """
 
     time: float = 1.0
@@ -26,7 +29,7 @@ class TopRewardWeights:
     base_ang_vel: float = -0.05
     tracking: float = 0.5
     dt_smooth: float = -50.0
-    termination: float = -200.0
+    termination: float = -1000.0
 
 
 @dataclass(frozen=True)
