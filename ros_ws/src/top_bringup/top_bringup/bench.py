@@ -203,6 +203,7 @@ def bench_inference(repeats: int = 2000) -> dict:
         "lower_body_policy_no_prior": os.path.join(root, "models", "lower_body_no_prior", "policy.onnx"),
         "top_policy": os.path.join(root, "models", "top", "policy.onnx"),
         "top_policy_no_prior": os.path.join(root, "models", "top_no_prior", "policy.onnx"),
+        "top_policy_no_chunk": os.path.join(root, "models", "top_no_chunk", "policy.onnx"),
     }
     out = {}
     for name, path in models.items():

@@ -165,7 +165,9 @@ def train(cfg: LowerBodyTrainConfig, out: str, motions, resume: bool = False, co
     ckpt = latest_checkpoint(out) if resume else None
     if ckpt:
         infos = runner.load(ckpt) or {}
-        if "curriculum_alpha" in infos and len(infos["curriculum_alpha"]) == env.env.alpha.size:
+        if not cfg.env.curriculum.enabled:
+            print("[train lower] curriculum disabled: every clip at full amplitude (alpha 1)", flush=True)
+        elif "curriculum_alpha" in infos and len(infos["curriculum_alpha"]) == env.env.alpha.size:
             env.env.alpha[:] = infos["curriculum_alpha"]  # the curriculum resumes where it was
         elif "curriculum_alpha" in infos:
             print(f"[train lower] the dataset changed ({len(infos['curriculum_alpha'])} -> {env.env.alpha.size} clips): "
