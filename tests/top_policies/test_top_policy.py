@@ -9,7 +9,7 @@ import pytest
 import torch
 
 from tests.conftest import SynthClip
-from top_core.errors import ModelMetadataError
+from top_core.errors import ModelMetadataError, UnknownNameError
 from top_core.retiming import ChunkBlender
 from top_core.robots import get_robot
 from top_policies.lower_body.env import MotionLibrary
@@ -69,7 +69,7 @@ class Batch:
 
 
 def test_supervised_term_is_the_nll_of_the_initial_guess_and_skips_masked_samples():
-    term = SupervisedTimingTerm(coeff=0.2, num_actions=2)
+    term = SupervisedTimingTerm(coeff=0.2, num_actions=2, reduction="sum")
     actor = FakeActor([[-1.0, -1.0], [1.0, 1.0], [5.0, 5.0]])
     nll_guess = 2 * 0.5 * np.log(2 * np.pi)
     nll_far = nll_guess + 2 * 0.5 * 4.0
@@ -77,6 +77,11 @@ def test_supervised_term_is_the_nll_of_the_initial_guess_and_skips_masked_sample
     assert float(loss) == pytest.approx((nll_guess + nll_far) / 2)  # the third (fallen) sample is dropped
     assert term.last_mask_share == pytest.approx(2 / 3)
     assert term.mirror_loss_coeff == pytest.approx(0.1 / 0.5)
+    # the default: NLL per predicted dt, the joint NLL over the chunk divided by its length
+    per_dt = SupervisedTimingTerm(coeff=0.2, num_actions=2).compute_loss(actor, Batch([1.0, 1.0, 0.0]), 3)
+    assert float(per_dt) == pytest.approx(float(loss) / 2)
+    with pytest.raises(UnknownNameError, match="supervised_reduction"):
+        SupervisedTimingTerm(coeff=0.2, num_actions=2, reduction="max")
 
 
 def test_mask_covers_exactly_the_steps_of_falling_episodes():

@@ -23,15 +23,23 @@ from rsl_rl.algorithms import PPO
 
 from top_policies.top_policy.env import INITIAL_GUESS_ACTION
 
+# "mean": NLL per predicted dt (the joint NLL of the chunk divided by N); "sum": the joint NLL.
+SUPERVISED_REDUCTIONS = ("mean", "sum")
+
 
 class SupervisedTimingTerm:
     """Auxiliary-loss extension: NLL of the initial-guess action, masked on falling episodes."""
 
     use_mirror_loss = True  # rsl_rl's flag for "add coeff * compute_loss to the PPO loss"
 
-    def __init__(self, coeff: float, num_actions: int):
+    def __init__(self, coeff: float, num_actions: int, reduction: str = "mean"):
+        if reduction not in SUPERVISED_REDUCTIONS:
+            from top_core.errors import UnknownNameError
+
+            raise UnknownNameError("supervised_reduction", reduction, SUPERVISED_REDUCTIONS)
         self.mirror_loss_coeff = coeff
         self.num_actions = num_actions
+        self.reduction = reduction
         self.last_mask_share = 1.0
 
     def augment_batch(self, batch, original_batch_size: int) -> None:  # no data augmentation
@@ -40,7 +48,9 @@ class SupervisedTimingTerm:
     def compute_loss(self, actor, batch, original_batch_size: int) -> torch.Tensor:
         n = original_batch_size
         guess = torch.full((n, self.num_actions), INITIAL_GUESS_ACTION, dtype=torch.float32)
-        nll = -actor.get_output_log_prob(guess)[:n]
+        nll = -actor.get_output_log_prob(guess)[:n]  # joint over the chunk's N entries
+        if self.reduction == "mean":
+            nll = nll / self.num_actions
         mask = batch.observations["sup_mask"][:n].reshape(-1).float()
         self.last_mask_share = float(mask.mean())
         return (nll * mask).sum() / mask.sum().clamp(min=1.0)
@@ -51,11 +61,13 @@ class TopPPO(PPO):
 
     supervised_coef = 0.1
     rl_coef = 0.5
+    supervised_reduction = "mean"
 
     def __init__(self, actor, critic, storage, **kwargs):
         super().__init__(actor, critic, storage, **kwargs)
         self.symmetry = SupervisedTimingTerm(self.supervised_coef / self.rl_coef, actor.output_dim
-                                             if hasattr(actor, "output_dim") else storage.actions.shape[-1])
+                                             if hasattr(actor, "output_dim") else storage.actions.shape[-1],
+                                             self.supervised_reduction)
         self._fell: list[torch.Tensor] = []
 
     def process_env_step(self, obs, rewards, dones, extras) -> None:

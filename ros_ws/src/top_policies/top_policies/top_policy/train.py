@@ -65,6 +65,7 @@ def train(cfg: TopTrainConfig, out: str, motions, lower_policy, resume: bool = F
             f.write(command + "\n")
     ppo.TopPPO.supervised_coef = cfg.supervised_coef
     ppo.TopPPO.rl_coef = cfg.rl_coef
+    ppo.TopPPO.supervised_reduction = cfg.supervised_reduction
     torch.manual_seed(cfg.env.lower.seed)
     np.random.seed(cfg.env.lower.seed)
     torch.set_num_threads(1)
