@@ -105,6 +105,7 @@ ppo:
   - 128
 supervised_coef: 0.1
 rl_coef: 0.5
+supervised_reduction: sum
 dataset: cache/datasets/M_train,cache/datasets/T_train
 encoder: models/vae
 lower_policy: models/lower_body

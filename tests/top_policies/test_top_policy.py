@@ -77,8 +77,9 @@ def test_supervised_term_is_the_nll_of_the_initial_guess_and_skips_masked_sample
     assert float(loss) == pytest.approx((nll_guess + nll_far) / 2)  # the third (fallen) sample is dropped
     assert term.last_mask_share == pytest.approx(2 / 3)
     assert term.mirror_loss_coeff == pytest.approx(0.1 / 0.5)
-    # the default: NLL per predicted dt, the joint NLL over the chunk divided by its length
-    per_dt = SupervisedTimingTerm(coeff=0.2, num_actions=2).compute_loss(actor, Batch([1.0, 1.0, 0.0]), 3)
+    # the option: NLL per predicted dt, the joint NLL over the chunk divided by its length
+    per_dt = SupervisedTimingTerm(coeff=0.2, num_actions=2, reduction="mean").compute_loss(
+        actor, Batch([1.0, 1.0, 0.0]), 3)
     assert float(per_dt) == pytest.approx(float(loss) / 2)
     with pytest.raises(UnknownNameError, match="supervised_reduction"):
         SupervisedTimingTerm(coeff=0.2, num_actions=2, reduction="max")

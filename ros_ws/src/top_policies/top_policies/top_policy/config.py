@@ -52,11 +52,12 @@ class TopTrainConfig:
     ppo: PPOConfig = field(default_factory=lambda: PPOConfig(iterations=600, init_std=0.3, hidden_dims=(256, 256, 128)))
     supervised_coef: float = 0.1     # L_total = supervised_coef * L_sup + rl_coef * L_RL
     rl_coef: float = 0.5
-    # L_sup per predicted dt ("mean": the chunk's joint NLL / N) or joint ("sum"). The third TOP
-    # run uses "mean": with "sum" (runs one and two) the term pulled all ten entries to the
-    # original timing ten times harder than one dt, and both runs drifted to dt ~0.012 while the
-    # training fall rate rose (run two: 0.23 at iteration 175 -> 0.44 at 450).
-    supervised_reduction: str = "mean"
+    # L_sup over the chunk: "sum" (the joint NLL of its N entries: the committed TOP models) or
+    # "mean" (per predicted dt, joint / N). A third run with "mean" (after run two drifted to dt
+    # ~0.012 while its training fall rate rose from 0.23 at iteration 175 to 0.44 at 450) showed
+    # the same curve over its first 150 iterations (dt mean 0.016 vs 0.015, fall rate 0.33-0.43)
+    # and was stopped there for lack of CPU time; "mean" is kept as an option, not a result.
+    supervised_reduction: str = "sum"
     dataset: str = "cache/datasets/M_train"  # one bag folder, or several joined by commas
     encoder: str = "models/vae"
     lower_policy: str = "models/lower_body"

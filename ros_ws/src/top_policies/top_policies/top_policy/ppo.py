@@ -32,7 +32,7 @@ class SupervisedTimingTerm:
 
     use_mirror_loss = True  # rsl_rl's flag for "add coeff * compute_loss to the PPO loss"
 
-    def __init__(self, coeff: float, num_actions: int, reduction: str = "mean"):
+    def __init__(self, coeff: float, num_actions: int, reduction: str = "sum"):
         if reduction not in SUPERVISED_REDUCTIONS:
             from top_core.errors import UnknownNameError
 
@@ -61,7 +61,7 @@ class TopPPO(PPO):
 
     supervised_coef = 0.1
     rl_coef = 0.5
-    supervised_reduction = "mean"
+    supervised_reduction = "sum"
 
     def __init__(self, actor, critic, storage, **kwargs):
         super().__init__(actor, critic, storage, **kwargs)
