@@ -76,16 +76,26 @@ def analyze(bag: str, max_lag: float, fast_part: tuple[float, float] = FAST_PART
 
 def run(out: str, source: str, max_lag: float = 1.0) -> dict:
     """Both sessions through `top teleop`, then their analysis (``<out>/session.json``, ``.md``)."""
-    results = {}
+    import shutil
+
+    results, bags = {}, {}
     for label, args in (("top", ["--mode", "top"]), ("fixed:0.01", ["--mode", "fixed", "--fixed-dt", "0.01"])):
         bag = os.path.join(out, f"bag_{label.replace(':', '_')}")
+        new = f"{bag}.new"  # a previous session's bag is replaced only once both new ones are complete
+        if os.path.exists(new):
+            shutil.rmtree(new)
         cmd = [sys.executable, "-m", "top_bringup.cli", "teleop", "--source", source, "--max-lag", str(max_lag),
-               "--record", bag, *args]
+               "--record", new, *args]
         print(f"[teleop-session] {label}: {' '.join(cmd[2:])}", flush=True)
         code = subprocess.call(cmd)
         if code != 0:
             raise RuntimeError(f"the {label} teleop session exited with code {code}")
-        results[label] = analyze(bag, max_lag)
+        results[label] = analyze(new, max_lag)
+        bags[new] = bag
+    for new, bag in bags.items():
+        if os.path.exists(bag):
+            shutil.rmtree(bag)
+        os.replace(new, bag)
     write_tables(out, results)
     return results
 
