@@ -91,11 +91,12 @@ def run(out: str, source: str, max_lag: float = 1.0) -> dict:
         if code != 0:
             raise RuntimeError(f"the {label} teleop session exited with code {code}")
         results[label] = analyze(new, max_lag)
-        bags[new] = bag
-    for new, bag in bags.items():
+        bags[label] = (new, bag)
+    for label, (new, bag) in bags.items():
         if os.path.exists(bag):
             shutil.rmtree(bag)
         os.replace(new, bag)
+        results[label]["bag"] = bag
     write_tables(out, results)
     return results
 
