@@ -25,12 +25,20 @@ class Fake(TopNode):
         if b != "never_ready":
             self.set_state("running", ready=True)
         if b == "die_after_ready":
-            self._t0 = time.monotonic()
-            self.create_timer(0.3, self._die)
+            self._started = time.monotonic()
+            self._seen_at = None
+            self.create_timer(0.05, self._die)
 
     def _die(self):
-        self.done = True
-        self.exit_code = 4
+        # "after ready" means after the launcher can have seen it: 0.3 s after its status
+        # subscription matched (discovery can take longer than that on a loaded machine), or
+        # after 3 s when nobody subscribes (a restarted node: the launcher no longer listens)
+        now = time.monotonic()
+        if self._seen_at is None and self._status_pub.get_subscription_count() > 0:
+            self._seen_at = now
+        if (self._seen_at is not None and now - self._seen_at >= 0.3) or now - self._started >= 3.0:
+            self.done = True
+            self.exit_code = 4
 
 
 if __name__ == "__main__":
