@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -76,8 +77,6 @@ def analyze(bag: str, max_lag: float, fast_part: tuple[float, float] = FAST_PART
 
 def run(out: str, source: str, max_lag: float = 1.0) -> dict:
     """Both sessions through `top teleop`, then their analysis (``<out>/session.json``, ``.md``)."""
-    import shutil
-
     results, bags = {}, {}
     for label, args in (("top", ["--mode", "top"]), ("fixed:0.01", ["--mode", "fixed", "--fixed-dt", "0.01"])):
         bag = os.path.join(out, f"bag_{label.replace(':', '_')}")

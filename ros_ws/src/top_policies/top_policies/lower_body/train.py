@@ -17,6 +17,7 @@ import re
 import shlex
 import sys
 import time
+from collections import Counter
 
 import numpy as np
 import yaml
@@ -67,11 +68,11 @@ def load_motions(dataset: str, encoder: str, use_latent: bool, latent_cache: str
 
     bags = [load_clips(path) for path in dataset_paths(dataset)]
     clips = [c for bag in bags for c in bag]
-    ids = [c.source_id for c in clips]
-    if len(set(ids)) != len(ids):
+    counts = Counter(c.source_id for c in clips)
+    if len(counts) != len(clips):
         from top_core.errors import ConfigError
 
-        dup = sorted({i for i in ids if ids.count(i) > 1})[:5]
+        dup = sorted(i for i, n in counts.items() if n > 1)[:5]
         raise ConfigError(f"dataset {dataset!r}: clip source ids appear more than once ({dup}); "
                           "list each bag once")
     latents = None
@@ -107,6 +108,15 @@ class CsvLog:
         self._file.flush()
 
 
+def base_config(defaults, out: str, resume: bool, overrides: str | None) -> dict:
+    """The plain config a trainer starts from: ``defaults``, or on resume the run's saved
+    config.yaml in ``out``; the YAML file ``overrides`` (if any) is overlaid key by key. Shared by
+    `top train lower` and `top train top`; :func:`from_dict` validates the result."""
+    saved = os.path.join(out, "config.yaml")
+    base = read_yaml_mapping(saved) if resume and os.path.exists(saved) else to_dict(defaults)
+    return overlay(base, read_yaml_mapping(overrides)) if overrides else base
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(prog="top train lower", description=__doc__.split("\n")[0])
     ap.add_argument("--config", help="YAML with LowerBodyTrainConfig overrides")
@@ -120,12 +130,7 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
 
     os.makedirs(args.out, exist_ok=True)
-    # the defaults, or on --resume the run's saved config; --config overrides either, key by key
-    base = to_dict(LowerBodyTrainConfig())
-    if args.resume and os.path.exists(os.path.join(args.out, "config.yaml")):
-        base = read_yaml_mapping(os.path.join(args.out, "config.yaml"))
-    if args.config:
-        base = overlay(base, read_yaml_mapping(args.config))
+    base = base_config(LowerBodyTrainConfig(), args.out, args.resume, args.config)
     if args.iterations is not None:
         base["ppo"]["iterations"] = args.iterations
     if args.seed is not None:

@@ -19,8 +19,8 @@ from dataclasses import replace
 import numpy as np
 import yaml
 
-from top_core.config import from_dict, overlay, read_yaml_mapping, to_dict
-from top_policies.lower_body.train import CsvLog, _plot, _prune, latest_checkpoint
+from top_core.config import from_dict, to_dict
+from top_policies.lower_body.train import CsvLog, _plot, _prune, base_config, latest_checkpoint
 from top_policies.top_policy.config import TopTrainConfig
 
 
@@ -138,12 +138,7 @@ def main(argv=None) -> int:
     ap.add_argument("--no-latent", action="store_true", help="the w/o motion prior ablation")
     ap.add_argument("--resume", action="store_true")
     args = ap.parse_args(argv)
-    # the defaults, or on --resume the run's saved config; --config overrides either, key by key
-    base = to_dict(TopTrainConfig())
-    if args.resume and os.path.exists(os.path.join(args.out, "config.yaml")):
-        base = read_yaml_mapping(os.path.join(args.out, "config.yaml"))
-    if args.config:
-        base = overlay(base, read_yaml_mapping(args.config))
+    base = base_config(TopTrainConfig(), args.out, args.resume, args.config)
     if args.iterations is not None:
         base["ppo"]["iterations"] = args.iterations
     if args.seed is not None:
