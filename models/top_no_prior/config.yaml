@@ -106,6 +106,8 @@ ppo:
 supervised_coef: 0.1
 rl_coef: 0.5
 supervised_reduction: sum
+supervised_masking: rollout
+supervised_std_grad: true
 dataset: cache/datasets/M_train
 encoder: models/vae
 lower_policy: models/lower_body_no_prior

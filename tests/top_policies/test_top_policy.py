@@ -16,7 +16,7 @@ from top_policies.lower_body.env import MotionLibrary
 from top_policies.top_policy import rewards as R
 from top_policies.top_policy.config import TopRewardWeights
 from top_policies.top_policy.env import BatchChunkBlender, action_to_dt, dt_to_action
-from top_policies.top_policy.ppo import SupervisedTimingTerm, TopPPO
+from top_policies.top_policy.ppo import StandingEpisodeReplay, SupervisedTimingTerm, TopPPO
 
 ROBOT = get_robot()
 
@@ -99,6 +99,86 @@ def test_mask_covers_exactly_the_steps_of_falling_episodes():
     mask = St.observations["sup_mask"][..., 0]
     assert mask[:, 0].tolist() == [0.0, 0.0, 1.0, 1.0]
     assert mask[:, 1].tolist() == [1.0, 1.0, 1.0, 1.0]
+
+
+def test_replay_keeps_exactly_the_ticks_of_episodes_that_end_standing():
+    """env 0 falls at tick 1 then runs on; env 1 times out at tick 2; nothing else finishes."""
+    rp = StandingEpisodeReplay(capacity=100, max_episode_ticks=10)
+    no = torch.tensor([False, False])
+    for t, (done, fell) in enumerate([(no, no), (torch.tensor([True, False]), torch.tensor([True, False])),
+                                      (torch.tensor([False, True]), no), (no, no)]):
+        obs = torch.tensor([[10.0 + t], [20.0 + t]])  # env 0: 10, 11, ...; env 1: 20, 21, ...
+        rp.record(obs, done, fell)
+    assert rp.size == 3 and sorted(rp.buffer[:3, 0].tolist()) == [20.0, 21.0, 22.0]
+    assert rp.kept_share == pytest.approx(3 / 5)  # 2 fallen ticks dropped, 3 standing ticks kept
+    assert set(rp.sample(50)[:, 0].tolist()) <= {20.0, 21.0, 22.0}
+    assert StandingEpisodeReplay(5, 3).sample(4) is None  # nothing finished yet
+
+
+def test_replay_is_a_ring_and_long_episodes_keep_their_newest_ticks():
+    rp = StandingEpisodeReplay(capacity=4, max_episode_ticks=3)
+    for t in range(5):  # one env, an episode of 5 ticks, stored as its newest 3 (ticks 2, 3, 4)
+        rp.record(torch.tensor([[float(t)]]), torch.tensor([t == 4]), torch.tensor([False]))
+    assert sorted(rp.buffer[:rp.size, 0].tolist()) == [2.0, 3.0, 4.0]
+    for t in range(2):  # a second episode overwrites the oldest rows of the ring
+        rp.record(torch.tensor([[100.0 + t]]), torch.tensor([t == 1]), torch.tensor([False]))
+    assert rp.size == 4 and sorted(rp.buffer[:, 0].tolist()) == [3.0, 4.0, 100.0, 101.0]
+
+
+class GaussActor:
+    """A linear-mean Gaussian actor with the rsl_rl model interface used by the supervised term."""
+
+    obs_groups = ["policy"]
+
+    def __init__(self, n_actions):
+        self.w = torch.zeros(1, n_actions, requires_grad=True)
+        self.log_std = torch.zeros(n_actions, requires_grad=True)
+
+    def __call__(self, obs, stochastic_output=False):
+        self.mean = obs["policy"] @ self.w
+        self.std = self.log_std.exp().expand_as(self.mean)
+
+    @property
+    def output_mean(self):
+        return self.mean
+
+    @property
+    def output_std(self):
+        return self.std
+
+    def get_output_log_prob(self, a):
+        return torch.distributions.Normal(self.mean, self.std).log_prob(a).sum(-1)
+
+
+def test_episode_masked_term_uses_the_replay_and_can_leave_the_std_alone():
+    rp = StandingEpisodeReplay(capacity=10, max_episode_ticks=5)
+    term = SupervisedTimingTerm(coeff=0.2, num_actions=2, reduction="sum", std_grad=False, replay=rp)
+    actor = GaussActor(2)
+    assert float(term.compute_loss(actor, None, 4)) == 0.0  # empty replay: no supervised pull yet
+    term.record({"policy": torch.ones(1, 1)}, torch.tensor([True]), torch.tensor([False]))
+    loss = term.compute_loss(actor, None, 4)
+    # mean 0, std 1, guess -1: joint NLL of two dims = 2 * (0.5 log 2 pi + 0.5)
+    assert float(loss) == pytest.approx(2 * (0.5 * np.log(2 * np.pi) + 0.5))
+    loss.backward()
+    assert actor.log_std.grad is None  # the std gets no gradient from L_sup
+    assert torch.all(actor.w.grad > 0)  # ... the mean is pulled down, towards the guess a = -1
+    with_std = SupervisedTimingTerm(coeff=0.2, num_actions=2, std_grad=True, replay=rp)
+    with_std.record({"policy": torch.ones(1, 1)}, torch.tensor([True]), torch.tensor([False]))
+    with_std.compute_loss(actor, None, 4).backward()
+    assert actor.log_std.grad is not None
+
+
+def test_unknown_supervised_masking_is_refused():
+    from top_policies.top_policy.config import TopTrainConfig
+
+    with pytest.raises(UnknownNameError, match="supervised_masking.*rollout"):
+        TopTrainConfig(supervised_masking="sometimes")
+    with pytest.raises(UnknownNameError, match="supervised_reduction"):
+        TopTrainConfig(supervised_reduction="max")
+    ppo = TopPPO.__new__(TopPPO)
+    ppo.supervised_masking = "sometimes"
+    with pytest.raises(UnknownNameError, match="supervised_masking"):
+        TopPPO.__init__(ppo, actor=None, critic=None, storage=None)
 
 
 @pytest.fixture(scope="module")

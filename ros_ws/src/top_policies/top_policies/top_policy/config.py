@@ -58,6 +58,24 @@ class TopTrainConfig:
     # the same curve over its first 150 iterations (dt mean 0.016 vs 0.015, fall rate 0.33-0.43)
     # and was stopped there for lack of CPU time; "mean" is kept as an option, not a result.
     supervised_reduction: str = "sum"
+    # Fall masking of L_sup and its gradient into the std: see top_policy/ppo.py's docstring.
+    # The models before the third TOP run: "rollout" and True.
+    supervised_masking: str = "episode"
+    supervised_std_grad: bool = False
+    supervised_replay: int = 30_000   # rows of standing-episode observations kept for L_sup
     dataset: str = "cache/datasets/M_train"  # one bag folder, or several joined by commas
     encoder: str = "models/vae"
     lower_policy: str = "models/lower_body"
+
+    def __post_init__(self) -> None:
+        from top_core.errors import UnknownNameError
+        from top_policies.top_policy.ppo import SUPERVISED_MASKINGS, SUPERVISED_REDUCTIONS
+
+        if self.supervised_reduction not in SUPERVISED_REDUCTIONS:
+            raise UnknownNameError("supervised_reduction", self.supervised_reduction, SUPERVISED_REDUCTIONS)
+        if self.supervised_masking not in SUPERVISED_MASKINGS:
+            raise UnknownNameError("supervised_masking", self.supervised_masking, SUPERVISED_MASKINGS)
+        if self.supervised_replay < 1:
+            from top_core.errors import ConfigError
+
+            raise ConfigError(f"supervised_replay={self.supervised_replay}: need at least 1 row")

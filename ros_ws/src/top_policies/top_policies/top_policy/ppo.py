@@ -11,9 +11,23 @@ extension (the seam its symmetry extension uses) to the PPO loss inside the same
 We plug the supervised term into that seam rather than fork PPO.update; the term is computed
 from the same forward pass PPO just ran on the minibatch.
 
-Fall masking: transitions are masked retroactively once their episode's end is seen in the
-rollout (a fall, not a timeout); the mask travels with the observations ("sup_mask" group) so
-minibatch shuffling keeps it aligned.
+Fall masking ("dropped on episodes where the robot falls"), two ways (``supervised_masking``):
+- "rollout" (the TOP models before the third run): transitions are masked retroactively once
+  their episode's end is seen in the same rollout; the mask travels with the observations
+  ("sup_mask" group) so minibatch shuffling keeps it aligned. A rollout is 24 ticks (0.48 s) and
+  an episode up to 750, so most steps of a falling episode were never masked (the mask share
+  stayed ~0.98 while a third of the episodes fell).
+- "episode": every tick's observation is kept per environment until its episode ends; episodes
+  that end in a fall are discarded, the others go into a replay of finished non-falling
+  episodes (:class:`StandingEpisodeReplay`), and L_sup is the NLL of the initial guess on a
+  sample of that replay, as large as PPO's minibatch. The NLL of a fixed target needs only the
+  observation, so replayed (older) observations are as valid as the current rollout's.
+
+``supervised_std_grad`` False stops L_sup's gradient into the action std: rsl_rl's std is one
+parameter for all states, and the NLL of dt = 0.01 pulls it towards |mean - guess|, so as the
+mean reached the guess on the easy clips the supervised term shrank the exploration on the
+hard ones too. With the gradient stopped, L_sup moves only the mean; PPO and its entropy
+bonus own the std.
 """
 
 from __future__ import annotations
@@ -25,14 +39,84 @@ from top_policies.top_policy.env import INITIAL_GUESS_ACTION
 
 # "mean": NLL per predicted dt (the joint NLL of the chunk divided by N); "sum": the joint NLL.
 SUPERVISED_REDUCTIONS = ("mean", "sum")
+SUPERVISED_MASKINGS = ("rollout", "episode")
+
+
+class StandingEpisodeReplay:
+    """Observations of finished episodes that did not end in a fall, for L_sup.
+
+    ``record`` takes each tick's observations (num_envs, obs_dim) with that tick's done / fell
+    flags; an episode's observations move into a ring buffer of ``capacity`` rows when it ends
+    without a fall and are dropped when it falls. ``kept_share`` is the share of finished-episode
+    ticks kept (the episode-level counterpart of the rollout mask share).
+    """
+
+    def __init__(self, capacity: int, max_episode_ticks: int, seed: int = 0):
+        if capacity < 1 or max_episode_ticks < 1:
+            from top_core.errors import ConfigError
+
+            raise ConfigError(f"StandingEpisodeReplay: capacity={capacity} and max_episode_ticks={max_episode_ticks} "
+                              "must both be >= 1")
+        self.capacity, self.max_len = capacity, max_episode_ticks
+        self._episode: torch.Tensor | None = None  # (num_envs, max_len, obs_dim)
+        self._len: torch.Tensor | None = None
+        self.buffer: torch.Tensor | None = None
+        self.size = 0
+        self._head = 0
+        self.kept_ticks = 0
+        self.finished_ticks = 0
+        self._gen = torch.Generator().manual_seed(seed)
+
+    @property
+    def kept_share(self) -> float:
+        return self.kept_ticks / self.finished_ticks if self.finished_ticks else 1.0
+
+    def record(self, obs: torch.Tensor, dones: torch.Tensor, fell: torch.Tensor) -> None:
+        obs = obs.detach().float()
+        n, d = obs.shape
+        if self._episode is None:
+            self._episode = torch.zeros(n, self.max_len, d)
+            self._len = torch.zeros(n, dtype=torch.long)
+            self.buffer = torch.zeros(self.capacity, d)
+        rows = torch.arange(n)
+        # an episode longer than max_len keeps its newest max_len ticks (ring per env)
+        self._episode[rows, self._len % self.max_len] = obs
+        self._len += 1
+        for i in torch.nonzero(dones.bool().reshape(-1)).reshape(-1).tolist():
+            length = int(self._len[i])
+            kept = min(length, self.max_len)
+            self.finished_ticks += length
+            if not bool(fell.reshape(-1)[i]):
+                self.kept_ticks += length
+                start = length % self.max_len if length > self.max_len else 0  # oldest kept tick
+                self._push(torch.roll(self._episode[i, :kept], -start, dims=0))
+            self._len[i] = 0
+
+    def _push(self, rows: torch.Tensor) -> None:
+        rows = rows[-self.capacity:]
+        k = len(rows)
+        idx = (self._head + torch.arange(k)) % self.capacity
+        self.buffer[idx] = rows
+        self._head = (self._head + k) % self.capacity
+        self.size = min(self.size + k, self.capacity)
+
+    def sample(self, n: int) -> torch.Tensor | None:
+        if self.size == 0:
+            return None
+        return self.buffer[torch.randint(self.size, (n,), generator=self._gen)]
 
 
 class SupervisedTimingTerm:
-    """Auxiliary-loss extension: NLL of the initial-guess action, masked on falling episodes."""
+    """Auxiliary-loss extension: NLL of the initial-guess action, dropped on falling episodes.
+
+    With ``replay`` set ("episode" masking) the NLL is taken on a sample of the replay's
+    observations; without it on PPO's minibatch, weighted by its "sup_mask" group.
+    """
 
     use_mirror_loss = True  # rsl_rl's flag for "add coeff * compute_loss to the PPO loss"
 
-    def __init__(self, coeff: float, num_actions: int, reduction: str = "sum"):
+    def __init__(self, coeff: float, num_actions: int, reduction: str = "sum", std_grad: bool = True,
+                 replay: StandingEpisodeReplay | None = None, obs_groups: tuple[str, ...] = ("policy",)):
         if reduction not in SUPERVISED_REDUCTIONS:
             from top_core.errors import UnknownNameError
 
@@ -40,19 +124,50 @@ class SupervisedTimingTerm:
         self.mirror_loss_coeff = coeff
         self.num_actions = num_actions
         self.reduction = reduction
+        self.std_grad = std_grad
+        self.replay = replay
+        self.obs_groups = tuple(obs_groups)
+        self._group_dims: list[int] | None = None
         self.last_mask_share = 1.0
 
     def augment_batch(self, batch, original_batch_size: int) -> None:  # no data augmentation
         return None
 
+    def record(self, observations, dones: torch.Tensor, fell: torch.Tensor) -> None:
+        """One tick of the actor's observations (TensorDict) and its episode ends, for the replay."""
+        if self.replay is None:
+            return
+        parts = [observations[g] for g in self.obs_groups]
+        self._group_dims = [p.shape[-1] for p in parts]
+        self.replay.record(torch.cat(parts, dim=-1), dones, fell)
+
+    def _guess_nll(self, actor, n: int) -> torch.Tensor:
+        """(n,) joint NLL of the initial guess under the actor's current output distribution."""
+        guess = torch.full((n, self.num_actions), INITIAL_GUESS_ACTION, dtype=torch.float32)
+        if self.std_grad:
+            return -actor.get_output_log_prob(guess)[:n]
+        mean, std = actor.output_mean[:n], actor.output_std[:n].detach()
+        return -torch.distributions.Normal(mean, std).log_prob(guess).sum(-1)
+
     def compute_loss(self, actor, batch, original_batch_size: int) -> torch.Tensor:
         n = original_batch_size
-        guess = torch.full((n, self.num_actions), INITIAL_GUESS_ACTION, dtype=torch.float32)
-        nll = -actor.get_output_log_prob(guess)[:n]  # joint over the chunk's N entries
+        if self.replay is not None:
+            x = self.replay.sample(n)
+            self.last_mask_share = self.replay.kept_share
+            if x is None:  # no episode has finished standing yet
+                return torch.zeros(())
+            from tensordict import TensorDict
+
+            groups = dict(zip(self.obs_groups, torch.split(x, self._group_dims, dim=-1), strict=True))
+            actor(TensorDict(groups, batch_size=[n]), stochastic_output=True)  # sets the distribution
+            nll = self._guess_nll(actor, n)
+            mask = torch.ones(n)
+        else:
+            nll = self._guess_nll(actor, n)  # PPO's forward on this minibatch
+            mask = batch.observations["sup_mask"][:n].reshape(-1).float()
+            self.last_mask_share = float(mask.mean())
         if self.reduction == "mean":
             nll = nll / self.num_actions
-        mask = batch.observations["sup_mask"][:n].reshape(-1).float()
-        self.last_mask_share = float(mask.mean())
         return (nll * mask).sum() / mask.sum().clamp(min=1.0)
 
 
@@ -62,17 +177,29 @@ class TopPPO(PPO):
     supervised_coef = 0.1
     rl_coef = 0.5
     supervised_reduction = "sum"
+    supervised_masking = "rollout"
+    supervised_std_grad = True
+    replay_capacity = 30_000
+    max_episode_ticks = 751
 
     def __init__(self, actor, critic, storage, **kwargs):
+        if self.supervised_masking not in SUPERVISED_MASKINGS:
+            from top_core.errors import UnknownNameError
+
+            raise UnknownNameError("supervised_masking", self.supervised_masking, SUPERVISED_MASKINGS)
         super().__init__(actor, critic, storage, **kwargs)
+        replay = (StandingEpisodeReplay(self.replay_capacity, self.max_episode_ticks)
+                  if self.supervised_masking == "episode" else None)
         self.symmetry = SupervisedTimingTerm(self.supervised_coef / self.rl_coef, actor.output_dim
                                              if hasattr(actor, "output_dim") else storage.actions.shape[-1],
-                                             self.supervised_reduction)
+                                             self.supervised_reduction, self.supervised_std_grad, replay,
+                                             tuple(getattr(actor, "obs_groups", ("policy",))))
         self._fell: list[torch.Tensor] = []
 
     def process_env_step(self, obs, rewards, dones, extras) -> None:
         fell = dones.bool() & ~extras["time_outs"].bool()
         self._fell.append(fell.clone())
+        self.symmetry.record(self.transition.observations, dones, fell)
         super().process_env_step(obs, rewards, dones, extras)
 
     def compute_returns(self, obs) -> None:

@@ -66,6 +66,10 @@ def train(cfg: TopTrainConfig, out: str, motions, lower_policy, resume: bool = F
     ppo.TopPPO.supervised_coef = cfg.supervised_coef
     ppo.TopPPO.rl_coef = cfg.rl_coef
     ppo.TopPPO.supervised_reduction = cfg.supervised_reduction
+    ppo.TopPPO.supervised_masking = cfg.supervised_masking
+    ppo.TopPPO.supervised_std_grad = cfg.supervised_std_grad
+    ppo.TopPPO.replay_capacity = cfg.supervised_replay
+    ppo.TopPPO.max_episode_ticks = int(round(cfg.env.lower.episode_length / cfg.env.lower.control_period)) + 1
     torch.manual_seed(cfg.env.lower.seed)
     np.random.seed(cfg.env.lower.seed)
     torch.set_num_threads(1)
