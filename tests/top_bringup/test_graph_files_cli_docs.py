@@ -42,6 +42,10 @@ def test_cli_errors_are_clear(capsys):
     assert "built-in" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         build_parser().parse_args(["eval", "--set", "X", "--controller", "top"])
+    assert main(["teleop", "--source", "udp", "--lockstep"]) == 2  # refused before any node starts
+    assert "--lockstep needs a file source" in capsys.readouterr().err
+    assert main(["teleop-session", "--pacing", "sometimes", "--out", "/nonexistent/never"]) == 2
+    assert "lockstep" in capsys.readouterr().err
 
 
 def test_parameter_docs_are_generated_from_the_schemas():

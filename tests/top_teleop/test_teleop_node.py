@@ -124,6 +124,45 @@ def test_udp_source_rejects_garbage_keeps_streaming_and_reports_stale(ctx):
         listen.node.destroy_node()
 
 
+def test_clock_pacing_publishes_the_frames_due_at_each_clock_and_none_between(ctx, tmp_path):
+    """pace=clock: frames follow /clock (a lockstep sim's time), not the wall clock."""
+    from builtin_interfaces.msg import Time
+    from rosgraph_msgs.msg import Clock
+
+    path = tmp_path / "wave.npz"
+    fast_wave(duration=1.0).save_npz(str(path))
+    node = teleop(ctx, source=f"file:{path}", pace="clock", wait_for_subscribers=1)
+    listen = Listener(ctx)
+    pub = listen.node.create_publisher(Clock, "/clock", qos.CLOCK)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    ex.add_node(listen.node)
+
+    def clock(t):
+        pub.publish(Clock(clock=Time(sec=int(t), nanosec=int(round((t % 1) * 1e9)))))
+
+    try:
+        assert spin_until(ex, lambda: pub.get_subscription_count() >= 1 and node.pub.get_subscription_count() >= 1)
+        clock(0.0)  # the session starts on the first clock: frame 0
+        assert spin_until(ex, lambda: len(listen.frames) >= 1)
+        spin_until(ex, lambda: False, 0.3)  # wall time passes, sim time does not
+        assert len(listen.frames) == 1
+        clock(0.02)  # one 20 ms control period of sim time: frames 1 and 2 (0.01 and 0.02 s)
+        assert spin_until(ex, lambda: len(listen.frames) >= 3)
+        spin_until(ex, lambda: False, 0.2)
+        assert [f.frame_index for f in listen.frames] == [0, 1, 2]
+        assert [f.source_time for f in listen.frames] == pytest.approx([0.0, 0.01, 0.02])
+    finally:
+        ex.shutdown()
+        node.destroy_node()
+        listen.node.destroy_node()
+
+
+def test_clock_pacing_refuses_a_live_source(ctx):
+    with pytest.raises(ConfigError, match="pace=clock needs a file source"):
+        teleop(ctx, source="udp", udp_port=0, pace="clock")
+
+
 def test_bad_source_parameter_names_the_options(ctx):
     with pytest.raises(ConfigError, match="file:PATH"):
         teleop(ctx, source="webcam")

@@ -96,6 +96,14 @@ def cmd_teleop(args) -> int:
         overrides["time_optimizer"]["fixed_dt"] = args.fixed_dt
     if args.source.startswith("file:"):
         overrides["teleop"]["exit_at_end"] = True
+    if args.lockstep:
+        if not args.source.startswith("file:"):
+            from top_core.errors import ConfigError
+
+            raise ConfigError(f"--lockstep needs a file source, got --source {args.source!r}: a live operator "
+                              "moves in wall time, so the sim must run in real time")
+        overrides["teleop"]["pace"] = "clock"
+        overrides["sim_bridge"] = {"mode": "lockstep"}
     graph = load_graph("teleop", overrides)
     nodes = []
     for n in graph.nodes:
@@ -105,15 +113,19 @@ def cmd_teleop(args) -> int:
         nodes.append(n)
     graph = type(graph)(name=graph.name, nodes=tuple(nodes), ready_timeout=graph.ready_timeout,
                         grace_period=graph.grace_period)
-    print(f"[teleop] source {args.source}, time optimizer {args.mode}, recording to {out}")
+    print(f"[teleop] source {args.source}, time optimizer {args.mode}, "
+          f"{'lockstep sim, frames on /clock' if args.lockstep else 'realtime sim'}, recording to {out}")
     return Launcher(graph).run()
 
 
 def cmd_teleop_session(args) -> int:
     from top_bringup import teleop_session
 
-    r = teleop_session.run(args.out, args.source, args.max_lag)
-    return 0 if all(x["stood_throughout"] and x["lag_within_bound"] for x in r.values()) else 1
+    pacings = tuple(p.strip() for p in args.pacing.split(","))
+    r = teleop_session.run(args.out, args.source, args.max_lag, pacings)
+    # the exit code judges the algorithm (lockstep rows when run); realtime rows also judge this machine
+    judged = [x for x in r.values() if x["pacing"] == "lockstep"] or list(r.values())
+    return 0 if all(x["stood_throughout"] and x["lag_within_bound"] for x in judged) else 1
 
 
 def cmd_soak(args) -> int:
@@ -201,12 +213,16 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--fixed-dt", type=float, default=0.01)
     s.add_argument("--max-lag", type=float, default=1.0, help="bound on the lag behind the operator (s)")
     s.add_argument("--record", default="", help="bag folder (default runs/teleop/<UTC time>)")
+    s.add_argument("--lockstep", action="store_true",
+                   help="file sources: lockstep sim, operator frames paced by /clock (results independent of CPU load)")
     s.set_defaults(func=cmd_teleop)
 
     s = sub.add_parser("teleop-session", help="the scripted session: fast_wave through TOP and fixed dt 0.01, compared")
     s.add_argument("--source", default="file:bags/teleop/fast_wave.npz")
     s.add_argument("--max-lag", type=float, default=1.0)
     s.add_argument("--out", default="docs/results/teleop")
+    s.add_argument("--pacing", default="lockstep,realtime",
+                   help="comma-separated: lockstep (sim waits, operator on /clock), realtime (wall clock)")
     s.set_defaults(func=cmd_teleop_session)
 
     s = sub.add_parser("soak", help="long realtime run: missed deadlines and memory (writes docs/soak.md)")

@@ -1,10 +1,15 @@
 """The scripted teleoperation session (`top teleop-session`): the recorded operator motion
-bags/teleop/fast_wave.npz played through the whole teleop graph (realtime sim), once with TOP and
-once at fixed dt 0.01, each recorded to a bag; then the bags are read back and compared:
+bags/teleop/fast_wave.npz played through the whole teleop graph, once with TOP and once at fixed
+dt 0.01, each recorded to a bag; then the bags are read back and compared:
 
 - dt during the operator's fast part against the slow parts (TOP should slow the fast wave);
 - the robot standing throughout (/sim/status fallen never set);
 - the lag behind the operator (/top/target.lag) against its bound (max_lag).
+
+Two pacings (``PACINGS``): "lockstep" (the sim waits for the controllers, the operator file is
+paced by /clock: the result is the algorithm's, whatever this machine's load) and "realtime" (the
+sim on the wall clock, the operator on a steady timer, as with a live operator: the result also
+says whether this machine keeps the 50 Hz deadlines; see deadline_misses).
 
 ``analyze(bag)`` is pure (rosbags only) and is what the tests call on a recorded session.
 """
@@ -23,6 +28,12 @@ import numpy as np
 from top_ros.conversions import stamp_to_ns
 
 FAST_PART = (4.0, 6.0)  # s of operator time: the fast wave of bags/teleop/fast_wave.npz
+PACINGS = ("lockstep", "realtime")
+MODES = (("top", ["--mode", "top"]), ("fixed:0.01", ["--mode", "fixed", "--fixed-dt", "0.01"]))
+
+
+def session_label(mode: str, pacing: str) -> str:
+    return mode if pacing == "lockstep" else f"{mode} realtime"
 
 
 def read_topic(bag: str, topic: str) -> list:
@@ -75,22 +86,29 @@ def analyze(bag: str, max_lag: float, fast_part: tuple[float, float] = FAST_PART
     }
 
 
-def run(out: str, source: str, max_lag: float = 1.0) -> dict:
-    """Both sessions through `top teleop`, then their analysis (``<out>/session.json``, ``.md``)."""
+def run(out: str, source: str, max_lag: float = 1.0, pacings: tuple[str, ...] = PACINGS) -> dict:
+    """Every mode x pacing through `top teleop`, then their analysis (``<out>/session.json``, ``.md``)."""
+    bad = [p for p in pacings if p not in PACINGS]
+    if bad or not pacings:
+        from top_core.errors import UnknownNameError
+
+        raise UnknownNameError("pacing", ",".join(bad) or "(none)", PACINGS)
     results, bags = {}, {}
-    for label, args in (("top", ["--mode", "top"]), ("fixed:0.01", ["--mode", "fixed", "--fixed-dt", "0.01"])):
-        bag = os.path.join(out, f"bag_{label.replace(':', '_')}")
-        new = f"{bag}.new"  # a previous session's bag is replaced only once both new ones are complete
-        if os.path.exists(new):
-            shutil.rmtree(new)
-        cmd = [sys.executable, "-m", "top_bringup.cli", "teleop", "--source", source, "--max-lag", str(max_lag),
-               "--record", new, *args]
-        print(f"[teleop-session] {label}: {' '.join(cmd[2:])}", flush=True)
-        code = subprocess.call(cmd)
-        if code != 0:
-            raise RuntimeError(f"the {label} teleop session exited with code {code}")
-        results[label] = analyze(new, max_lag)
-        bags[label] = (new, bag)
+    for pacing in pacings:
+        for mode, args in MODES:
+            label = session_label(mode, pacing)
+            bag = os.path.join(out, "bag_" + label.replace(":", "_").replace(" ", "_"))
+            new = f"{bag}.new"  # a previous session's bag is replaced only once every new one is complete
+            if os.path.exists(new):
+                shutil.rmtree(new)
+            cmd = [sys.executable, "-m", "top_bringup.cli", "teleop", "--source", source, "--max-lag", str(max_lag),
+                   "--record", new, *args, *(["--lockstep"] if pacing == "lockstep" else [])]
+            print(f"[teleop-session] {label}: {' '.join(cmd[2:])}", flush=True)
+            code = subprocess.call(cmd)
+            if code != 0:
+                raise RuntimeError(f"the {label} teleop session exited with code {code}")
+            results[label] = {**analyze(new, max_lag), "pacing": pacing}
+            bags[label] = (new, bag)
     for label, (new, bag) in bags.items():
         if os.path.exists(bag):
             shutil.rmtree(bag)

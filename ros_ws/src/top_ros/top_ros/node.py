@@ -84,7 +84,12 @@ def run(factory: Callable[[], Node], args=None) -> int:
     except Exception as e:  # start-up refusals: a clear message and a non-zero exit
         from top_core.errors import TopError
 
-        if isinstance(e, TopError):
+        if node is not None and not rclpy.ok():
+            # NOTE: SIGINT shuts the context down from rclpy's signal handler; a callback already
+            # running then fails on its next publish ("publisher's context is invalid"). That
+            # is the requested stop, not a crash.
+            pass
+        elif isinstance(e, TopError):
             print(f"[{getattr(factory, '__name__', 'node')}] error: {e}", file=sys.stderr, flush=True)
             code = 2
         else:

@@ -21,9 +21,9 @@ from top_core.rotations import tilt_angle
 from top_core.stability import StabilityMetrics
 from top_sim_bridge.config import SimConfig
 
-_BAD_STATE_WARNINGS = (
+_BAD_STATE_WARNINGS = np.array([
     int(mujoco.mjtWarning.mjWARN_BADQPOS), int(mujoco.mjtWarning.mjWARN_BADQVEL), int(mujoco.mjtWarning.mjWARN_BADQACC),
-)
+])
 
 WATCHDOG_OK, WATCHDOG_DAMPING, WATCHDOG_HOLD, WATCHDOG_RECOVERING = 0, 1, 2, 3
 
@@ -93,7 +93,7 @@ class Simulator:
         mujoco.mj_resetData(self.model, self.data)
         self.data.qpos[:] = self.rm.default_qpos()
         mujoco.mj_forward(self.model, self.data)
-        self._bad_seen = {w: self.data.warning[w].number for w in _BAD_STATE_WARNINGS}
+        self._bad_seen = self.data.warning.number[_BAD_STATE_WARNINGS].copy()
         n = self._n
         self._cmd_q[:] = self.robot.default_positions
         self._cmd_dq[:] = 0.0
@@ -258,9 +258,11 @@ class Simulator:
             self.physics_steps += 1
             # NOTE: MuJoCo silently resets the state when it meets NaN/inf (mj_checkPos/Vel/Acc)
             # and only bumps a warning counter: treat that as a fault, never as a quiet reset.
-            bad = [w for w in _BAD_STATE_WARNINGS if d.warning[w].number > self._bad_seen[w]]
-            if bad or not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
-                names = ", ".join(mujoco.mjtWarning(w).name for w in bad) or "non-finite qpos/qvel"
+            # one vector read per step (d.warning.number), not one Python object per warning
+            new_bad = d.warning.number[_BAD_STATE_WARNINGS] > self._bad_seen
+            if new_bad.any() or not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
+                bad = _BAD_STATE_WARNINGS[new_bad]
+                names = ", ".join(mujoco.mjtWarning(int(w)).name for w in bad) or "non-finite qpos/qvel"
                 self.fault = True
                 self.fault_reason = f"non-finite physics state at t={t_before:.3f} s (step {self.physics_steps}: {names})"
                 return
@@ -321,7 +323,7 @@ class Simulator:
         return stability_from_data(self.rm, self.data)
 
     def mujoco_warnings(self) -> int:
-        return int(sum(int(w.number) for w in self.data.warning))
+        return int(self.data.warning.number.sum())
 
     def state_hash(self) -> str:
         """Bit-exact fingerprint of the physics state (for determinism checks)."""

@@ -9,7 +9,9 @@
 
 For file/udp/keyboard the node also publishes the operator poses on /teleop/human_pose. Frames
 go out at ``rate`` (100 Hz: the 0.01 s source interval the time optimizer assumes) on a steady
-clock, ``live=true``, ``source_id`` = the session id, ``source_time = frame_index / rate``.
+clock (``pace=steady``), or, for a file source only, on the simulator's /clock (``pace=clock``:
+a scripted session against a lockstep sim, whose result then does not depend on whether this
+machine keeps up with real time), ``live=true``, ``source_id`` = the session id, ``source_time = frame_index / rate``.
 The NodeStatus state is a status line: rate, IK error, stale flag, rejections. Service
 ``~/calibrate`` (std_srvs/Trigger) re-calibrates from the next poses (operator in the neutral
 pose). Calibration, retargeting and scheduling live in top_teleop.session (no rclpy here).
@@ -38,6 +40,7 @@ from top_teleop.session import TeleopSession
 from top_teleop.sources import LatestPose
 
 SOURCES = ("file:PATH", "udp", "keyboard", "topic")
+PACES = ("steady", "clock")
 # NOTE: best effort matches both reliable and best-effort pose publishers (trackers often are the latter).
 POSE_IN = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT, history=HistoryPolicy.KEEP_LAST)
 
@@ -65,6 +68,8 @@ class TeleopParams:
     waist_gain: float = param(1.0, "robot waist yaw per rad of operator torso yaw", 0.0, 2.0)
     smoothing_time: float = param(0.03, "exponential smoothing of the joint targets (s, 0: off)", 0.0, 2.0)
     velocity_scale: float = param(0.5, "fraction of the joint velocity limits the stream may use", 0.01, 1.0)
+    pace: str = param("steady", "frame clock: steady (wall time) or clock (/clock of a lockstep sim; file sources only)",
+                      choices=PACES)
 
 
 def pose_to_msg(pose: Pose, stamp) -> HumanPose:
@@ -98,6 +103,9 @@ class Teleop(TopNode):
         self.kind, _, arg = p.source.partition(":")
         if self.kind not in ("file", "udp", "keyboard", "topic") or (self.kind == "file") != bool(arg):
             raise ConfigError(f"parameter source={p.source!r} is not one of {list(SOURCES)}")
+        if p.pace == "clock" and self.kind != "file":
+            raise ConfigError(f"parameter pace=clock needs a file source, got source={p.source!r}: a live "
+                              "operator moves in wall time (use pace=steady)")
         self.keys = None
         self.bridge = None
         # NOTE: the retargeter first: it is the slow, fallible part, and a later failure would
@@ -142,12 +150,19 @@ class Teleop(TopNode):
         self.done = False
         self.exit_code = 0
         self._started = p.wait_for_subscribers == 0
+        self._clock_now = 0.0
         steady = Clock(clock_type=ClockType.STEADY_TIME)
         # NOTE: steady timers: a sim-time timer would stall with a lockstep sim, and a live
-        # operator lives in wall time anyway.
-        self.create_timer(1.0 / p.rate, self.on_tick, clock=steady)
+        # operator lives in wall time anyway. pace=clock ticks on each /clock message instead
+        # (the lockstep sim publishes one per control period; the session publishes the frames due).
+        if p.pace == "clock":
+            from rosgraph_msgs.msg import Clock as ClockMsg
+
+            self.create_subscription(ClockMsg, "/clock", self.on_clock, qos.CLOCK)
+        else:
+            self.create_timer(1.0 / p.rate, self.on_tick, clock=steady)
         self.create_timer(1.0, self.on_status, clock=steady)
-        self.set_state(self.session.status(time.monotonic()), ready=True)
+        self.set_state(self.session.status(self._now()), ready=True)
 
     # ------------------------------------------------------------ inputs
     def on_pose(self, msg: HumanPose) -> None:
@@ -167,7 +182,15 @@ class Teleop(TopNode):
         return response
 
     # ------------------------------------------------------------ ticks
-    def on_tick(self) -> None:
+    def on_clock(self, msg) -> None:
+        self._clock_now = stamp_to_seconds(msg.clock)
+        self.on_tick(self._clock_now)
+
+    def _now(self) -> float:
+        """The session clock: steady wall time, or the newest /clock (pace=clock)."""
+        return self._clock_now if self.params.pace == "clock" else time.monotonic()
+
+    def on_tick(self, now: float | None = None) -> None:
         if self.done:
             return
         if not self._started:
@@ -178,7 +201,7 @@ class Teleop(TopNode):
             for k in self.keys.read(0.0):
                 if self.jog.handle(k) is not None:
                     self.get_logger().info(self.jog.status_line())
-        now = time.monotonic()
+        now = self._now() if now is None else now
         out = self.session.tick(now)
         if self.bridge is not None:
             for reason, detail in self.bridge.take_errors():
@@ -221,7 +244,7 @@ class Teleop(TopNode):
                 extra = f" | rejected {sum(rej.values())} ({', '.join(f'{k} {v}' for k, v in sorted(rej.items()))})"
         elif self.messages_rejected:
             extra = f" | rejected {self.messages_rejected}"
-        self.set_state(self.session.status(time.monotonic(), extra))
+        self.set_state(self.session.status(self._now(), extra))
 
     def destroy_node(self):
         if self.keys is not None:
