@@ -158,6 +158,49 @@ def test_clock_pacing_publishes_the_frames_due_at_each_clock_and_none_between(ct
         listen.node.destroy_node()
 
 
+def test_exit_at_end_waits_until_the_robot_has_executed_the_last_frame(ctx, tmp_path):
+    from top_msgs.msg import MotionTarget
+
+    path = tmp_path / "wave.npz"
+    fast_wave(duration=0.3).save_npz(str(path))
+    node = teleop(ctx, source=f"file:{path}", file_rate=3.0, exit_at_end=True, session_id="op/9")
+    listen = Listener(ctx)
+    pub = listen.node.create_publisher(MotionTarget, "/top/target", qos.CONTROL)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    ex.add_node(listen.node)
+    try:
+        assert spin_until(ex, lambda: any(f.last_frame for f in listen.frames))
+        spin_until(ex, lambda: node.done, 0.5)
+        assert not node.done  # every frame sent, none executed yet
+        pub.publish(MotionTarget(source_id="another/clip", motion_complete=True))
+        spin_until(ex, lambda: node.done, 0.5)
+        assert not node.done  # someone else's clip does not end this session
+        pub.publish(MotionTarget(source_id="op/9", motion_complete=True))
+        assert spin_until(ex, lambda: node.done, 5.0)
+    finally:
+        ex.shutdown()
+        node.destroy_node()
+        listen.node.destroy_node()
+
+
+def test_exit_at_end_gives_up_after_end_timeout(ctx, tmp_path):
+    path = tmp_path / "wave.npz"
+    fast_wave(duration=0.3).save_npz(str(path))
+    node = teleop(ctx, source=f"file:{path}", file_rate=3.0, exit_at_end=True, end_timeout=0.3)
+    listen = Listener(ctx)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(node)
+    ex.add_node(listen.node)
+    try:
+        assert spin_until(ex, lambda: node.done, 20.0)  # nobody reports completion: ends 0.3 s after the last frame
+        assert any(f.last_frame for f in listen.frames)
+    finally:
+        ex.shutdown()
+        node.destroy_node()
+        listen.node.destroy_node()
+
+
 def test_clock_pacing_refuses_a_live_source(ctx):
     with pytest.raises(ConfigError, match="pace=clock needs a file source"):
         teleop(ctx, source="udp", udp_port=0, pace="clock")

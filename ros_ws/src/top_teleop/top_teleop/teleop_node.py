@@ -29,7 +29,7 @@ from std_srvs.srv import Trigger
 
 from top_core.errors import ConfigError
 from top_core.rotations import IDENTITY_6D
-from top_msgs.msg import HumanPose, MotionFrame
+from top_msgs.msg import HumanPose, MotionFrame, MotionTarget
 from top_ros import qos
 from top_ros.conversions import stamp_to_seconds
 from top_ros.node import TopNode, run
@@ -63,7 +63,8 @@ class TeleopParams:
     ignore_unknown_keypoints: bool = param(False, "drop unknown keypoint names instead of rejecting the pose")
     file_rate: float = param(1.0, "file playback speed (recording s per s)", 0.01, 100.0)
     file_loop: bool = param(False, "loop the file (the wrap-around is smoothed by the filter, not blended)")
-    exit_at_end: bool = param(False, "exit after the last file frame")
+    exit_at_end: bool = param(False, "exit once the last file frame has been executed (/top/target reports the motion complete) or end_timeout after it was sent")
+    end_timeout: float = param(10.0, "exit_at_end: most s (of the session clock) to wait for the robot to finish the motion", 0.0, 600.0)
     keyboard_step: float = param(0.02, "keyboard jog step (m)", 0.005, 0.1)
     waist_gain: float = param(1.0, "robot waist yaw per rad of operator torso yaw", 0.0, 2.0)
     smoothing_time: float = param(0.03, "exponential smoothing of the joint targets (s, 0: off)", 0.0, 2.0)
@@ -147,6 +148,12 @@ class Teleop(TopNode):
         self.pub = self.create_publisher(MotionFrame, p.motion_topic, qos.REFERENCE)
         self.pub_pose = self.create_publisher(HumanPose, p.pose_topic, qos.CONTROL) if self.kind != "topic" else None
         self.create_service(Trigger, "~/calibrate", self.on_calibrate)
+        # The file's last frame is sent long before the robot, slowed by TOP and lagging behind,
+        # has executed it: a session that records the robot ends when the time optimizer says so.
+        self._executed = False
+        self._ended_at: float | None = None
+        if p.exit_at_end:
+            self.create_subscription(MotionTarget, "/top/target", self.on_target, qos.CONTROL)
         self.done = False
         self.exit_code = 0
         self._started = p.wait_for_subscribers == 0
@@ -180,6 +187,10 @@ class Teleop(TopNode):
         response.message = (f"re-calibrating from the next {self.params.calibration_frames} poses: "
                             "operator in the neutral pose (arms hanging)")
         return response
+
+    def on_target(self, msg: MotionTarget) -> None:
+        if msg.source_id == self.session_id and msg.motion_complete:
+            self._executed = True
 
     # ------------------------------------------------------------ ticks
     def on_clock(self, msg) -> None:
@@ -216,8 +227,13 @@ class Teleop(TopNode):
         for f in out.frames:
             self.pub.publish(self._frame_msg(f, stamp))
         if self.session.ended:
-            self.on_status()
-            if self.params.exit_at_end:
+            if self._ended_at is None:
+                self._ended_at = now
+                self.on_status()
+            if self.params.exit_at_end and (self._executed or now - self._ended_at >= self.params.end_timeout):
+                if not self._executed:
+                    self.get_logger().warning(f"exit_at_end: the motion was not reported complete within "
+                                              f"{self.params.end_timeout} s of the last frame")
                 self.done = True
 
     def _frame_msg(self, f, stamp) -> MotionFrame:
