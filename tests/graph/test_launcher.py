@@ -28,6 +28,16 @@ def test_waits_for_ready_and_stops_everything():
         assert p.popen.poll() is not None
 
 
+def test_nice_sets_the_node_process_priority_and_is_range_checked():
+    from top_core.errors import ConfigError
+
+    with running(graph(fake("plain"), fake("polite", nice=7))) as launcher:
+        assert os.getpriority(os.PRIO_PROCESS, launcher.procs["polite"].popen.pid) == 7  # absolute, as nice(1) -n
+        assert os.getpriority(os.PRIO_PROCESS, launcher.procs["plain"].popen.pid) == os.getpriority(os.PRIO_PROCESS, 0)
+    with pytest.raises(ConfigError, match="nice=-30"):
+        graph(fake("greedy", nice=-30))
+
+
 def test_node_that_dies_before_ready_is_named():
     launcher = Launcher(graph(fake("good"), fake("bad", "crash_at_start")), log=lambda _: None)
     launcher.start()

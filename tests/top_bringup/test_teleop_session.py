@@ -57,3 +57,18 @@ def test_a_fall_and_a_lag_over_the_bound_are_reported(tmp_path):
     write_session(tmp_path / "bag", [0.01] * 100, [1.5] * 100, fallen_at=60)
     r = analyze(str(tmp_path / "bag"), max_lag=1.0)
     assert not r["stood_throughout"] and not r["lag_within_bound"]
+
+
+def test_tables_go_to_session_md_and_between_the_readme_markers(tmp_path):
+    from top_bringup import teleop_session as ts
+    from top_bringup.report import update_readme
+
+    write_session(tmp_path / "bag", [0.01] * 50, [0.2] * 50)
+    r = {"top": {**analyze(str(tmp_path / "bag"), max_lag=1.0), "pacing": "lockstep"}}
+    table = ts.write_tables(str(tmp_path / "out"), r)
+    assert (tmp_path / "out" / "session.md").read_text().strip() == table.strip()
+    readme = tmp_path / "README.md"
+    readme.write_text(f"intro\n{ts.README_BEGIN}\nold\n{ts.README_END}\nrest\n")
+    update_readme(str(readme), table, ts.README_BEGIN, ts.README_END)
+    text = readme.read_text()
+    assert "old" not in text and "| top | 50 |" in text and text.startswith("intro") and text.endswith("rest\n")

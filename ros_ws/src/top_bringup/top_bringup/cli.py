@@ -122,7 +122,7 @@ def cmd_teleop_session(args) -> int:
     from top_bringup import teleop_session
 
     pacings = tuple(p.strip() for p in args.pacing.split(","))
-    r = teleop_session.run(args.out, args.source, args.max_lag, pacings)
+    r = teleop_session.run(args.out, args.source, args.max_lag, pacings, args.readme)
     # the exit code judges the algorithm (lockstep rows when run); realtime rows also judge this machine
     judged = [x for x in r.values() if x["pacing"] == "lockstep"] or list(r.values())
     return 0 if all(x["stood_throughout"] and x["lag_within_bound"] for x in judged) else 1
@@ -221,6 +221,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--source", default="file:bags/teleop/fast_wave.npz")
     s.add_argument("--max-lag", type=float, default=1.0)
     s.add_argument("--out", default="docs/results/teleop")
+    s.add_argument("--readme", default="README.md", help="README whose teleop table is rewritten ('' for none)")
     s.add_argument("--pacing", default="lockstep,realtime",
                    help="comma-separated: lockstep (sim waits, operator on /clock), realtime (wall clock)")
     s.set_defaults(func=cmd_teleop_session)

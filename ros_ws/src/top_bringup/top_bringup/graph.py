@@ -31,7 +31,15 @@ class NodeSpec:
     ends_graph: bool = False
     use_sim_time: bool = True
     terminal: bool = False            # the node owns this terminal (stdin/stdout), e.g. keyboard teleop
+    # Scheduling priority (nice value, -20..19) for the node's process: a realtime sim is the
+    # clock of its graph and should not wait behind the other nodes for a core. Raising it
+    # (negative values) needs CAP_SYS_NICE; without it the launcher warns and runs it at 0.
+    nice: int = 0
     parameters: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not -20 <= self.nice <= 19:
+            raise ConfigError(f"node {self.name!r}: nice={self.nice} is outside [-20, 19]")
 
 
 @dataclass(frozen=True)

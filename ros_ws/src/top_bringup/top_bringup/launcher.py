@@ -113,8 +113,19 @@ class Launcher:
             t = threading.Thread(target=self._pump, args=(spec.name, popen), daemon=True)
             t.start()
             proc.threads.append(t)
+        if spec.nice:
+            self._set_priority(spec.name, popen.pid, spec.nice)
         self.procs[spec.name] = proc
         return proc
+
+    def _set_priority(self, name: str, pid: int, nice: int) -> None:
+        try:
+            os.setpriority(os.PRIO_PROCESS, pid, nice)
+        except PermissionError:
+            self._log(f"[launch] could not set {name}'s priority to nice {nice} (needs CAP_SYS_NICE): it runs at the "
+                      "default priority, and a realtime graph may miss more deadlines")
+        except ProcessLookupError:
+            pass  # it exited already; the monitor reports that
 
     def _pump(self, name: str, popen: subprocess.Popen) -> None:
         buf = self.lines.setdefault(name, [])

@@ -138,16 +138,17 @@ def best_k(results: dict) -> tuple[float, str] | None:
     return k, order
 
 
-def update_readme(readme: str, body: str) -> None:
+def update_readme(readme: str, body: str, begin: str = README_BEGIN, end: str = README_END) -> None:
+    """Replace the text between the ``begin`` and ``end`` marker lines of ``readme`` (atomically)."""
     with open(readme, encoding="utf-8") as f:
         text = f.read()
-    if README_BEGIN not in text or README_END not in text:
-        raise ValueError(f"{readme}: the markers {README_BEGIN!r} and {README_END!r} are missing")
-    head, rest = text.split(README_BEGIN, 1)
-    _, tail = rest.split(README_END, 1)
+    if begin not in text or end not in text:
+        raise ValueError(f"{readme}: the markers {begin!r} and {end!r} are missing")
+    head, rest = text.split(begin, 1)
+    _, tail = rest.split(end, 1)
     tmp = readme + ".tmp"
     with open(tmp, "w", encoding="utf-8") as f:
-        f.write(head + README_BEGIN + "\n" + body.rstrip() + "\n" + README_END + tail)
+        f.write(head + begin + "\n" + body.rstrip() + "\n" + end + tail)
     os.replace(tmp, readme)
 
 
@@ -263,14 +264,16 @@ def register(subparsers) -> None:
     p = subparsers.add_parser("report", help="every evaluation table and figure of the README, in one command")
     p.add_argument("--out", default="docs/results")
     p.add_argument("--episodes", type=int, default=0, help="clips per set and row (0: the whole bag, >= 10 min)")
-    p.add_argument("--k-episodes", type=int, default=20, help="clips of M for the k study (0: skip)")
+    p.add_argument("--k-episodes", type=int, default=20, help="clips of --k-set for the k study (0: skip)")
+    p.add_argument("--k-set", default="M", choices=("M", "T"),
+                   help="set of the k study (T: where TOP has something to slow; on M every k stands)")
     p.add_argument("--graph-clips", type=int, default=2, help="clips of T re-run through the ROS graph (0: skip)")
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="worker processes")
     p.add_argument("--readme", default="README.md", help="README whose results section is rewritten ('' for none)")
     p.add_argument("--rows", nargs="*", default=[], help=f"only these rows (default: all of {list(ROWS)})")
     p.add_argument("--jobs-only", action="store_true", help="run and cache the jobs, write nothing else")
     p.set_defaults(func=lambda a: report(a.out, a.episodes, a.k_episodes, a.graph_clips, a.jobs, a.readme,
-                                         only=tuple(a.rows), jobs_only=a.jobs_only) and 0)
+                                         k_set=a.k_set, only=tuple(a.rows), jobs_only=a.jobs_only) and 0)
 
 
 def main(argv=None) -> int:
