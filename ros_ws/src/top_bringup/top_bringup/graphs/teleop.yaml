@@ -1,11 +1,14 @@
 # A teleoperation session: operator poses -> retargeting -> the same downstream graph that
 # replays bags (encoder in live mode, time optimizer bounding the lag, decoupled controller,
 # realtime sim), recorded to a bag. Use `top teleop --source file:PATH|udp|keyboard`.
+# The control chain (sim, encoder, time optimizer, both controllers) runs at nice -5 where permitted: on a
+# machine without a core to spare, the operator stream and the recorder wait, not the 50 Hz loop.
 name: teleop
 ready_timeout: 120.0
 nodes:
   - name: sim_bridge
     executable: sim_bridge
+    nice: -5
     use_sim_time: false
     parameters:
       mode: realtime
@@ -17,19 +20,23 @@ nodes:
       wait_for_subscribers: 1
   - name: motion_encoder
     executable: motion_encoder
+    nice: -5
     parameters:
       model_dir: ${TOP_ROOT}/models/vae
       live_pad_future: true
   - name: time_optimizer
     executable: time_optimizer
+    nice: -5
     parameters:
       mode: top
       policy_dir: ${TOP_ROOT}/models/top
       max_lag: 1.0
   - name: upper_body_tracker
     executable: upper_body_tracker
+    nice: -5
   - name: lower_body_policy
     executable: lower_body_policy
+    nice: -5
     parameters:
       policy_dir: ${TOP_ROOT}/models/lower_body
   - name: bag_recorder
