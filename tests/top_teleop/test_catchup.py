@@ -102,6 +102,16 @@ def test_closed_loop_lag_stays_near_the_bound_and_compression_lands_on_static_st
     assert logs[~switch].max() <= c.config.max_log_rate * PERIOD + 1e-9
 
 
+@pytest.mark.parametrize(("policy_fast", "fast"), [(0.05, (1.0, 1.5)), (0.1, (0.0, 3.0)), (0.1, (1.0, 1.5))])
+def test_a_policy_that_jumps_to_a_slow_dt_does_not_push_the_lag_past_the_bound(policy_fast, fast):
+    """Short or very slow stretches: the policy dt jumps 0.012 -> 0.05 / 0.1 within a tick (the
+    lag overshot to 1.15-1.6 s before the applied dt was rate-limited upwards while catching up)."""
+    c = CatchUp(CatchUpConfig(max_lag=1.0))
+    lags, dts, _ = simulate(c, policy_fast=policy_fast, fast=fast)
+    assert lags.max() < 1.02 * c.config.max_lag
+    assert np.any(dts > 0.012)  # the policy's slow-downs still reach the robot
+
+
 @pytest.mark.parametrize("args", [
     (math.nan, 0.02, 0.0), (-1.0, 0.02, 0.0), (0.5, 0.005, 0.0), (0.5, 0.2, 0.0), (0.5, math.nan, 0.0),
     (0.5, 0.02, -1.0), (0.5, 0.02, math.inf),

@@ -25,7 +25,9 @@ Behaviour:
 - **Never jumping**: the applied dt is ``policy_dt * ratio``, and the ratio (1 when idle)
   moves towards its target at most ``max_log_rate`` per second in log space, so engaging,
   releasing and speed changes all ramp. The policy's own dt changes pass through as it
-  intends (its chunks are already blended).
+  intends (its chunks are already blended), except that while catching up (or at the bound)
+  the applied dt rises at most ``max_log_rate`` per second as well, so a policy that suddenly
+  slows down cannot push the lag past the bound faster than the ramp takes it back.
 
 Output is always within ``[dt_floor, policy_dt]``: catch-up only ever speeds up.
 
@@ -119,6 +121,7 @@ class CatchUp:
         self.engaged = False
         self.ratio = 1.0         # applied dt / policy dt, in (0, 1]
         self.target = 1.0
+        self.last_dt: float | None = None
 
     def step(self, lag: float, policy_dt: float, speed: float, period: float = 0.02) -> float:
         """dt to apply this tick. ``lag`` s, ``policy_dt`` s in [0.01, 0.1], ``speed`` rad/s,
@@ -136,7 +139,14 @@ class CatchUp:
         log_ratio = math.log(self.ratio)
         log_ratio += min(max(math.log(self.target) - log_ratio, -step), step)
         dt = min(max(policy_dt * min(math.exp(log_ratio), 1.0), c.dt_floor), policy_dt)
+        if (self.engaged or lag >= c.max_lag) and self.last_dt is not None:
+            # NOTE: while catching up (or at the bound) the applied dt may also rise only at
+            # max_log_rate: a policy that jumps to a slower dt (0.012 -> 0.1 in a few ticks)
+            # otherwise adds lag faster than the ratio ramp can take it back (overshoots of
+            # 0.15-0.6 s past the bound in the closed-loop test, 0.37 s in a teleop session).
+            dt = max(min(dt, self.last_dt * math.exp(step)), c.dt_floor)
         self.ratio = dt / policy_dt   # NOTE: from the clamped dt, so that the ratio never winds up below the floor
+        self.last_dt = dt
         return dt
 
     @property
