@@ -1,6 +1,7 @@
 """`top report` pieces that decide what the README says: the k choice, the time-series clip, the
 README section rewrite, the controller names of the k study, rows left out for missing models."""
 
+import numpy as np
 import pytest
 
 from top_bringup import report
@@ -54,3 +55,33 @@ def test_rows_without_trained_models_are_named(tmp_path, monkeypatch):
     assert report.missing_models("fixed_root", dirs) == []
     assert report.missing_models("fixed:0.01", dirs) == [str(tmp_path / "vae")]
     assert set(report.missing_models("top", dirs)) == {str(tmp_path / "top"), str(tmp_path / "vae")}
+
+
+def test_a_shorter_report_reuses_the_first_rows_of_a_cached_whole_bag_job(tmp_path):
+    import json
+    from dataclasses import fields
+
+    from top_policies.evaluation.metrics import EpisodeMetrics
+
+    class Clip:
+        def __init__(self, i):
+            self.source_id = f"T/x/test-{i:04d}"
+            self.positions = np.zeros((1001, 15))  # 10 s of source motion
+
+    def row(i, ok):
+        vals = {f.name: 0.1 * (i + 1) for f in fields(EpisodeMetrics)}
+        return {**vals, "source_id": f"T/x/test-{i:04d}", "success": ok, "completed": ok}
+
+    full = tmp_path / "full.json"
+    full.write_text(json.dumps({"agg": {}, "rows": [row(0, True), row(1, False), row(2, False)]}))
+    sub = tmp_path / "sub.json"
+    assert report._subset_of_cached(str(full), str(sub), [Clip(0), Clip(1)])
+    d = json.loads(sub.read_text())
+    assert [r["source_id"] for r in d["rows"]] == ["T/x/test-0000", "T/x/test-0001"]
+    assert d["agg"]["success"] == pytest.approx(50.0) and d["agg"]["episodes"] == 2
+    assert d["agg"]["time_cost"] == pytest.approx((0.1 + 0.2) / 2)
+    assert d["agg"]["source_minutes"] == pytest.approx(20.0 / 60.0, abs=0.01)
+    # other clips than the cached job's first ones, or no cached job: nothing is written
+    assert not report._subset_of_cached(str(full), str(tmp_path / "other.json"), [Clip(1)])
+    assert not report._subset_of_cached(str(tmp_path / "none.json"), str(tmp_path / "x.json"), [Clip(0)])
+    assert not (tmp_path / "other.json").exists() and not (tmp_path / "x.json").exists()

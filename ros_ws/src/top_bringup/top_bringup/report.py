@@ -75,6 +75,28 @@ def _run_job(job: tuple) -> tuple:
     return set_name, text, agg, rows
 
 
+def _subset_of_cached(full_cache: str, cache: str, clips: list) -> bool:
+    """The job on the first ``len(clips)`` clips, from the cached job on the whole bag (the
+    evaluation is per clip and deterministic, so its first rows are that job's rows)."""
+    if not os.path.exists(full_cache):
+        return False
+    from top_bringup.eval_cli import source_minutes
+    from top_policies.evaluation.metrics import EpisodeMetrics, aggregate
+
+    with open(full_cache, encoding="utf-8") as f:
+        rows = json.load(f)["rows"][:len(clips)]
+    if [r["source_id"] for r in rows] != [c.source_id for c in clips]:
+        return False
+    agg = aggregate([EpisodeMetrics(**r) for r in rows])
+    agg["source_minutes"] = round(source_minutes(clips), 2)
+    agg["wall_s"] = None  # not measured per clip; see the whole-bag job
+    tmp = cache + ".tmp"
+    with open(tmp, "w", encoding="utf-8") as f:
+        json.dump({"agg": agg, "rows": rows, "subset_of": os.path.basename(full_cache)}, f)
+    os.replace(tmp, cache)
+    return True
+
+
 def _run_all(jobs: list[tuple], workers: int) -> dict:
     """{(set, text): (agg, rows)}; cached jobs are read back, the others run in a process pool."""
     done, todo = {}, []
@@ -174,12 +196,17 @@ def report(out: str, episodes: int, k_episodes: int, graph_clips: int, workers: 
             notes.append(f"`{text}` left out: no trained model in {', '.join(os.path.relpath(m) for m in miss)}")
         else:
             rows.append(text)
-    clips = {s: load_clips(eval_bag(s))[:episodes or None] for s in sets}
+    all_clips = {s: load_clips(eval_bag(s)) for s in sets}
+    clips = {s: all_clips[s][:episodes or None] for s in sets}
     jobs = []
     for s in sets:
         ids = [c.source_id for c in clips[s]]
+        all_ids = [c.source_id for c in all_clips[s]]
         for text in rows:
             cache = os.path.join(out, "jobs", f"{s}_{_job_key(s, text, ids, dirs)}.json")
+            if len(ids) < len(all_ids) and not os.path.exists(cache):
+                _subset_of_cached(os.path.join(out, "jobs", f"{s}_{_job_key(s, text, all_ids, dirs)}.json"),
+                                  cache, clips[s])
             jobs.append((s, text, eval_bag(s), len(ids), dirs, cache))
     k_rows = [f"top:k={k}:{o}" for o in ORDERS for k in K_VALUES] if "top" in rows and k_episodes else []
     k_clips = load_clips(eval_bag(k_set))[:k_episodes] if k_rows else []
