@@ -1,0 +1,114 @@
+env:
+  lower:
+    robot: unitree_g1
+    num_envs: 64
+    physics_dt: 0.005
+    control_period: 0.02
+    episode_length: 15.0
+    random_start: 0.7
+    action_scale: 0.25
+    history: 4
+    use_latent: true
+    dt_range:
+    - 0.01
+    - 0.1
+    threads: 2
+    seed: 0
+    rewards:
+      alive: 0.5
+      base_height: 1.0
+      upright: 1.0
+      base_lin_vel: -2.0
+      base_ang_vel: -0.05
+      feet_slip: -1.0
+      feet_air: -1.0
+      leg_deviation: -0.1
+      action_rate: -0.01
+      joint_acc: -2.5e-07
+      torque: -1.0e-05
+      termination: -200.0
+    randomization:
+      enabled: true
+      friction:
+      - 0.5
+      - 1.25
+      base_mass_delta:
+      - -1.0
+      - 3.0
+      com_displacement: 0.03
+      link_mass_scale:
+      - 0.9
+      - 1.1
+      link_inertia_scale:
+      - 0.9
+      - 1.1
+      hand_mass_delta:
+      - 0.0
+      - 1.0
+      kp_scale:
+      - 0.9
+      - 1.1
+      kd_scale:
+      - 0.9
+      - 1.1
+      motor_strength:
+      - 0.9
+      - 1.1
+      joint_damping:
+      - 0.0
+      - 0.3
+      action_delay:
+      - 0.0
+      - 0.01
+      push_interval: 0.0
+      push_velocity: 0.5
+      disturbance_interval: 0.0
+      disturbance_torque: 10.0
+      disturbance_duration: 0.5
+      init_base_tilt: 0.03
+      init_base_velocity: 0.1
+      obs_noise_q: 0.01
+      obs_noise_dq: 0.5
+      obs_noise_gravity: 0.03
+      obs_noise_ang_vel: 0.1
+    curriculum:
+      enabled: true
+      initial: 0.5
+      step_up: 0.2
+      step_down: 0.1
+  horizon: 1
+  k: 0.5
+  weight_order: oldest_first
+  rewards:
+    time: 1.0
+    upright: 1.0
+    base_ang_vel: -0.05
+    tracking: 0.5
+    dt_smooth: -50.0
+    termination: -1000.0
+ppo:
+  iterations: 500
+  num_steps_per_env: 24
+  save_interval: 50
+  learning_rate: 0.001
+  num_learning_epochs: 5
+  num_mini_batches: 4
+  gamma: 0.99
+  lam: 0.95
+  entropy_coef: 0.005
+  clip_param: 0.2
+  desired_kl: 0.01
+  init_std: 0.3
+  hidden_dims:
+  - 256
+  - 256
+  - 128
+supervised_coef: 0.0
+rl_coef: 0.5
+supervised_reduction: sum
+supervised_masking: episode
+supervised_std_grad: false
+supervised_replay: 30000
+dataset: cache/datasets/M_train,cache/datasets/T_train
+encoder: models/vae
+lower_policy: models/lower_body
