@@ -14,8 +14,8 @@ PERIOD = 0.02
 @pytest.mark.parametrize("dt", [0.01, 0.023, 0.05, 0.1])
 def test_below_the_bound_the_policy_dt_passes_unchanged(dt):
     c = CatchUp()
-    idle_below = c.config.max_lag - lag_growth(dt, c.config)
-    assert idle_below > 0.25
+    idle_below = c.config.max_lag - lag_growth(dt, c.config) - c.config.engage_margin
+    assert idle_below > 0.1
     for lag in np.linspace(0.0, idle_below - 1e-6, 50):
         assert c.step(lag, dt, speed=0.0) == dt
 

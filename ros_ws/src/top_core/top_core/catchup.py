@@ -15,7 +15,7 @@ Behaviour:
 - **Idle**: the policy's dt passes through unchanged while the lag plus the lag that would
   still build up while ramping down to the original speed (``lag_growth``) stays below
   ``max_lag``, and again once the lag falls below ``release_fraction * max_lag``.
-- **Catching up** starts when that sum reaches ``max_lag`` (so the ramp ends at the bound
+- **Catching up** starts when that sum plus ``engage_margin`` (lag still in flight) reaches ``max_lag`` (so the ramp ends at the bound
   instead of overshooting it by up to 0.7 s when the policy plays 10x slower) and ends below
   the release level. The target dt is ``dt_catch = dt_floor + (dt_original - dt_floor) * (1 - s) * (1 - h)``
   with ``s = 1 / (1 + (speed / static_speed)^2)`` (1 when still, 0 when fast), so near-static
@@ -63,6 +63,10 @@ class CatchUpConfig:
     dt_original: float = 0.01        # s per source interval: the source's own speed
     static_speed: float = 0.5        # rad/s at which a stretch counts half static
     max_log_rate: float = 2.0        # 1/s, largest |d ln(dt ratio) / dt|
+    # s of lag not yet visible when the decision is made: live frames reach the time optimizer
+    # through the encoder in bursts (up to ~0.1 s late on a loaded machine: a lockstep teleop
+    # session measured 0.11 s past the bound with no margin), so catching up starts this early.
+    engage_margin: float = 0.15
 
     def __post_init__(self):
         check_range("max_lag", self.max_lag, 0.05, 60.0)
@@ -72,6 +76,7 @@ class CatchUpConfig:
         check_range("dt_original", self.dt_original, 0.001, POLICY_DT_RANGE[0])
         check_range("static_speed", self.static_speed, 1e-3, 100.0)
         check_range("max_log_rate", self.max_log_rate, 0.01, 100.0)
+        check_range("engage_margin", self.engage_margin, 0.0, 0.5 * self.max_lag)
 
 
 def reference_speed(velocity) -> float:
@@ -132,7 +137,7 @@ class CatchUp:
         c = self.config
         if lag < c.release_fraction * c.max_lag:
             self.engaged = False
-        if lag + lag_growth(policy_dt * self.ratio, c) >= c.max_lag:
+        if lag + lag_growth(policy_dt * self.ratio, c) + c.engage_margin >= c.max_lag:
             self.engaged = True
         self.target = min(catchup_dt(lag, speed, c) / policy_dt, 1.0) if self.engaged else 1.0
         step = c.max_log_rate * period
