@@ -3,15 +3,15 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data: null
   duration:
-    nanoseconds: 9200000000
+    nanoseconds: 10780000000
   files:
   - duration:
-      nanoseconds: 9200000000
-    message_count: 2819
+      nanoseconds: 10780000000
+    message_count: 3142
     path: bag_fixed_0.01.new.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 2819
+  message_count: 3142
   relative_file_paths:
   - bag_fixed_0.01.new.mcap
   ros_distro: rosbags
@@ -19,7 +19,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 1001
+  - message_count: 1000
     topic_metadata:
       name: /reference/motion
       offered_qos_profiles:
@@ -42,7 +42,7 @@ rosbag2_bagfile_information:
       type: top_msgs/msg/MotionFrame
       type_description_hash: 
         RIHS01_69c02fa095ef574d1716f8981f7facee9905f1ed5bfb26279423807333a7f505
-  - message_count: 460
+  - message_count: 539
     topic_metadata:
       name: /top/target
       offered_qos_profiles:
@@ -65,7 +65,7 @@ rosbag2_bagfile_information:
       type: top_msgs/msg/MotionTarget
       type_description_hash: 
         RIHS01_2570c61a22fca8c2687aec67a9901930b1fdd23f35fc329bd80779d5df899a80
-  - message_count: 460
+  - message_count: 542
     topic_metadata:
       name: /joint_states
       offered_qos_profiles:
@@ -88,7 +88,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 454
+  - message_count: 532
     topic_metadata:
       name: /sim/status
       offered_qos_profiles:
@@ -111,7 +111,7 @@ rosbag2_bagfile_information:
       type: top_msgs/msg/SimStatus
       type_description_hash: 
         RIHS01_23a7cf15ec6fb5846776aeb9cc1b2c2aadfc4c266ce9948dcc4da6aa7a6aec2f
-  - message_count: 444
+  - message_count: 529
     topic_metadata:
       name: /sim/stability
       offered_qos_profiles:
