@@ -25,3 +25,10 @@ def test_video_recorder_writes_a_playable_mp4(tmp_path):
     frames = [np.frombuffer(f, dtype=np.uint8).reshape(120, 160, 3) for f in reader]
     assert meta["size"] == (160, 120) and len(frames) == 6
     assert frames[0].std() > 5  # an image of the robot, not a blank buffer
+
+
+def test_a_run_without_frames_leaves_no_file(tmp_path):
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    sim = Simulator(SimConfig(controller="hold"))
+    rec = VideoRecorder(sim, str(tmp_path / "none.mp4"), fps=10, width=160, height=120)
+    assert rec.close() == "" and list(tmp_path.iterdir()) == []

@@ -16,6 +16,16 @@ class VideoRecorder:
         self.sim = sim
         self.path = path
         self.fps = fps
+        # NOTE: ffmpeg is started here, before the renderer, and fed frame by frame. Buffering
+        # the frames and spawning ffmpeg at the end failed with ENOMEM (fork) after an 80 s run
+        # with the software EGL context open; streaming also keeps memory flat.
+        import imageio_ffmpeg
+
+        os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
+        self._tmp = path + ".partial.mp4"
+        self._writer = imageio_ffmpeg.write_frames(self._tmp, (width, height), fps=fps, codec="libx264",
+                                                   quality=7, macro_block_size=8)
+        self._writer.send(None)
         self.renderer = mujoco.Renderer(sim.model, height, width)
         self.camera = mujoco.MjvCamera()
         self.camera.type = mujoco.mjtCamera.mjCAMERA_TRACKING
@@ -23,7 +33,7 @@ class VideoRecorder:
         self.camera.distance = 2.8
         self.camera.azimuth = 140.0
         self.camera.elevation = -15.0
-        self.frames: list[np.ndarray] = []
+        self.frames = 0
         self._next = 0.0
 
     def reset(self) -> None:
@@ -34,19 +44,17 @@ class VideoRecorder:
             return
         self._next += 1.0 / self.fps
         self.renderer.update_scene(self.sim.data, camera=self.camera)
-        self.frames.append(self.renderer.render().copy())
+        self._writer.send(np.ascontiguousarray(self.renderer.render()))
+        self.frames += 1
 
     def close(self) -> str:
-        """Write the MP4 (write-then-rename, so a crash leaves no half-written video)."""
+        """Finish the MP4 (written to a .partial file and renamed, so a crash leaves no
+        half-written video); no frames: no file."""
         self.renderer.close()
+        self._writer.close()
         if not self.frames:
+            if os.path.exists(self._tmp):
+                os.remove(self._tmp)
             return ""
-        import imageio.v2 as imageio
-
-        os.makedirs(os.path.dirname(os.path.abspath(self.path)), exist_ok=True)
-        tmp = self.path + ".partial.mp4"
-        with imageio.get_writer(tmp, fps=self.fps, codec="libx264", quality=7, macro_block_size=8) as w:
-            for f in self.frames:
-                w.append_data(f)
-        os.replace(tmp, self.path)
+        os.replace(self._tmp, self.path)
         return self.path
