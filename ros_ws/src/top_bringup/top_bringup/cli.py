@@ -42,7 +42,7 @@ def cmd_demo(args) -> int:
 
     if args.sim_only:
         return _demo_sim_only(args)
-    demo.run(args.out, video=not args.no_video)
+    demo.run(args.out, video=args.video)
     return 0
 
 
@@ -193,7 +193,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("demo", help="the main job: run the graph headless and print a summary")
     s.add_argument("--out", default="runs/demo", help="parent of the run folder")
-    s.add_argument("--no-video", action="store_true", help="skip the offscreen video")
+    # NOTE: off by default: the offscreen replay runs in this process, after which its virtual
+    # size (about 37 GB after an 80 s TOP run) makes the next fork fail with ENOMEM (ffmpeg, or
+    # the second graph's nodes). Until the replay moves to its own process, ask for it.
+    s.add_argument("--video", action="store_true",
+                   help="also write an offscreen video per run (known to fail with ENOMEM after long runs)")
     s.add_argument("--sim-only", action="store_true", help="only the simulator on its hold controller")
     s.add_argument("--duration", type=float, default=10.0, help="sim seconds (--sim-only)")
     s.add_argument("--verbose", action="store_true", help="show the nodes' logs (--sim-only)")

@@ -1,6 +1,6 @@
 """`top demo` / `make demo`: the main job. The full graph runs headless on the committed demo bag
 (set T) once per controller, and the demo prints a side-by-side table and writes a run folder
-(metrics, recorded bags, plots, a short video).
+(metrics, recorded bags, plots; a short video with video=True).
 
 Controllers: TOP against fixed dt 0.01 once TOP is trained (models/top); until then the best
 available comparison, fixed dt 0.05 against 0.01, and the demo says so.
@@ -26,7 +26,7 @@ def _models(root: str) -> tuple[list[str], str, str]:
     return ["fixed:0.05", "fixed:0.01"], lower, "TOP is not trained yet: comparing fixed dt 0.05 with 0.01"
 
 
-def run(out_root: str = "runs/demo", clip_index: int = 0, video: bool = True) -> dict:
+def run(out_root: str = "runs/demo", clip_index: int = 0, video: bool = False) -> dict:
     from top_bringup.graph_eval import run_clip_graph
     from top_motion.bagio import load_clips
     from top_policies.evaluation.metrics import COLUMNS, episode_metrics

@@ -172,7 +172,10 @@ def run_clip_graph(spec: ControllerSpec, clip, max_time: float = 200.0, timeout:
         shutil.rmtree(tmp, ignore_errors=True)
     log = _episode(spec, clip, col, n_frames, complete_at, fell_at)
     if video and col.js:
-        render_replay(col, video)
+        try:
+            render_replay(col, video)
+        except OSError as e:  # the run's metrics and bags stand without its video
+            print(f"[graph_eval] video {video} not written: {e}", flush=True)
     if not log.t:
         raise RuntimeError(f"graph evaluation of {clip.source_id}: {len(col.target)} targets, {len(col.js)} states and "
                            f"{len(col.legs)} leg commands recorded but no complete tick; last node output:\n"
