@@ -2,6 +2,7 @@
 streams live MotionFrames and HumanPoses; the UDP source survives garbage and says so in its
 status. Every wait is on a condition (matching, messages, states), never a fixed sleep."""
 
+import contextlib
 import json
 import os
 import socket
@@ -48,6 +49,20 @@ class Listener:
         self.node.create_subscription(NodeStatus, "/teleop/status", lambda m: self.states.append(m.state), qos.STATUS)
 
 
+@contextlib.contextmanager
+def spinning(ctx, *nodes):
+    """One executor over ``nodes``; shut down and every node destroyed afterwards."""
+    ex = SingleThreadedExecutor(context=ctx)
+    for n in nodes:
+        ex.add_node(n)
+    try:
+        yield ex
+    finally:
+        ex.shutdown()
+        for n in nodes:
+            n.destroy_node()
+
+
 def teleop(ctx, **params):
     from top_teleop.teleop_node import Teleop
 
@@ -59,10 +74,7 @@ def test_file_source_streams_live_frames_to_the_end(ctx, tmp_path):
     fast_wave(duration=1.0).save_npz(str(path))
     node = teleop(ctx, source=f"file:{path}", file_rate=2.0, wait_for_subscribers=1, session_id="op/7")
     listen = Listener(ctx)
-    ex = SingleThreadedExecutor(context=ctx)
-    ex.add_node(node)
-    ex.add_node(listen.node)
-    try:
+    with spinning(ctx, node, listen.node) as ex:
         assert spin_until(ex, lambda: any(f.last_frame for f in listen.frames)), len(listen.frames)
         assert spin_until(ex, lambda: any("end_of_file" in s for s in listen.states), 10.0), listen.states
         frames = listen.frames
@@ -74,22 +86,14 @@ def test_file_source_streams_live_frames_to_the_end(ctx, tmp_path):
         assert list(frames[0].base_orientation_6d) == [1, 0, 0, 0, 1, 0] and len(frames[0].position) == 15
         assert spin_until(ex, lambda: len(listen.poses) >= 51, 5.0)
         assert listen.poses[0].header.frame_id == "operator" and "left_wrist" in listen.poses[0].keypoint_names
-    finally:
-        ex.shutdown()
-        node.destroy_node()
-        listen.node.destroy_node()
 
 
 def test_udp_source_rejects_garbage_keeps_streaming_and_reports_stale(ctx):
     node = teleop(ctx, source="udp", udp_port=0, stale_timeout=0.2, calibration_frames=3)
     listen = Listener(ctx)
-    ex = SingleThreadedExecutor(context=ctx)
-    ex.add_node(node)
-    ex.add_node(listen.node)
     addr = node.bridge.address
     pose = OperatorSkeleton().neutral()
-    sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    try:
+    with spinning(ctx, node, listen.node) as ex, socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as sock:
         assert addr[0] == "127.0.0.1"
         sent, last = 0, -1.0
 
@@ -117,11 +121,6 @@ def test_udp_source_rejects_garbage_keeps_streaming_and_reports_stale(ctx):
         assert spin_until(ex, lambda: any("stale: yes" in s for s in listen.states), 10.0), listen.states[-3:]
         idx = [f.frame_index for f in listen.frames]
         assert idx == list(range(len(idx)))
-    finally:
-        sock.close()
-        ex.shutdown()
-        node.destroy_node()
-        listen.node.destroy_node()
 
 
 def test_clock_pacing_publishes_the_frames_due_at_each_clock_and_none_between(ctx, tmp_path):
@@ -134,14 +133,11 @@ def test_clock_pacing_publishes_the_frames_due_at_each_clock_and_none_between(ct
     node = teleop(ctx, source=f"file:{path}", pace="clock", wait_for_subscribers=1)
     listen = Listener(ctx)
     pub = listen.node.create_publisher(Clock, "/clock", qos.CLOCK)
-    ex = SingleThreadedExecutor(context=ctx)
-    ex.add_node(node)
-    ex.add_node(listen.node)
 
     def clock(t):
         pub.publish(Clock(clock=Time(sec=int(t), nanosec=int(round((t % 1) * 1e9)))))
 
-    try:
+    with spinning(ctx, node, listen.node) as ex:
         assert spin_until(ex, lambda: pub.get_subscription_count() >= 1 and node.pub.get_subscription_count() >= 1)
         clock(0.0)  # the session starts on the first clock: frame 0
         assert spin_until(ex, lambda: len(listen.frames) >= 1)
@@ -152,10 +148,6 @@ def test_clock_pacing_publishes_the_frames_due_at_each_clock_and_none_between(ct
         spin_until(ex, lambda: False, 0.2)
         assert [f.frame_index for f in listen.frames] == [0, 1, 2]
         assert [f.source_time for f in listen.frames] == pytest.approx([0.0, 0.01, 0.02])
-    finally:
-        ex.shutdown()
-        node.destroy_node()
-        listen.node.destroy_node()
 
 
 def test_exit_at_end_waits_until_the_robot_has_executed_the_last_frame(ctx, tmp_path):
@@ -166,10 +158,7 @@ def test_exit_at_end_waits_until_the_robot_has_executed_the_last_frame(ctx, tmp_
     node = teleop(ctx, source=f"file:{path}", file_rate=3.0, exit_at_end=True, session_id="op/9")
     listen = Listener(ctx)
     pub = listen.node.create_publisher(MotionTarget, "/top/target", qos.CONTROL)
-    ex = SingleThreadedExecutor(context=ctx)
-    ex.add_node(node)
-    ex.add_node(listen.node)
-    try:
+    with spinning(ctx, node, listen.node) as ex:
         assert spin_until(ex, lambda: any(f.last_frame for f in listen.frames))
         spin_until(ex, lambda: node.done, 0.5)
         assert not node.done  # every frame sent, none executed yet
@@ -178,10 +167,6 @@ def test_exit_at_end_waits_until_the_robot_has_executed_the_last_frame(ctx, tmp_
         assert not node.done  # someone else's clip does not end this session
         pub.publish(MotionTarget(source_id="op/9", motion_complete=True))
         assert spin_until(ex, lambda: node.done, 5.0)
-    finally:
-        ex.shutdown()
-        node.destroy_node()
-        listen.node.destroy_node()
 
 
 def test_exit_at_end_gives_up_after_end_timeout(ctx, tmp_path):
@@ -189,16 +174,9 @@ def test_exit_at_end_gives_up_after_end_timeout(ctx, tmp_path):
     fast_wave(duration=0.3).save_npz(str(path))
     node = teleop(ctx, source=f"file:{path}", file_rate=3.0, exit_at_end=True, end_timeout=0.3)
     listen = Listener(ctx)
-    ex = SingleThreadedExecutor(context=ctx)
-    ex.add_node(node)
-    ex.add_node(listen.node)
-    try:
+    with spinning(ctx, node, listen.node) as ex:
         assert spin_until(ex, lambda: node.done, 20.0)  # nobody reports completion: ends 0.3 s after the last frame
         assert any(f.last_frame for f in listen.frames)
-    finally:
-        ex.shutdown()
-        node.destroy_node()
-        listen.node.destroy_node()
 
 
 def test_clock_pacing_refuses_a_live_source(ctx):
@@ -218,11 +196,8 @@ def test_topic_source_retargets_published_poses_and_rejects_bad_ones(ctx):
     listen = Listener(ctx)
     pub_node = rclpy.create_node("teleop_test_operator", context=ctx)
     pub = pub_node.create_publisher(HumanPose, "/teleop/human_pose", qos.CONTROL)
-    ex = SingleThreadedExecutor(context=ctx)
-    for n in (node, listen.node, pub_node):
-        ex.add_node(n)
     pose = OperatorSkeleton().neutral()
-    try:
+    with spinning(ctx, node, listen.node, pub_node) as ex:
         assert spin_until(ex, lambda: pub.get_subscription_count() >= 2)    # teleop + listener
         last = [-1.0]
 
@@ -243,7 +218,3 @@ def test_topic_source_retargets_published_poses_and_rejects_bad_ones(ctx):
         n = len(listen.frames)
         assert publish_until(lambda: len(listen.frames) >= n + 5)
         assert listen.frames[0].frame_index == 0 and all(f.live for f in listen.frames)
-    finally:
-        ex.shutdown()
-        for n in (node, listen.node, pub_node):
-            n.destroy_node()

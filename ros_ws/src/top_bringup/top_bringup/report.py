@@ -209,7 +209,7 @@ def report(out: str, episodes: int, k_episodes: int, graph_clips: int, workers: 
                                   cache, clips[s])
             jobs.append((s, text, eval_bag(s), len(ids), dirs, cache))
     k_rows = [f"top:k={k}:{o}" for o in ORDERS for k in K_VALUES] if "top" in rows and k_episodes else []
-    k_clips = load_clips(eval_bag(k_set))[:k_episodes] if k_rows else []
+    k_clips = (all_clips.get(k_set) or load_clips(eval_bag(k_set)))[:k_episodes] if k_rows else []
     k_ids = [c.source_id for c in k_clips]
     for text in k_rows:
         cache = os.path.join(out, "jobs", f"k{k_set}_{_job_key(k_set, text, k_ids, dirs)}.json")

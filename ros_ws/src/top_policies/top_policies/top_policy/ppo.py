@@ -198,8 +198,10 @@ class TopPPO(PPO):
 
     def process_env_step(self, obs, rewards, dones, extras) -> None:
         fell = dones.bool() & ~extras["time_outs"].bool()
-        self._fell.append(fell.clone())
-        self.symmetry.record(self.transition.observations, dones, fell)
+        if self.symmetry.replay is None:
+            self._fell.append(fell.clone())  # "rollout" masking, applied in compute_returns
+        else:
+            self.symmetry.record(self.transition.observations, dones, fell)
         super().process_env_step(obs, rewards, dones, extras)
 
     def compute_returns(self, obs) -> None:
