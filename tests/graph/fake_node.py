@@ -30,16 +30,18 @@ class Fake(TopNode):
             self.create_timer(0.05, self._die)
 
     def _die(self):
-        # "after ready" means after the launcher can have seen it: 0.3 s after its status
-        # subscription matched (discovery can take longer than that on a loaded machine), or
-        # after 3 s when nobody subscribes (a restarted node: the launcher no longer listens)
+        # "after ready" means after the launcher has seen it: the launcher drops its status
+        # subscription once every node's ready was observed, so die when the subscription that
+        # was there has gone (a fixed delay after matching raced the launcher on a loaded CI
+        # machine). A node nobody ever subscribed to (a restart: the launcher no longer
+        # listens; or a match and unmatch shorter than one timer tick) dies after 5 s.
         now = time.monotonic()
-        if self._seen_at is None and self._status_pub.get_subscription_count() > 0:
+        subscribed = self._status_pub.get_subscription_count() > 0
+        if subscribed:
             self._seen_at = now
-        if (self._seen_at is not None and now - self._seen_at >= 0.3) or now - self._started >= 3.0:
+        if (self._seen_at is not None and not subscribed) or (self._seen_at is None and now - self._started >= 5.0):
             self.done = True
             self.exit_code = 4
-
 
 if __name__ == "__main__":
     rclpy.logging.set_logger_level("fake", rclpy.logging.LoggingSeverity.WARN)
