@@ -85,3 +85,58 @@ def test_a_shorter_report_reuses_the_first_rows_of_a_cached_whole_bag_job(tmp_pa
     assert not report._subset_of_cached(str(full), str(tmp_path / "other.json"), [Clip(1)])
     assert not report._subset_of_cached(str(tmp_path / "none.json"), str(tmp_path / "x.json"), [Clip(0)])
     assert not (tmp_path / "other.json").exists() and not (tmp_path / "x.json").exists()
+
+
+def test_a_longer_job_runs_only_the_clips_after_a_cached_job_on_its_first_ones(tmp_path, monkeypatch):
+    import json
+    from dataclasses import fields
+
+    import top_bringup.eval_cli as eval_cli
+    import top_motion.bagio as bagio
+    from top_policies.evaluation.metrics import EpisodeMetrics
+
+    class Clip:
+        def __init__(self, i):
+            self.source_id = f"T/x/test-{i:04d}"
+            self.positions = np.zeros((1501, 15))  # 15 s
+
+    def row(i, ok):
+        vals = {f.name: 1.0 + i for f in fields(EpisodeMetrics)}
+        return {**vals, "source_id": f"T/x/test-{i:04d}", "success": ok, "completed": ok}
+
+    clips = [Clip(i) for i in range(3)]
+    evaluated = []
+
+    def fake_evaluate(set_name, text, cl, dirs):
+        evaluated.append([c.source_id for c in cl])
+        return {"wall_s": 7.0}, [row(int(c.source_id[-4:]), False) for c in cl]
+
+    monkeypatch.setattr(eval_cli, "evaluate", fake_evaluate)
+    monkeypatch.setattr(bagio, "load_clips", lambda bag: clips)
+    prefix = tmp_path / "first2.json"
+    prefix.write_text(json.dumps({"agg": {}, "rows": [row(0, True), row(1, True)]}))
+    cache = tmp_path / "all3.json"
+    _, _, agg, rows = report._run_job(("T", "top", "bag", 3, {}, str(cache), str(prefix)))
+    assert evaluated == [["T/x/test-0002"]]
+    assert [r["source_id"] for r in rows] == ["T/x/test-0000", "T/x/test-0001", "T/x/test-0002"]
+    assert agg["success"] == pytest.approx(200 / 3) and agg["episodes"] == 3 and agg["wall_s"] == 7.0
+    assert agg["source_minutes"] == pytest.approx(0.75)
+    d = json.loads(cache.read_text())
+    assert d["first_rows_from"] == "first2.json" and d["rows"] == rows
+    # a cached job on other clips is no prefix: everything runs
+    prefix.write_text(json.dumps({"agg": {}, "rows": [row(1, True)]}))
+    evaluated.clear()
+    report._run_job(("T", "top", "bag", 3, {}, str(tmp_path / "again.json"), str(prefix)))
+    assert evaluated == [["T/x/test-0000", "T/x/test-0001", "T/x/test-0002"]]
+
+
+def test_the_longest_cached_prefix_is_found_by_the_job_keys(tmp_path):
+    dirs = {"lower_dir": str(tmp_path / "lower")}
+    (tmp_path / "jobs").mkdir()
+    ids = [f"T/x/test-{i:04d}" for i in range(5)]
+    assert report._longest_cached_prefix(str(tmp_path), "T", "T", "fixed:0.01", ids, dirs) is None
+    for n in (2, 3):
+        (tmp_path / "jobs" / f"T_{report._job_key('T', 'fixed:0.01', ids[:n], dirs)}.json").write_text("{}")
+    found = report._longest_cached_prefix(str(tmp_path), "T", "T", "fixed:0.01", ids, dirs)
+    assert found.endswith(f"T_{report._job_key('T', 'fixed:0.01', ids[:3], dirs)}.json")
+    assert report._longest_cached_prefix(str(tmp_path), "T", "T", "fixed:0.03", ids, dirs) is None  # other row

@@ -185,26 +185,29 @@ def run_clip_graph(spec: ControllerSpec, clip, max_time: float = 200.0, timeout:
 
 def render_replay(col: _Collector, path: str, fps: float = 10.0) -> str:
     """Offscreen MP4 of a recorded run: joint states and ground-truth base poses replayed
-    kinematically at ``fps`` frames per sim second (sim_bridge's VideoRecorder does the drawing)."""
-    from top_sim_bridge.render import VideoRecorder
+    kinematically at ``fps`` frames per sim second, rendered in a child process
+    (``top_sim_bridge.render.render_poses_in_subprocess``)."""
+    from top_sim_bridge.render import render_poses_in_subprocess
 
-    sim = Simulator(SimConfig())
-    rec = VideoRecorder(sim, path, fps=fps)
+    rm = Simulator(SimConfig()).rm
     names = list(get_robot().joint_names)
+    base = rm.default_qpos()
+    times, rows = [], []
     for ns in sorted(col.js):
         gt = col.gt.get(ns)
         if gt is None:
             continue
         js = col.js[ns]
         p, o = gt.pose.pose.position, gt.pose.pose.orientation
-        d = sim.data
-        d.time = ns * 1e-9
-        d.qpos[0:3] = (p.x, p.y, p.z)
-        d.qpos[3:7] = (o.w, o.x, o.y, o.z)
-        d.qpos[sim.rm.qpos_idx] = [js.position[js.name.index(n)] for n in names]
-        mujoco.mj_kinematics(sim.model, d)
-        rec.maybe_capture()
-    return rec.close()
+        q = base.copy()
+        q[0:3] = (p.x, p.y, p.z)
+        q[3:7] = (o.w, o.x, o.y, o.z)
+        q[rm.qpos_idx] = [js.position[js.name.index(n)] for n in names]
+        times.append(ns * 1e-9)
+        rows.append(q)
+    if not rows:
+        return ""
+    return render_poses_in_subprocess(np.array(times), np.array(rows), path, fps=fps)
 
 
 def _episode(spec, clip, col: _Collector, n_frames: int, complete_at, fell_at) -> EpisodeLog:

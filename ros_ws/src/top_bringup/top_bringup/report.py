@@ -61,18 +61,52 @@ def _job_key(set_name: str, text: str, clip_ids: list[str], dirs: dict) -> str:
     return hashlib.sha256(payload.encode()).hexdigest()[:20]
 
 
+def _cached_prefix_rows(prefix: str | None, clips: list) -> list[dict]:
+    """The rows of a cached job on the first clips of ``clips`` (same controller and policies),
+    or [] when there is none or its clips are not a prefix of these."""
+    if not prefix or not os.path.exists(prefix):
+        return []
+    with open(prefix, encoding="utf-8") as f:
+        rows = json.load(f)["rows"]
+    if len(rows) > len(clips) or [r["source_id"] for r in rows] != [c.source_id for c in clips[:len(rows)]]:
+        return []
+    return rows
+
+
 def _run_job(job: tuple) -> tuple:
-    set_name, text, bag, n_clips, dirs, cache = job
-    from top_bringup.eval_cli import evaluate
+    """Evaluate one (set, row) job and cache it. With a cached job on its first clips
+    (``prefix``), only the remaining clips run: the evaluation is per clip and deterministic."""
+    set_name, text, bag, n_clips, dirs, cache, prefix = job
+    from top_bringup.eval_cli import evaluate, source_minutes
     from top_motion.bagio import load_clips
+    from top_policies.evaluation.metrics import EpisodeMetrics, aggregate
 
     clips = load_clips(bag)[:n_clips]
-    agg, rows = evaluate(set_name, text, clips, dirs)
+    reused = _cached_prefix_rows(prefix, clips)
+    agg, rows = evaluate(set_name, text, clips[len(reused):], dirs) if len(reused) < len(clips) else ({}, [])
+    doc = {"agg": agg, "rows": rows}
+    if reused:
+        rows = reused + rows
+        wall = agg.get("wall_s")
+        agg = aggregate([EpisodeMetrics(**r) for r in rows])
+        agg["source_minutes"] = round(source_minutes(clips), 2)
+        agg["wall_s"] = wall  # of the clips run here, after the reused ones
+        doc = {"agg": agg, "rows": rows, "first_rows_from": os.path.basename(prefix)}
     tmp = cache + ".tmp"
     with open(tmp, "w", encoding="utf-8") as f:
-        json.dump({"agg": agg, "rows": rows}, f)
+        json.dump(doc, f)
     os.replace(tmp, cache)
     return set_name, text, agg, rows
+
+
+def _longest_cached_prefix(out: str, set_tag: str, set_name: str, text: str, ids: list[str],
+                           dirs: dict) -> str | None:
+    """Path of the cached job of this row on the longest proper prefix of ``ids``, if any."""
+    for n in range(len(ids) - 1, 0, -1):
+        path = os.path.join(out, "jobs", f"{set_tag}_{_job_key(set_name, text, ids[:n], dirs)}.json")
+        if os.path.exists(path):
+            return path
+    return None
 
 
 def _subset_of_cached(full_cache: str, cache: str, clips: list) -> bool:
@@ -101,7 +135,7 @@ def _run_all(jobs: list[tuple], workers: int) -> dict:
     """{(set, text): (agg, rows)}; cached jobs are read back, the others run in a process pool."""
     done, todo = {}, []
     for job in jobs:
-        set_name, text, _, _, _, cache = job
+        set_name, text, _, _, _, cache, _ = job
         if os.path.exists(cache):
             with open(cache, encoding="utf-8") as f:
                 d = json.load(f)
@@ -207,13 +241,15 @@ def report(out: str, episodes: int, k_episodes: int, graph_clips: int, workers: 
             if len(ids) < len(all_ids) and not os.path.exists(cache):
                 _subset_of_cached(os.path.join(out, "jobs", f"{s}_{_job_key(s, text, all_ids, dirs)}.json"),
                                   cache, clips[s])
-            jobs.append((s, text, eval_bag(s), len(ids), dirs, cache))
+            prefix = _longest_cached_prefix(out, s, s, text, ids, dirs)
+            jobs.append((s, text, eval_bag(s), len(ids), dirs, cache, prefix))
     k_rows = [f"top:k={k}:{o}" for o in ORDERS for k in K_VALUES] if "top" in rows and k_episodes else []
     k_clips = (all_clips.get(k_set) or load_clips(eval_bag(k_set)))[:k_episodes] if k_rows else []
     k_ids = [c.source_id for c in k_clips]
     for text in k_rows:
         cache = os.path.join(out, "jobs", f"k{k_set}_{_job_key(k_set, text, k_ids, dirs)}.json")
-        jobs.append((f"k{k_set}", text, eval_bag(k_set), len(k_ids), dirs, cache))
+        jobs.append((f"k{k_set}", text, eval_bag(k_set), len(k_ids), dirs, cache,
+                     _longest_cached_prefix(out, f"k{k_set}", k_set, text, k_ids, dirs)))
     done = _run_all(jobs, workers)
     if jobs_only:  # fill the cache (e.g. while other policies still train); no tables or figures
         return {"results": {}, "notes": notes}

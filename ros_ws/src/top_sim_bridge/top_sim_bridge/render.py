@@ -58,3 +58,83 @@ class VideoRecorder:
             return ""
         os.replace(self._tmp, self.path)
         return self.path
+
+
+def _checked_poses(times, qpos, nq: int) -> tuple[np.ndarray, np.ndarray]:
+    times, qpos = np.asarray(times, dtype=float), np.asarray(qpos, dtype=float)
+    if times.ndim != 1 or qpos.ndim != 2 or qpos.shape != (times.shape[0], nq):
+        raise ValueError(f"replay poses: times {times.shape} and qpos {qpos.shape} must be (n,) and (n, {nq})")
+    if not (np.isfinite(times).all() and np.isfinite(qpos).all()):
+        raise ValueError("replay poses: times and qpos must be finite")
+    return times, qpos
+
+
+def render_poses(times: np.ndarray, qpos: np.ndarray, path: str, fps: float = 10.0,
+                 width: int = 480, height: int = 360) -> str:
+    """MP4 of a kinematic replay: full MuJoCo ``qpos`` rows (base position, w-x-y-z base
+    quaternion, joints in model order) at sim ``times``, ``fps`` frames per sim second."""
+    from top_sim_bridge.config import SimConfig
+    from top_sim_bridge.simulator import Simulator
+
+    sim = Simulator(SimConfig())
+    times, qpos = _checked_poses(times, qpos, sim.model.nq)
+    rec = VideoRecorder(sim, path, fps=fps, width=width, height=height)
+    try:
+        for t, q in zip(times, qpos, strict=True):
+            sim.data.time = t
+            sim.data.qpos[:] = q
+            mujoco.mj_kinematics(sim.model, sim.data)
+            rec.maybe_capture()
+    finally:
+        out = rec.close()
+    return out
+
+
+def render_poses_in_subprocess(times: np.ndarray, qpos: np.ndarray, path: str, fps: float = 10.0,
+                               timeout: float = 1800.0) -> str:
+    """``render_poses`` in a fresh interpreter. A long software-EGL replay left the calling
+    process at ~37 GB of virtual memory, after which every fork it made (ffmpeg, the next graph's
+    nodes) failed with ENOMEM; in a child the context and its mappings go away with it.
+    Bad poses raise ValueError here, before the child starts; a failing child raises OSError
+    naming the video and the child's last output."""
+    import subprocess
+    import sys
+    import tempfile
+
+    from top_sim_bridge.config import SimConfig
+    from top_sim_bridge.simulator import Simulator
+
+    times, qpos = _checked_poses(times, qpos, Simulator(SimConfig()).model.nq)
+    with tempfile.TemporaryDirectory(prefix="top_replay_") as tmp:
+        poses = os.path.join(tmp, "poses.npz")
+        np.savez(poses, times=times, qpos=qpos)
+        env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+        proc = subprocess.run([sys.executable, "-m", "top_sim_bridge.render", poses, path, "--fps", str(fps)],
+                              capture_output=True, text=True, timeout=timeout, env=env, check=False)
+    if proc.returncode != 0:
+        tail = "\n".join((proc.stdout + proc.stderr).strip().splitlines()[-10:])
+        raise OSError(f"video {path}: the replay renderer exited with code {proc.returncode}:\n{tail}")
+    return proc.stdout.strip().splitlines()[-1] if proc.stdout.strip() else ""
+
+
+def main(argv: list[str] | None = None) -> int:
+    import argparse
+    import sys
+
+    ap = argparse.ArgumentParser(description="render an MP4 from a replay .npz (times, qpos)")
+    ap.add_argument("poses")
+    ap.add_argument("video")
+    ap.add_argument("--fps", type=float, default=10.0)
+    args = ap.parse_args(argv)
+    with np.load(args.poses) as f:
+        times, qpos = f["times"], f["qpos"]
+    try:
+        print(render_poses(times, qpos, args.video, fps=args.fps), flush=True)
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
