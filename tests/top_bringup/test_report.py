@@ -140,3 +140,12 @@ def test_the_longest_cached_prefix_is_found_by_the_job_keys(tmp_path):
     found = report._longest_cached_prefix(str(tmp_path), "T", "T", "fixed:0.01", ids, dirs)
     assert found.endswith(f"T_{report._job_key('T', 'fixed:0.01', ids[:3], dirs)}.json")
     assert report._longest_cached_prefix(str(tmp_path), "T", "T", "fixed:0.03", ids, dirs) is None  # other row
+
+
+def test_k_settings_that_run_the_same_controller_are_recognised():
+    assert report.same_controller("top:k=0.5:oldest_first", "top")  # the node's and evaluator's default
+    assert report.same_controller("top:k=0.0:newest_first", "top:k=0.0:oldest_first")  # uniform weights
+    assert not report.same_controller("top:k=0.5:newest_first", "top")
+    assert not report.same_controller("top:k=0.2:newest_first", "top:k=0.2:oldest_first")
+    assert not report.same_controller("top:k=0.5", "no_chunk")
+    assert not report.same_controller("fixed:0.01", "fixed:0.03")

@@ -222,3 +222,31 @@ def test_runtime_refuses_a_wrong_horizon_or_a_tampered_file(trained_top, tmp_pat
     (bad / "policy.json").write_text(json.dumps(meta))
     with pytest.raises(ModelMetadataError, match="upper_joint_names"):
         TopPolicyRuntime(str(bad), ROBOT, 0.02)
+
+
+def test_constant_dt_diagnostic_counts_the_episodes_that_end(tiny_lower_policy):
+    from top_policies.lower_body.config import LowerBodyEnvConfig
+    from top_policies.top_policy.config import TopEnvConfig
+    from top_policies.top_policy.diagnose import constant_dt_fall_rates
+    from top_policies.top_policy.train import lower_policy_fn
+
+    policy, _ = lower_policy_fn(tiny_lower_policy, ROBOT, 0.02)
+    cfg = TopEnvConfig(lower=LowerBodyEnvConfig(num_envs=3, use_latent=False, episode_length=0.4))
+    rates = constant_dt_fall_rates(cfg, MotionLibrary.from_clips([SynthClip(i) for i in range(2)]), policy,
+                                   [0.01, 0.1], ticks=45)
+    assert [r.dt for r in rates] == [0.01, 0.1]
+    for r in rates:  # 45 ticks of 20-tick episodes: every env ended at least twice
+        assert r.ticks == 45 and r.episodes >= 6 and 0 <= r.falls <= r.episodes and 0.0 <= r.rate <= 1.0
+
+
+def test_diagnostic_overrides_name_a_bad_assignment():
+    from top_core.errors import ConfigError
+    from top_policies.top_policy.diagnose import _set
+
+    base = {"env": {"lower": {"random_start": 0.7}}}
+    _set(base, "env.lower.random_start=0.0")
+    assert base["env"]["lower"]["random_start"] == 0.0
+    with pytest.raises(ConfigError, match="expected KEY=VALUE"):
+        _set(base, "env.lower.random_start")
+    with pytest.raises(ConfigError, match="'nothing' is not a section"):
+        _set(base, "nothing.x=1")

@@ -37,6 +37,19 @@ def _policy_hash(folder: str) -> str:
     return "missing"
 
 
+def same_controller(a: str, b: str) -> bool:
+    """Whether two row texts run the same controller: equal specs but for their label, and at
+    k = 0 (uniform chunk weights) regardless of the weight ordering."""
+    import dataclasses
+
+    from top_policies.evaluation.runner import ControllerSpec
+
+    sa, sb = (dataclasses.replace(ControllerSpec.parse(t), name="") for t in (a, b))
+    if sa.k == 0.0 and sb.k == 0.0:
+        sa, sb = dataclasses.replace(sa, weight_order=""), dataclasses.replace(sb, weight_order="")
+    return sa == sb
+
+
 def _needed_dirs(spec) -> list[str]:
     out = [spec.lower_dir] if spec.mode != "fixed_root" else []
     if spec.mode in ("top", "no_chunk", "no_prior"):
@@ -246,11 +259,26 @@ def report(out: str, episodes: int, k_episodes: int, graph_clips: int, workers: 
     k_rows = [f"top:k={k}:{o}" for o in ORDERS for k in K_VALUES] if "top" in rows and k_episodes else []
     k_clips = (all_clips.get(k_set) or load_clips(eval_bag(k_set)))[:k_episodes] if k_rows else []
     k_ids = [c.source_id for c in k_clips]
+    done = _run_all(jobs, workers)
+    # k settings that run the same controller as another job are not run twice: the default
+    # setting is the "top" row (its first rows), and at k = 0 both orderings weigh uniformly
+    k_jobs, k_same = [], {}
     for text in k_rows:
         cache = os.path.join(out, "jobs", f"k{k_set}_{_job_key(k_set, text, k_ids, dirs)}.json")
-        jobs.append((f"k{k_set}", text, eval_bag(k_set), len(k_ids), dirs, cache,
-                     _longest_cached_prefix(out, f"k{k_set}", k_set, text, k_ids, dirs)))
-    done = _run_all(jobs, workers)
+        twin = next((t for t in k_rows[:k_rows.index(text)] if same_controller(t, text)), None)
+        if twin:
+            k_same[text] = twin
+            continue
+        if same_controller(text, "top") and k_set in sets and not os.path.exists(cache):
+            top_ids = [c.source_id for c in clips[k_set]]
+            _subset_of_cached(os.path.join(out, "jobs", f"{k_set}_{_job_key(k_set, 'top', top_ids, dirs)}.json"),
+                              cache, k_clips)
+        k_jobs.append((f"k{k_set}", text, eval_bag(k_set), len(k_ids), dirs, cache,
+                       _longest_cached_prefix(out, f"k{k_set}", k_set, text, k_ids, dirs)))
+    done.update(_run_all(k_jobs, workers))
+    for text, twin in k_same.items():
+        done[(f"k{k_set}", text)] = done[(f"k{k_set}", twin)]
+        print(f"[report] k{k_set} {text}: the same controller as {twin}", flush=True)
     if jobs_only:  # fill the cache (e.g. while other policies still train); no tables or figures
         return {"results": {}, "notes": notes}
 
