@@ -60,9 +60,9 @@ env:
     - 0.0
     - 0.01
     push_interval: 5.0
-    push_velocity: 0.5
+    push_velocity: 0.3
     disturbance_interval: 8.0
-    disturbance_torque: 10.0
+    disturbance_torque: 5.0
     disturbance_duration: 0.5
     init_base_tilt: 0.03
     init_base_velocity: 0.1
@@ -71,12 +71,12 @@ env:
     obs_noise_gravity: 0.03
     obs_noise_ang_vel: 0.1
   curriculum:
-    enabled: true
+    enabled: false
     initial: 0.5
     step_up: 0.2
     step_down: 0.1
 ppo:
-  iterations: 3000
+  iterations: 3800
   num_steps_per_env: 24
   save_interval: 50
   learning_rate: 0.001
@@ -92,5 +92,5 @@ ppo:
   - 256
   - 128
   - 64
-dataset: cache/datasets/M_train
+dataset: cache/datasets/M_train,cache/datasets/T_train,cache/datasets/R_train
 encoder: models/vae
