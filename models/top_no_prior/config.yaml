@@ -85,7 +85,7 @@ env:
     base_ang_vel: -0.05
     tracking: 0.5
     dt_smooth: -50.0
-    termination: -200.0
+    termination: -1000.0
 ppo:
   iterations: 500
   num_steps_per_env: 24
@@ -103,11 +103,12 @@ ppo:
   - 256
   - 256
   - 128
-supervised_coef: 0.1
+supervised_coef: 0.0
 rl_coef: 0.5
 supervised_reduction: sum
-supervised_masking: rollout
-supervised_std_grad: true
-dataset: cache/datasets/M_train
+supervised_masking: episode
+supervised_std_grad: false
+supervised_replay: 30000
+dataset: cache/datasets/M_train,cache/datasets/T_train
 encoder: models/vae
 lower_policy: models/lower_body_no_prior
