@@ -149,3 +149,20 @@ def test_k_settings_that_run_the_same_controller_are_recognised():
     assert not report.same_controller("top:k=0.2:newest_first", "top:k=0.2:oldest_first")
     assert not report.same_controller("top:k=0.5", "no_chunk")
     assert not report.same_controller("fixed:0.01", "fixed:0.03")
+
+
+def test_the_job_key_follows_the_resolved_controller_settings(monkeypatch):
+    import dataclasses
+
+    from top_policies.evaluation.runner import ControllerSpec
+
+    ids, dirs = ["T/x/test-0000"], {"top_dir": "/nonexistent/top"}
+    before = report._job_key("T", "top", ids, dirs)
+    assert report._job_key("T", "top", ids, dirs) == before  # stable
+    fixed, no_chunk = (report._job_key("T", t, ids, dirs) for t in ("fixed:0.01", "no_chunk"))
+    parse = ControllerSpec.parse.__func__
+    monkeypatch.setattr(ControllerSpec, "parse",
+                        classmethod(lambda cls, text, **d: dataclasses.replace(parse(cls, text, **d), k=3.0)))
+    assert report._job_key("T", "top", ids, dirs) != before  # a new default k is a new job
+    # ... but not for the rows that blend no chunks
+    assert (report._job_key("T", "fixed:0.01", ids, dirs), report._job_key("T", "no_chunk", ids, dirs)) == (fixed, no_chunk)

@@ -37,17 +37,22 @@ def _policy_hash(folder: str) -> str:
     return "missing"
 
 
-def same_controller(a: str, b: str) -> bool:
-    """Whether two row texts run the same controller: equal specs but for their label, and at
-    k = 0 (uniform chunk weights) regardless of the weight ordering."""
-    import dataclasses
+def _settings(spec) -> list:
+    """The settings that decide what a controller does, the irrelevant ones blanked: the dt of a
+    fixed row only, chunk weights only where chunks of more than one dt are blended, and their
+    ordering only where k > 0 (at k = 0 every prediction weighs the same)."""
+    blends = spec.mode in ("top", "no_prior", "no_chunk") and spec.horizon > 1
+    return [spec.mode, spec.fixed_dt if spec.mode == "fixed" else None, spec.horizon if blends else None,
+            spec.k if blends else None, spec.weight_order if blends and spec.k > 0 else None]
 
+
+def same_controller(a: str, b: str) -> bool:
+    """Whether two row texts run the same controller: the same models and settings (the default
+    k setting is the "top" row; at k = 0 both orderings)."""
     from top_policies.evaluation.runner import ControllerSpec
 
-    sa, sb = (dataclasses.replace(ControllerSpec.parse(t), name="") for t in (a, b))
-    if sa.k == 0.0 and sb.k == 0.0:
-        sa, sb = dataclasses.replace(sa, weight_order=""), dataclasses.replace(sb, weight_order="")
-    return sa == sb
+    sa, sb = ControllerSpec.parse(a), ControllerSpec.parse(b)
+    return _settings(sa) == _settings(sb) and _needed_dirs(sa) == _needed_dirs(sb)
 
 
 def _needed_dirs(spec) -> list[str]:
@@ -70,7 +75,9 @@ def _job_key(set_name: str, text: str, clip_ids: list[str], dirs: dict) -> str:
     from top_policies.evaluation.runner import ControllerSpec
 
     spec = ControllerSpec.parse(text, **dirs)
-    payload = json.dumps([set_name, text, clip_ids, [_policy_hash(d) for d in _needed_dirs(spec)]])
+    # the resolved settings, not only the row's text: "top" after a change of the default k must
+    # not read the jobs run with the old one
+    payload = json.dumps([set_name, text, clip_ids, [_policy_hash(d) for d in _needed_dirs(spec)], _settings(spec)])
     return hashlib.sha256(payload.encode()).hexdigest()[:20]
 
 
