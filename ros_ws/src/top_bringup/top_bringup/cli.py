@@ -197,7 +197,7 @@ def build_parser() -> argparse.ArgumentParser:
     # size (about 37 GB after an 80 s TOP run) makes the next fork fail with ENOMEM (ffmpeg, or
     # the second graph's nodes). Until the replay moves to its own process, ask for it.
     s.add_argument("--video", action="store_true",
-                   help="also write an offscreen video per run (known to fail with ENOMEM after long runs)")
+                   help="also write an offscreen video per run (software rendering in a child process: about 5 more minutes)")
     s.add_argument("--sim-only", action="store_true", help="only the simulator on its hold controller")
     s.add_argument("--duration", type=float, default=10.0, help="sim seconds (--sim-only)")
     s.add_argument("--verbose", action="store_true", help="show the nodes' logs (--sim-only)")
