@@ -26,7 +26,7 @@ class Fake(TopNode):
             self.set_state("running", ready=True)
         if b == "die_after_ready":
             self._started = time.monotonic()
-            self._seen_at = None
+            self._was_subscribed = False
             self.create_timer(0.05, self._die)
 
     def _die(self):
@@ -35,11 +35,10 @@ class Fake(TopNode):
         # was there has gone (a fixed delay after matching raced the launcher on a loaded CI
         # machine). A node nobody ever subscribed to (a restart: the launcher no longer
         # listens; or a match and unmatch shorter than one timer tick) dies after 5 s.
-        now = time.monotonic()
         subscribed = self._status_pub.get_subscription_count() > 0
-        if subscribed:
-            self._seen_at = now
-        if (self._seen_at is not None and not subscribed) or (self._seen_at is None and now - self._started >= 5.0):
+        self._was_subscribed |= subscribed
+        timed_out = not self._was_subscribed and time.monotonic() - self._started >= 5.0
+        if (self._was_subscribed and not subscribed) or timed_out:
             self.done = True
             self.exit_code = 4
 

@@ -193,9 +193,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("demo", help="the main job: run the graph headless and print a summary")
     s.add_argument("--out", default="runs/demo", help="parent of the run folder")
-    # NOTE: off by default: the offscreen replay runs in this process, after which its virtual
-    # size (about 37 GB after an 80 s TOP run) makes the next fork fail with ENOMEM (ffmpeg, or
-    # the second graph's nodes). Until the replay moves to its own process, ask for it.
+    # NOTE: off by default: the replay renders in a child process with software Mesa, about 5
+    # more minutes for the demo's two runs on 2 cores.
     s.add_argument("--video", action="store_true",
                    help="also write an offscreen video per run (software rendering in a child process: about 5 more minutes)")
     s.add_argument("--sim-only", action="store_true", help="only the simulator on its hold controller")

@@ -49,10 +49,16 @@ def evaluate(set_name: str, text: str, clips: list, dirs: dict, max_time: float 
             print(f"[eval {set_name}] {text:12s} {i + 1}/{len(clips)} {clip.source_id}: "
                   f"{'ok  ' if m.success else 'FELL'} time {m.time_cost:5.1f} s  E_jpe {m.e_jpe_upper:.4f}",
                   flush=True)
+    return summarise(rows, clips, round(time.time() - t0, 1)), [asdict(r) for r in rows]
+
+
+def summarise(rows: list, clips: list, wall_s: float | None) -> dict:
+    """Aggregated metrics of per-episode ``rows`` (EpisodeMetrics) over ``clips``, with the
+    minutes of source motion and the wall time they took (None: not measured)."""
     agg = aggregate(rows)
     agg["source_minutes"] = round(source_minutes(clips), 2)
-    agg["wall_s"] = round(time.time() - t0, 1)
-    return agg, [asdict(r) for r in rows]
+    agg["wall_s"] = wall_s
+    return agg
 
 
 def source_minutes(clips) -> float:

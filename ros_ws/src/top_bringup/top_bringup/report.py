@@ -81,41 +81,45 @@ def _job_key(set_name: str, text: str, clip_ids: list[str], dirs: dict) -> str:
     return hashlib.sha256(payload.encode()).hexdigest()[:20]
 
 
-def _cached_prefix_rows(prefix: str | None, clips: list) -> list[dict]:
-    """The rows of a cached job on the first clips of ``clips`` (same controller and policies),
-    or [] when there is none or its clips are not a prefix of these."""
-    if not prefix or not os.path.exists(prefix):
+def _leading_rows(path: str | None, clips: list) -> list[dict]:
+    """The rows of the cached job at ``path`` for the first of ``clips`` (at most len(clips)),
+    or [] when there is no such job or its first clips are not these clips' first ones."""
+    if not path or not os.path.exists(path):
         return []
-    with open(prefix, encoding="utf-8") as f:
-        rows = json.load(f)["rows"]
-    if len(rows) > len(clips) or [r["source_id"] for r in rows] != [c.source_id for c in clips[:len(rows)]]:
+    with open(path, encoding="utf-8") as f:
+        rows = json.load(f)["rows"][:len(clips)]
+    if [r["source_id"] for r in rows] != [c.source_id for c in clips[:len(rows)]]:
         return []
     return rows
+
+
+def _write_job(cache: str, clips: list, rows: list[dict], wall_s: float | None, **provenance) -> dict:
+    """Aggregate ``rows`` over ``clips`` and write the job atomically; returns the aggregate."""
+    from top_bringup.eval_cli import summarise
+    from top_policies.evaluation.metrics import EpisodeMetrics
+
+    agg = summarise([EpisodeMetrics(**r) for r in rows], clips, wall_s)
+    tmp = cache + ".tmp"
+    with open(tmp, "w", encoding="utf-8") as f:
+        json.dump({"agg": agg, "rows": rows, **provenance}, f)
+    os.replace(tmp, cache)
+    return agg
 
 
 def _run_job(job: tuple) -> tuple:
     """Evaluate one (set, row) job and cache it. With a cached job on its first clips
     (``prefix``), only the remaining clips run: the evaluation is per clip and deterministic."""
     set_name, text, bag, n_clips, dirs, cache, prefix = job
-    from top_bringup.eval_cli import evaluate, source_minutes
+    from top_bringup.eval_cli import evaluate
     from top_motion.bagio import load_clips
-    from top_policies.evaluation.metrics import EpisodeMetrics, aggregate
 
     clips = load_clips(bag)[:n_clips]
-    reused = _cached_prefix_rows(prefix, clips)
+    reused = _leading_rows(prefix, clips)
     agg, rows = evaluate(set_name, text, clips[len(reused):], dirs) if len(reused) < len(clips) else ({}, [])
-    doc = {"agg": agg, "rows": rows}
-    if reused:
-        rows = reused + rows
-        wall = agg.get("wall_s")
-        agg = aggregate([EpisodeMetrics(**r) for r in rows])
-        agg["source_minutes"] = round(source_minutes(clips), 2)
-        agg["wall_s"] = wall  # of the clips run here, after the reused ones
-        doc = {"agg": agg, "rows": rows, "first_rows_from": os.path.basename(prefix)}
-    tmp = cache + ".tmp"
-    with open(tmp, "w", encoding="utf-8") as f:
-        json.dump(doc, f)
-    os.replace(tmp, cache)
+    rows = reused + rows
+    # wall_s: of the clips run here, after the reused ones
+    agg = _write_job(cache, clips, rows, agg.get("wall_s"),
+                     **({"first_rows_from": os.path.basename(prefix)} if reused else {}))
     return set_name, text, agg, rows
 
 
@@ -132,22 +136,11 @@ def _longest_cached_prefix(out: str, set_tag: str, set_name: str, text: str, ids
 def _subset_of_cached(full_cache: str, cache: str, clips: list) -> bool:
     """The job on the first ``len(clips)`` clips, from the cached job on the whole bag (the
     evaluation is per clip and deterministic, so its first rows are that job's rows)."""
-    if not os.path.exists(full_cache):
+    rows = _leading_rows(full_cache, clips)
+    if len(rows) < len(clips):
         return False
-    from top_bringup.eval_cli import source_minutes
-    from top_policies.evaluation.metrics import EpisodeMetrics, aggregate
-
-    with open(full_cache, encoding="utf-8") as f:
-        rows = json.load(f)["rows"][:len(clips)]
-    if [r["source_id"] for r in rows] != [c.source_id for c in clips]:
-        return False
-    agg = aggregate([EpisodeMetrics(**r) for r in rows])
-    agg["source_minutes"] = round(source_minutes(clips), 2)
-    agg["wall_s"] = None  # not measured per clip; see the whole-bag job
-    tmp = cache + ".tmp"
-    with open(tmp, "w", encoding="utf-8") as f:
-        json.dump({"agg": agg, "rows": rows, "subset_of": os.path.basename(full_cache)}, f)
-    os.replace(tmp, cache)
+    # wall_s not measured per clip; see the whole-bag job
+    _write_job(cache, clips, rows, None, subset_of=os.path.basename(full_cache))
     return True
 
 
@@ -261,7 +254,7 @@ def report(out: str, episodes: int, k_episodes: int, graph_clips: int, workers: 
             if len(ids) < len(all_ids) and not os.path.exists(cache):
                 _subset_of_cached(os.path.join(out, "jobs", f"{s}_{_job_key(s, text, all_ids, dirs)}.json"),
                                   cache, clips[s])
-            prefix = _longest_cached_prefix(out, s, s, text, ids, dirs)
+            prefix = None if os.path.exists(cache) else _longest_cached_prefix(out, s, s, text, ids, dirs)
             jobs.append((s, text, eval_bag(s), len(ids), dirs, cache, prefix))
     k_rows = [f"top:k={k}:{o}" for o in ORDERS for k in K_VALUES] if "top" in rows and k_episodes else []
     k_clips = (all_clips.get(k_set) or load_clips(eval_bag(k_set)))[:k_episodes] if k_rows else []
@@ -280,8 +273,8 @@ def report(out: str, episodes: int, k_episodes: int, graph_clips: int, workers: 
             top_ids = [c.source_id for c in clips[k_set]]
             _subset_of_cached(os.path.join(out, "jobs", f"{k_set}_{_job_key(k_set, 'top', top_ids, dirs)}.json"),
                               cache, k_clips)
-        k_jobs.append((f"k{k_set}", text, eval_bag(k_set), len(k_ids), dirs, cache,
-                       _longest_cached_prefix(out, f"k{k_set}", k_set, text, k_ids, dirs)))
+        prefix = None if os.path.exists(cache) else _longest_cached_prefix(out, f"k{k_set}", k_set, text, k_ids, dirs)
+        k_jobs.append((f"k{k_set}", text, eval_bag(k_set), len(k_ids), dirs, cache, prefix))
     done.update(_run_all(k_jobs, workers))
     for text, twin in k_same.items():
         done[(f"k{k_set}", text)] = done[(f"k{k_set}", twin)]

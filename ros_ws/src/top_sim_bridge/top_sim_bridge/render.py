@@ -92,9 +92,10 @@ def render_poses(times: np.ndarray, qpos: np.ndarray, path: str, fps: float = 10
 
 def render_poses_in_subprocess(times: np.ndarray, qpos: np.ndarray, path: str, fps: float = 10.0,
                                timeout: float = 1800.0) -> str:
-    """``render_poses`` in a fresh interpreter. A long software-EGL replay left the calling
-    process at ~37 GB of virtual memory, after which every fork it made (ffmpeg, the next graph's
-    nodes) failed with ENOMEM; in a child the context and its mappings go away with it.
+    """``render_poses`` in a fresh interpreter, so the EGL context and its mappings never live in
+    the caller. With the replay in process, the demo's forks after a long TOP run (ffmpeg, the
+    next graph's nodes) failed with ENOMEM; with it here they start (the demo process is at
+    ~35 GB virtual after the run either way, before any rendering).
     Bad poses raise ValueError here, before the child starts; a failing child raises OSError
     naming the video and the child's last output."""
     import subprocess

@@ -66,7 +66,7 @@ def main(argv=None) -> int:
     from top_core.robots import get_robot
     from top_policies.lower_body.train import base_config, load_motions
     from top_policies.top_policy.config import TopTrainConfig
-    from top_policies.top_policy.train import lower_policy_fn
+    from top_policies.top_policy.train import lower_policy_fn, with_lower_policy
 
     ap = argparse.ArgumentParser(prog="python -m top_policies.top_policy.diagnose", description=__doc__.split("\n")[0])
     ap.add_argument("--dataset", required=True)
@@ -82,8 +82,8 @@ def main(argv=None) -> int:
     cfg = from_dict(TopTrainConfig, base)
     robot = get_robot(cfg.env.lower.robot)
     policy, meta = lower_policy_fn(args.lower, robot, cfg.env.lower.control_period)
-    lower = replace(cfg.env.lower, history=int(meta["history"]), action_scale=float(meta["action_scale"]),
-                    use_latent=bool(meta["use_latent"]))
+    cfg = with_lower_policy(cfg, meta)
+    lower = replace(cfg.env.lower, use_latent=bool(meta["use_latent"]))  # z exactly when the policy takes it
     env_cfg = replace(cfg.env, lower=lower)
     motions = load_motions(args.dataset, cfg.encoder, lower.use_latent)
     print(f"[diagnose] {args.dataset}, {lower.num_envs} envs, random_start {lower.random_start}, episode "

@@ -49,6 +49,13 @@ def lower_policy_fn(model_dir: str, robot, control_period: float):
     return act, rt.meta
 
 
+def with_lower_policy(cfg: TopTrainConfig, meta: dict) -> TopTrainConfig:
+    """``cfg`` with the lower-body env's observation history and action scale taken from the
+    frozen lower-body policy's metadata (the TOP env must feed that policy what it was trained on)."""
+    lower = replace(cfg.env.lower, history=int(meta["history"]), action_scale=float(meta["action_scale"]))
+    return replace(cfg, env=replace(cfg.env, lower=lower))
+
+
 def train(cfg: TopTrainConfig, out: str, motions, lower_policy, resume: bool = False, command: str = "") -> dict:
     import torch
     from rsl_rl.runners import OnPolicyRunner
@@ -168,8 +175,7 @@ def main(argv=None) -> int:
 
         raise ModelMetadataError(f"{cfg.lower_policy}: use_latent={meta['use_latent']} but this TOP run has "
                                  f"use_latent={cfg.env.lower.use_latent} (pair no_prior with no_prior)")
-    lower_env = replace(cfg.env.lower, history=int(meta["history"]), action_scale=float(meta["action_scale"]))
-    cfg = replace(cfg, env=replace(cfg.env, lower=lower_env))
+    cfg = with_lower_policy(cfg, meta)
     motions = load_motions(cfg.dataset, cfg.encoder, cfg.env.lower.use_latent)  # clips of M and their latents
     command = "top train top " + " ".join(shlex.quote(a) for a in (argv if argv is not None else sys.argv[1:]))
     train(cfg, args.out, motions, policy, resume=args.resume, command=command)
