@@ -166,3 +166,92 @@ def test_the_job_key_follows_the_resolved_controller_settings(monkeypatch):
     assert report._job_key("T", "top", ids, dirs) != before  # a new default k is a new job
     # ... but not for the rows that blend no chunks
     assert (report._job_key("T", "fixed:0.01", ids, dirs), report._job_key("T", "no_chunk", ids, dirs)) == (fixed, no_chunk)
+
+
+def test_baseline_controller_names():
+    dirs = {"lower_dir": "/m/lower_body", "top_dir": "/m/top", "encoder_dir": "/m/vae"}
+    s = ControllerSpec.parse("speed_limit:0.8", **dirs)
+    assert (s.mode, s.speed_limit, s.uses_retimer, s.blends, s.uses_lower_policy) == ("speed_limit", 0.8, True, True, True)
+    z = ControllerSpec.parse("zmp_preview", **dirs)
+    assert (z.mode, z.zmp_margin) == ("zmp_preview", 0.02)
+    assert ControllerSpec.parse("zmp_preview:0.05", **dirs).zmp_margin == 0.05
+    st = ControllerSpec.parse("stiff_stance+speed_limit:1.2", **dirs)
+    assert (st.lower, st.mode, st.speed_limit, st.name, st.uses_lower_policy) == (
+        "stiff_stance", "speed_limit", 1.2, "stiff_stance+speed_limit:1.2", False)
+    assert ControllerSpec.parse("stiff_stance+fixed:0.05", **dirs).time_optimizer_mode == "fixed"
+    for bad, why in (("speed_limit:fast", "not a number"), ("speed_limit:0", "outside"), ("zmp_preview:1", "outside"),
+                     ("stiff_stance+top", "pairs with"), ("fixed:0.5", "outside"), ("speed", "is not one of")):
+        with pytest.raises(ConfigError, match=why):
+            ControllerSpec.parse(bad, **dirs)
+
+
+def test_baseline_rows_need_only_the_models_they_run(tmp_path):
+    dirs = {"lower_dir": str(tmp_path / "lower_body"), "top_dir": str(tmp_path / "top"),
+            "encoder_dir": str(tmp_path / "vae")}
+    assert report.missing_models("stiff_stance+speed_limit:1.0", dirs) == []  # no learning anywhere
+    assert set(report.missing_models("speed_limit:1.0", dirs)) == {dirs["lower_dir"], dirs["encoder_dir"]}
+
+
+def test_baseline_job_keys_leave_the_cached_rows_keys_alone():
+    ids, dirs = ["T/x/test-0000"], {}
+    keys = {t: report._job_key("T", t, ids, dirs) for t in (
+        "fixed:0.05", "stiff_stance+fixed:0.05", "speed_limit:0.8", "speed_limit:1.0", "zmp_preview:0.02",
+        "zmp_preview:0.04", "stiff_stance+speed_limit:0.8")}
+    assert len(set(keys.values())) == len(keys)  # every baseline setting is its own job
+    # the key of a row that existed before the baselines is the settings list it always had
+    assert report._settings(ControllerSpec.parse("fixed:0.05")) == ["fixed", 0.05, None, None, None]
+    assert report._settings(ControllerSpec.parse("top")) == ["top", None, 10, 0.5, "oldest_first"]
+
+
+def test_sweep_pick_is_the_fastest_setting_that_stands_and_its_neighbours_are_evaluated():
+    from top_bringup import baselines
+
+    fam = "speed_limit"
+    t = {f"speed_limit:{v}": {"success": s, "time_cost": c} for v, s, c in (
+        (0.5, 100.0, 90.0), (0.65, 100.0, 80.0), (0.8, 96.0, 70.0), (1.0, 90.0, 60.0), (1.2, 80.0, 50.0),
+        (1.5, 60.0, 40.0))}
+    m = {k: {"success": 100.0, "time_cost": 15.0} for k in t}
+    assert baselines.pick(fam, {"T": t, "M": m}) == "speed_limit:0.8"
+    assert baselines.evaluated_settings(fam, "speed_limit:0.8") == ["speed_limit:1.0", "speed_limit:0.8",
+                                                                     "speed_limit:0.65"]
+    assert baselines.evaluated_settings(fam, "speed_limit:1.5") == ["speed_limit:1.5", "speed_limit:1.2"]
+    m["speed_limit:0.8"] = {"success": 97.0, "time_cost": 20.0}   # M must stand everywhere too
+    assert baselines.pick(fam, {"T": t, "M": m}) == "speed_limit:0.65"
+    none = {k: {"success": 10.0 * i, "time_cost": 1.0} for i, k in enumerate(baselines.FAMILIES["zmp_preview"])}
+    assert baselines.pick("zmp_preview", {"T": none, "M": none}) == "zmp_preview:0.06"  # most successes
+
+
+def test_dominance_needs_as_many_successes_in_no_more_time():
+    from top_bringup import baselines
+
+    res = {"a": {"success": 90.0, "time_cost": 50.0}, "b": {"success": 90.0, "time_cost": 40.0},
+           "c": {"success": 95.0, "time_cost": 60.0}, "d": {"success": 90.0, "time_cost": 50.0}}
+    assert baselines.dominated_by("a", res) == ["b"]  # d ties a: not a domination
+    assert baselines.dominated_by("c", res) == [] and baselines.dominated_by("b", res) == []
+
+
+def test_the_oracle_takes_the_smallest_standing_dt_per_clip_and_runs_only_what_is_missing():
+    from top_bringup import baselines
+
+    class Clip:
+        def __init__(self, i):
+            self.source_id = f"c{i}"
+
+    clips = [Clip(i) for i in range(3)]
+    stands_from = {"c0": 0.01, "c1": 0.02, "c2": 1.0}   # c2 never stands
+
+    def row(dt, c):
+        return {"source_id": c.source_id, "success": dt >= stands_from[c.source_id], "time_cost": 1500 * dt}
+
+    ran = []
+
+    def run_clip(dt, c):
+        ran.append((dt, c.source_id))
+        return row(dt, c)
+
+    cached = {dt: [row(dt, c) for c in clips] for dt in (0.01, 0.03, 0.05)}
+    rows, dts = baselines.oracle_rows(clips, {**cached, 0.015: None, 0.02: None, 0.07: None, 0.1: None}, run_clip)
+    assert dts == [0.01, 0.02, 0.1] and [r["success"] for r in rows] == [True, True, False]
+    assert ran == [(0.015, "c1"), (0.02, "c1"), (0.015, "c2"), (0.02, "c2"), (0.07, "c2"), (0.1, "c2")]
+    with pytest.raises(ValueError, match="expected"):
+        baselines.oracle_rows(clips[1:], cached, run_clip)   # cached rows of other clips

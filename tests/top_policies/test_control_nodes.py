@@ -187,3 +187,51 @@ def test_lower_body_policy_refuses_a_policy_for_another_robot(ctx, tiny_lower_po
         LowerBodyPolicy(context=ctx, parameter_overrides=[Parameter("policy_dir", value=str(bad))])
 
 
+
+
+def test_lower_body_stiff_stance_answers_every_tick_with_the_stance_at_hold_gains(ctx):
+    from top_policies.lower_body_policy_node import LowerBodyPolicy
+
+    node = LowerBodyPolicy(context=ctx, parameter_overrides=[Parameter("controller", value="stiff_stance"),
+                                                             Parameter("policy_dir", value="/nonexistent")])
+    h = Harness(ctx, node)
+    try:
+        cmds = []
+        h.io.create_subscription(JointCommand, "/joint_command", cmds.append, qos.CONTROL)
+        js = h.io.create_publisher(JointState, "/joint_states", qos.CONTROL)
+        h.spin_until(lambda: js.get_subscription_count(), what="matching")
+        for i in range(3):  # no /imu and no /top/target: the stance needs neither
+            js.publish(joint_state(0.02 * i))
+            h.spin_until(lambda i=i: len(cmds) == i + 1, what=f"leg command {i}")
+        assert [c.header.stamp.nanosec for c in cmds] == [0, 20_000_000, 40_000_000]
+        for c in cmds:
+            assert list(c.position) == pytest.approx(ROBOT.default_positions[ROBOT.leg_indices].tolist())
+            assert list(c.kp) == pytest.approx(ROBOT.hold_kp[ROBOT.leg_indices].tolist())
+        assert "stiff_stance" in node.state
+    finally:
+        h.close()
+
+
+def test_time_optimizer_speed_limit_mode_slows_a_fast_reference(ctx):
+    from top_policies.time_optimizer_node import TimeOptimizer
+
+    node = TimeOptimizer(context=ctx, parameter_overrides=[
+        Parameter("use_latent", value=False), Parameter("mode", value="speed_limit"),
+        Parameter("speed_limit", value=0.25), Parameter("horizon", value=1)])
+    h = Harness(ctx, node)
+    try:
+        targets = []
+        h.io.create_subscription(MotionTarget, "/top/target", targets.append, qos.CONTROL)
+        ref = h.io.create_publisher(MotionFrame, "/reference/motion", qos.REFERENCE)
+        js = h.io.create_publisher(JointState, "/joint_states", qos.CONTROL)
+        h.spin_until(lambda: ref.get_subscription_count() and js.get_subscription_count(), what="matching")
+        for f in frames():  # the elbow at 1 rad/s against a 0.25 rad/s limit: four times slower
+            ref.publish(f)
+        h.spin_until(lambda: node.messages_in == 11, what="frames buffered")
+        for i in range(3):
+            js.publish(joint_state(0.02 * i))
+            h.spin_until(lambda i=i: len(targets) == i + 1, what=f"target {i}")
+        assert targets[1].applied_dt == pytest.approx(0.04) and targets[1].mode == "speed_limit"
+        assert targets[2].playhead == pytest.approx(0.01)  # 0.02 s ticks at dt 0.04: half a frame each
+    finally:
+        h.close()

@@ -80,3 +80,27 @@ def test_controller_names_map_to_their_model_folders():
     assert custom.top_dir == "/x/my_top"  # an explicitly named folder is used as given
     with pytest.raises(ConfigError, match="not one of"):
         ControllerSpec.parse("fast", **dirs)
+
+
+def test_the_stiff_stance_and_the_speed_limit_run_in_the_fast_evaluator():
+    """No learning: the legs held at the stance with the hold gains, the reference re-timed by
+    the joint speed limit; a fast swing is slowed, and the legs never leave the stance."""
+    from top_core.robots import get_robot
+    from top_motion.clip import Clip
+    from top_policies.evaluation.runner import ControllerSpec, Evaluator
+
+    robot = get_robot()
+    t = np.arange(301) * 0.01
+    q = np.tile(robot.default_positions[robot.upper_indices], (len(t), 1))
+    dq = np.zeros_like(q)
+    j = list(robot.upper_joint_names).index("left_shoulder_pitch_joint")
+    q[:, j] += 0.8 * np.sin(2 * np.pi * 1.0 * t)
+    dq[:, j] = 0.8 * 2 * np.pi * np.cos(2 * np.pi * 1.0 * t)   # up to 5 rad/s
+    clip = Clip("test/swing/0", "swing", tuple(robot.upper_joint_names), q, dq)
+    logs = {text: Evaluator(ControllerSpec.parse(text, lower_dir="", top_dir="", encoder_dir="")).run_clip(clip)
+            for text in ("stiff_stance+fixed:0.01", "stiff_stance+speed_limit:1.0")}
+    fixed, limited = logs["stiff_stance+fixed:0.01"], logs["stiff_stance+speed_limit:1.0"]
+    assert max(fixed.applied_dt) == pytest.approx(0.01)
+    assert max(limited.applied_dt) > 0.04 and limited.completed   # about 5x slower at the peaks
+    legs = np.asarray(limited.leg_command)
+    assert legs == pytest.approx(np.tile(robot.default_positions[robot.leg_indices], (len(legs), 1)))

@@ -85,21 +85,20 @@ class _Collector:
 def control_graph(spec: ControllerSpec, bag: str, record: str | None = None):
     from top_bringup.graph import GraphSpec, NodeSpec
 
-    latent = spec.uses_latent and spec.mode != "fixed_root"
-    mode = "fixed" if spec.mode in ("fixed", "fixed_root") else spec.mode
-    lower_meta_latent = _policy_uses_latent(spec.lower_dir)
-    latent = latent and lower_meta_latent
+    latent = spec.uses_latent and spec.uses_lower_policy and _policy_uses_latent(spec.lower_dir)
     nodes = [
         NodeSpec("sim_bridge", "sim_bridge", use_sim_time=False, parameters={
             "mode": "lockstep", "controller": "external"}),
         # its reader (time_optimizer or motion_encoder), the collector and the recorder
         NodeSpec("bag_player", "bag_player", parameters={"bag": bag, "wait_for_subscribers": 2 + bool(record)}),
         NodeSpec("time_optimizer", "time_optimizer", parameters={
-            "mode": mode, "fixed_dt": spec.fixed_dt, "use_latent": latent, "policy_dir": spec.top_dir,
-            "wait_for_reference": True,
-            "k": spec.k, "weight_order": spec.weight_order, "horizon": spec.horizon}),
+            "mode": spec.time_optimizer_mode, "fixed_dt": spec.fixed_dt, "use_latent": latent,
+            "policy_dir": spec.top_dir, "wait_for_reference": True,
+            "k": spec.k, "weight_order": spec.weight_order, "horizon": spec.horizon,
+            "speed_limit": spec.speed_limit, "lookahead": spec.lookahead, "zmp_margin": spec.zmp_margin}),
         NodeSpec("upper_body_tracker", "upper_body_tracker"),
-        NodeSpec("lower_body_policy", "lower_body_policy", parameters={"policy_dir": spec.lower_dir}),
+        NodeSpec("lower_body_policy", "lower_body_policy", parameters={
+            "policy_dir": spec.lower_dir, "controller": spec.lower}),
     ]
     if latent:
         nodes.append(NodeSpec("motion_encoder", "motion_encoder", parameters={"model_dir": spec.encoder_dir}))

@@ -4,6 +4,9 @@ Reads only what a real robot provides (never ground truth). A tick is a new /joi
 stamp; the node waits for the /imu and /top/target of the same stamp (lockstep) and otherwise
 uses the newest ones while they are fresh. Stale or non-finite inputs: it holds the default
 leg pose and logs the reason.
+
+``controller: stiff_stance`` is the no-learning baseline: every tick is answered at once with the
+default leg pose at the robot module's stiff hold gains.
 """
 
 from __future__ import annotations
@@ -23,10 +26,14 @@ from top_ros.conversions import finite_array, named_joint_array, stamp_to_ns
 from top_ros.node import TopNode, run
 from top_ros.params import declare, param
 
+CONTROLLERS = ("policy", "stiff_stance")
+
 
 @dataclass(frozen=True)
 class LowerBodyParams:
-    policy_dir: str = param("models/lower_body", "folder with policy.onnx and policy.json")
+    controller: str = param("policy", "policy: the learned balance policy; stiff_stance: no learning, the legs held "
+                                      "at the stance with the robot module's hold gains", choices=CONTROLLERS)
+    policy_dir: str = param("models/lower_body", "folder with policy.onnx and policy.json (controller policy)")
     control_period: float = param(0.02, "control tick (s); must match the policy", 0.002, 0.1)
     stale_timeout: float = param(0.1, "sim s after which /imu or /top/target is stale: hold", 0.0, 10.0)
 
@@ -36,7 +43,10 @@ class LowerBodyPolicy(TopNode):
         super().__init__("lower_body_policy", **kwargs)
         p = self.params = declare(self, LowerBodyParams)
         self.robot = get_robot()
-        self.controller = LowerBodyController(LowerBodyRuntime(p.policy_dir, self.robot, p.control_period), self.robot)
+        self.controller = None
+        if p.controller == "policy":
+            self.controller = LowerBodyController(LowerBodyRuntime(p.policy_dir, self.robot, p.control_period),
+                                                  self.robot)
         self.names = list(self.robot.joint_names)
         self.legs = list(self.robot.leg_joint_names)
         self.upper = list(self.robot.upper_joint_names)
@@ -56,7 +66,7 @@ class LowerBodyPolicy(TopNode):
         self._last_answer: JointCommand | None = None
         self._holding = ""
         self.latency_ms: deque[float] = deque(maxlen=1000)
-        self.set_state("running", ready=True)
+        self.set_state("running" if self.controller else "running (stiff_stance: legs held at the stance)", ready=True)
 
     def _valid(self, topic: str, check) -> bool:
         """Validate an input on arrival: a bad message is rejected and counted, never queued."""
@@ -102,6 +112,10 @@ class LowerBodyPolicy(TopNode):
             return
         if ns <= self._last_ns or any(stamp_to_ns(m.header.stamp) == ns for m in self._pending):
             return
+        if self.controller is None:  # the stiff stance answers from the state's stamp alone
+            self._last_ns = ns
+            self._answer(msg, None, None)
+            return
         self._pending.append(msg)
         self._try()
 
@@ -129,6 +143,12 @@ class LowerBodyPolicy(TopNode):
     def _answer(self, js: JointState, imu: Imu | None, target: MotionTarget | None, reason: str = "") -> None:
         t0 = time.perf_counter()
         ns = stamp_to_ns(js.header.stamp)
+        if self.controller is None:
+            self._last_answer = JointCommand(header=js.header, joint_names=self.legs, position=self.default_legs,
+                                             kp=self.hold_kp, kd=self.hold_kd)
+            self.pub.publish(self._last_answer)
+            self.latency_ms.append((time.perf_counter() - t0) * 1e3)
+            return
         if not reason:  # else the caller already knows why this tick holds
             if imu is None or target is None:
                 reason = "no /imu or /top/target yet"

@@ -6,7 +6,10 @@ Modes (the paper's comparison rows):
 - ``no_chunk``: the learned policy with N = 1.
 - ``no_prior``: the learned policy without the latent z (paired with the lower-body policy
   trained without z).
-The dt source is a callable ``(context) -> chunk``; the node wires the ONNX policy in.
+- ``speed_limit``, ``zmp_preview``: the baseline re-timers of :mod:`top_core.retimers` (a joint
+  speed limit; a ZMP preview on the robot's centroidal model), chunked and blended like TOP.
+The dt source is a callable ``(context) -> chunk``; the node wires the ONNX policy or the
+re-timer in.
 """
 
 from __future__ import annotations
@@ -19,9 +22,11 @@ import numpy as np
 
 from top_core.catchup import CatchUp, CatchUpConfig, reference_speed
 from top_core.errors import ConfigError, InvalidInputError
+from top_core.retimers import RETIMER_MODES
 from top_core.retiming import DT_MAX, DT_MIN, ChunkBlender, Playhead, ReferenceBuffer, Target
 
-MODES = ("fixed", "top", "no_chunk", "no_prior")
+POLICY_MODES = ("top", "no_chunk", "no_prior")
+MODES = ("fixed", *POLICY_MODES, *RETIMER_MODES)
 
 
 @dataclass

@@ -14,9 +14,10 @@ from types import SimpleNamespace
 import numpy as np
 from sensor_msgs.msg import Imu, JointState
 
+from top_core.retimers import RETIMER_MODES, make_retimer
 from top_core.robots import get_robot
 from top_msgs.msg import MotionClip, MotionFrame, MotionTarget
-from top_policies.time_optimizer import MODES, TimeOptimizerCore
+from top_policies.time_optimizer import MODES, POLICY_MODES, TimeOptimizerCore
 from top_ros import qos
 from top_ros.conversions import finite_array, named_joint_array, stamp_to_ns
 from top_ros.node import TopNode, run
@@ -32,7 +33,11 @@ class TimeOptimizerParams:
     k: float = param(0.5, "chunk weight decay w_i = exp(-k i)", 0.0, 10.0)
     weight_order: str = param("oldest_first", "which prediction w_0 weights", choices=("oldest_first", "newest_first"))
     use_latent: bool = param(True, "read /reference/clip (with z); false: /reference/motion")
-    policy_dir: str = param("models/top", "TOP policy folder (modes other than fixed)")
+    policy_dir: str = param("models/top", "TOP policy folder (modes top, no_chunk, no_prior)")
+    speed_limit: float = param(1.0, "speed_limit mode: fastest upper-body joint speed allowed (rad/s)", 0.001, 100.0)
+    lookahead: float = param(0.3, "speed_limit / zmp_preview: look-ahead window (s of source time)", 0.0, 5.0)
+    zmp_margin: float = param(0.02, "zmp_preview mode: margin of the predicted ZMP to the support polygon (m)",
+                              0.0, 0.2)
     state_timeout: float = param(0.1, "sim s after which robot state is stale: hold", 0.0, 10.0)
     max_lag: float = param(1.0, "live sources: bound on the lag behind the operator (s); caught up smoothly", 0.1, 10.0)
     wait_for_reference: bool = param(False, "publish no target before the first reference frame (a lockstep sim then "
@@ -46,11 +51,15 @@ class TimeOptimizer(TopNode):
         self.robot = get_robot()
         self.upper = list(self.robot.upper_joint_names)
         dt_source = None
-        if p.mode != "fixed":
+        if p.mode in POLICY_MODES:
             from top_policies.top_policy.runtime import TopPolicyRuntime
 
             self.policy = TopPolicyRuntime(p.policy_dir, self.robot, p.control_period, horizon=p.horizon)
             dt_source = self.policy.predict
+        elif p.mode in RETIMER_MODES:
+            dt_source = make_retimer(p.mode, self.robot, horizon=p.horizon, control_period=p.control_period,
+                                     speed_limit=p.speed_limit, lookahead=p.lookahead,
+                                     zmp_margin=p.zmp_margin).predict
         self.core = TimeOptimizerCore(p.mode, p.fixed_dt, p.control_period, p.horizon, p.k, p.weight_order, dt_source,
                                       max_lag=p.max_lag)
         self.pub = self.create_publisher(MotionTarget, "/top/target", qos.CONTROL)
@@ -115,7 +124,7 @@ class TimeOptimizer(TopNode):
         if ns <= self._last_tick_ns:
             return  # a repeated state is not a new tick
         self._last_tick_ns = ns
-        if self.core.mode != "fixed" and (self._imu is None or stamp_to_ns(self._imu.header.stamp) < ns):
+        if self.core.mode in POLICY_MODES and (self._imu is None or stamp_to_ns(self._imu.header.stamp) < ns):
             if self._pending is not None:
                 self._tick(self._pending)  # the previous tick never got its /imu: answer it (it will hold)
             self._pending = msg  # TOP observes the IMU of this very tick: wait for it
@@ -131,7 +140,7 @@ class TimeOptimizer(TopNode):
             self.reject("/joint_states", "non_finite", str(e))
             hold = "stale_state"
         context = {}
-        if self.core.mode != "fixed" and not hold:
+        if self.core.mode in POLICY_MODES and not hold:
             try:
                 context = {"state": self._robot_state(msg)}
             except Exception as e:

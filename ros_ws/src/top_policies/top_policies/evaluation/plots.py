@@ -46,6 +46,47 @@ def pareto(results_by_set: dict[str, dict[str, dict]], png: str) -> str:
     return png
 
 
+def pareto_front(points: dict[str, tuple[float, float]]) -> list[str]:
+    """Names of the non-dominated points of {name: (time cost, success)}, fastest first."""
+    front = [n for n, (t, s) in points.items()
+             if not any((t2 <= t and s2 >= s) and (t2 < t or s2 > s) for m, (t2, s2) in points.items() if m != n)]
+    return sorted(front, key=lambda n: points[n][0])
+
+
+def _family(name: str) -> str:
+    for prefix in ("stiff_stance+", "speed_limit", "zmp_preview", "fixed:", "oracle", "top"):
+        if name.startswith(prefix):
+            return prefix
+    return name
+
+
+def pareto_set(results: dict[str, dict], set_name: str, png: str) -> str:
+    """One set: success rate (y) against time cost (x) of every row; the non-dominated front is
+    drawn in grey, TOP in red."""
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(8.5, 5.2))
+    pts = {n: (a["time_cost"], a["success"]) for n, a in results.items() if n != "fixed_root"}
+    families = sorted({_family(n) for n in pts})
+    colors = {f: plt.cm.tab10(i % 10) for i, f in enumerate(families)}
+    front = pareto_front(pts)
+    ax.plot([pts[n][0] for n in front], [pts[n][1] for n in front], color="0.75", lw=2.5, zorder=1,
+            label="non-dominated front")
+    for name, (t, s) in pts.items():
+        is_top = name == "top"
+        ax.scatter(t, s, color="red" if is_top else colors[_family(name)], s=90 if is_top else 40,
+                   marker="*" if is_top else "o", zorder=3)
+        ax.annotate(name, (t, s), fontsize=7, xytext=(4, -3 if is_top else 3), textcoords="offset points")
+    ax.set_xlabel("time cost (s per 15 s of source)")
+    ax.set_ylabel("success rate (%)")
+    ax.set_title(f"set {set_name}: up and left is better (TOP: red star)")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="lower right", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+    plt.close(fig)
+    return png
+
+
 def timeseries(logs: dict[str, EpisodeLog], upper_idx: np.ndarray, png: str, title: str = "") -> str:
     """Per-tick upper-body joint error, tilt (|projected gravity xy|) and applied dt of one clip."""
     plt = _plt()

@@ -3,22 +3,26 @@
 time optimizer tick -> upper-body PD targets + lower-body policy -> sim step.
 
 Controllers (``--controller``): ``fixed:<dt>``, ``top``, ``no_chunk``, ``no_prior``, ``fixed_root``
-(base pinned, the upper body tracks the reference at the original speed: the accuracy reference).
+(base pinned, the upper body tracks the reference at the original speed: the accuracy reference),
+the baseline re-timers ``speed_limit:<V>`` and ``zmp_preview[:<margin>]``, and any of fixed /
+speed_limit / zmp_preview on the ``stiff_stance+`` lower body (no learning: the legs held at the
+stance with the robot module's stiff hold gains).
 """
 
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import mujoco
 import numpy as np
 
 from top_core.errors import ConfigError
+from top_core.retimers import RETIMER_MODES, make_retimer
 from top_core.retiming import WEIGHT_ORDERS
 from top_core.robots import get_robot
 from top_policies.evaluation.metrics import EpisodeLog
-from top_policies.time_optimizer import TimeOptimizerCore
+from top_policies.time_optimizer import POLICY_MODES, TimeOptimizerCore
 from top_sim_bridge.config import SimConfig
 from top_sim_bridge.simulator import Simulator
 
@@ -26,7 +30,7 @@ from top_sim_bridge.simulator import Simulator
 @dataclass(frozen=True)
 class ControllerSpec:
     name: str
-    mode: str                       # fixed | top | no_chunk | no_prior | fixed_root
+    mode: str                       # fixed | top | no_chunk | no_prior | speed_limit | zmp_preview | fixed_root
     fixed_dt: float = 0.01
     lower_dir: str = "models/lower_body"
     top_dir: str = "models/top"
@@ -34,15 +38,52 @@ class ControllerSpec:
     k: float = 0.5
     weight_order: str = "oldest_first"
     horizon: int = 10
+    lower: str = "policy"           # policy | stiff_stance (legs held at the stance, hold gains)
+    speed_limit: float = 1.0        # rad/s (speed_limit)
+    zmp_margin: float = 0.02        # m (zmp_preview)
+    lookahead: float = 0.3          # s of source time (speed_limit, zmp_preview)
+
+    @property
+    def uses_top_policy(self) -> bool:
+        return self.mode in POLICY_MODES
+
+    @property
+    def uses_retimer(self) -> bool:
+        return self.mode in RETIMER_MODES
+
+    @property
+    def blends(self) -> bool:
+        """Whether chunks of more than one dt are blended (the k / ordering settings matter)."""
+        return (self.uses_top_policy or self.uses_retimer) and self.horizon > 1
+
+    @property
+    def uses_lower_policy(self) -> bool:
+        return self.mode != "fixed_root" and self.lower == "policy"
 
     @property
     def uses_latent(self) -> bool:
         return self.mode not in ("no_prior",)
 
+    @property
+    def time_optimizer_mode(self) -> str:
+        """The time optimizer's mode for this controller (fixed_root plays at a fixed dt)."""
+        return "fixed" if self.mode in ("fixed", "fixed_root") else self.mode
+
     @classmethod
     def parse(cls, text: str, **dirs) -> ControllerSpec:
+        if text.startswith(f"{STIFF_STANCE}+"):
+            inner = cls.parse(text[len(STIFF_STANCE) + 1:], **dirs)
+            if inner.mode not in ("fixed", *RETIMER_MODES):
+                raise ConfigError(f"controller {text!r}: {STIFF_STANCE} pairs with fixed:<dt>, speed_limit:<V> or "
+                                  f"zmp_preview[:<margin>] (the learned time optimizers are trained on the policy)")
+            return replace(inner, name=text, lower=STIFF_STANCE)
         if text.startswith("fixed:"):
-            return cls(text, "fixed", fixed_dt=float(text.split(":", 1)[1]), **dirs)
+            return cls(text, "fixed", fixed_dt=_number(text, text.split(":", 1)[1], 0.01, 0.1), **dirs)
+        if text.startswith("speed_limit:"):
+            return cls(text, "speed_limit", speed_limit=_number(text, text.split(":", 1)[1], 1e-3, 100.0), **dirs)
+        if text == "zmp_preview" or text.startswith("zmp_preview:"):
+            margin = _number(text, text.split(":", 1)[1], 0.0, 0.2) if ":" in text else 0.02
+            return cls(text, "zmp_preview", zmp_margin=margin, **dirs)
         if text in ("top", "fixed_root"):
             return cls(text, text, **dirs)
         if text.startswith("top:"):  # the k sensitivity study: top:k=<k>[:oldest_first|newest_first]
@@ -59,7 +100,22 @@ class ControllerSpec:
         if text == "no_chunk":
             # TOP trained with N = 1 (models/top_no_chunk), on the same lower-body policy
             return cls(text, "no_chunk", horizon=1, **_siblings(dirs, "_no_chunk", ("top_dir", "top")))
-        raise ConfigError(f"controller {text!r} is not one of fixed:<dt>, top, no_chunk, no_prior, fixed_root")
+        raise ConfigError(f"controller {text!r} is not one of {CONTROLLER_FORMS}")
+
+
+STIFF_STANCE = "stiff_stance"
+CONTROLLER_FORMS = ("fixed:<dt>, speed_limit:<V rad/s>, zmp_preview[:<margin m>], top, top:k=<k>[:<order>], "
+                    f"no_chunk, no_prior, fixed_root, {STIFF_STANCE}+<fixed:..|speed_limit:..|zmp_preview..>")
+
+
+def _number(text: str, value: str, lo: float, hi: float) -> float:
+    try:
+        x = float(value)
+    except ValueError:
+        raise ConfigError(f"controller {text!r}: {value!r} is not a number") from None
+    if not (lo <= x <= hi):
+        raise ConfigError(f"controller {text!r}: {value} is outside [{lo}, {hi}]")
+    return x
 
 
 def _siblings(dirs: dict, suffix: str, *keys: tuple[str, str]) -> dict:
@@ -82,7 +138,7 @@ class Evaluator:
         self._ref_sim = Simulator(SimConfig(fixed_base=True))
         self._ref_base_offset = None
         self.controller = None
-        if spec.mode != "fixed_root":
+        if spec.uses_lower_policy:
             from top_policies.lower_body.controller import LowerBodyController
             from top_policies.lower_body.runtime import LowerBodyRuntime
 
@@ -94,18 +150,30 @@ class Evaluator:
 
             self.encoder = EncoderRuntime(spec.encoder_dir, self.robot)
         self.dt_source = None
-        if spec.mode in ("top", "no_chunk", "no_prior"):
+        self.top = None
+        if spec.uses_top_policy:
             from top_policies.top_policy.runtime import TopPolicyRuntime
 
             self.top = TopPolicyRuntime(spec.top_dir, self.robot, base.control_period, horizon=spec.horizon)
             self.dt_source = self.top.predict
+        self.retimer = None
+        if spec.uses_retimer:
+            self.retimer = make_retimer(spec.mode, self.robot, horizon=spec.horizon,
+                                        control_period=base.control_period, speed_limit=spec.speed_limit,
+                                        lookahead=spec.lookahead, zmp_margin=spec.zmp_margin)
+        # the stiff stance: legs commanded to the default pose at the hold gains, every tick
+        self._kp, self._kd = None, None
+        if spec.lower == STIFF_STANCE:
+            leg = self.robot.leg_indices
+            self._kp, self._kd = self.robot.kp.copy(), self.robot.kd.copy()
+            self._kp[leg], self._kd[leg] = self.robot.hold_kp[leg], self.robot.hold_kd[leg]
 
     def _core(self) -> TimeOptimizerCore:
         s = self.spec
-        mode = "fixed" if s.mode in ("fixed", "fixed_root") else s.mode
         dt = s.fixed_dt if s.mode == "fixed" else 0.01
-        return TimeOptimizerCore(mode, dt, self.sim.config.control_period, s.horizon, s.k, s.weight_order,
-                                 self.dt_source)
+        source = self.retimer.predict if self.retimer is not None else self.dt_source
+        return TimeOptimizerCore(s.time_optimizer_mode, dt, self.sim.config.control_period, s.horizon, s.k,
+                                 s.weight_order, source)
 
     def run_clip(self, clip, max_time: float = 200.0) -> EpisodeLog:
         """Execute one clip from the standing pose until it completes, the robot falls, or max_time."""
@@ -115,7 +183,7 @@ class Evaluator:
         sim.reset()
         if self.controller is not None:
             self.controller.reset()
-        if self.dt_source is not None:
+        if self.top is not None:
             self.top.reset()
         core = self._core()
         z = clip_latents(self.encoder, clip.positions, clip.velocities) if self.encoder is not None else None
@@ -140,7 +208,10 @@ class Evaluator:
             if self.controller is not None:
                 q_cmd[leg] = self.controller.step(st.q, st.dq, st.base_quat, st.base_ang_vel, target.position,
                                                   target.velocity, target.orientation_6d, target.latent)
-            sim.set_command(all_names, q_cmd, dq_cmd)
+            if self._kp is not None:
+                sim.set_command(all_names, q_cmd, dq_cmd, kp=self._kp, kd=self._kd)
+            else:
+                sim.set_command(all_names, q_cmd, dq_cmd)
             sim.step_control_period()
             self._record(log, target, q_cmd[leg].copy())
             if sim.fallen:

@@ -1,0 +1,124 @@
+"""Model-based and heuristic re-timers: the baselines a learned time optimizer must beat.
+
+Each re-timer predicts, like TOP, a chunk of dt for the next ``horizon`` control ticks from the
+reference alone (no robot state), and the time optimizer blends the chunks exactly as it blends
+TOP's (``ChunkBlender``), so the output is smoothed the same way.
+
+- ``SpeedLimit(V)``: no upper-body joint of the reference moves faster than V rad/s at execution
+  speed within a look-ahead window: dt = 0.01 * max(1, v_max / V), v_max the largest joint speed
+  (at the original timing) over the window.
+- ``ZmpPreview(margin)``: the TOPP-ZMP idea on a look-ahead window. The whole-body ZMP of the
+  reference with the legs at the stance (``top_core.centroidal``) moves with the playback rate r
+  as c_xy + r^2 D; each frame allows the largest r that keeps ``margin`` (m) to the support
+  polygon, and the window the smallest of those: dt = 0.01 / min(1, r). A pose whose static ZMP
+  (its CoM) is already within the margin gets the slowest dt.
+
+Both look ahead in source time from where the playhead will be at each tick of the chunk (the
+playhead advanced at the dt chosen for the earlier ticks).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from top_core.config import check_range
+from top_core.errors import ConfigError
+from top_core.retiming import DT_MAX, DT_MIN, FRAME_PERIOD, ReferenceBuffer
+
+RETIMER_MODES = ("speed_limit", "zmp_preview")
+
+
+class FrameDtRetimer:
+    """Base: a required dt per source frame, maximised over a look-ahead window per chunk tick."""
+
+    def __init__(self, horizon: int = 10, control_period: float = 0.02, lookahead: float = 0.3):
+        check_range("lookahead", lookahead, 0.0, 5.0)
+        if not (1 <= horizon <= 100):
+            raise ConfigError(f"chunk horizon={horizon} must be in [1, 100]")
+        self.horizon = horizon
+        self.control_period = control_period
+        self.lookahead = lookahead
+        self._buffer: ReferenceBuffer | None = None
+        self._frame_dt: list[float] = []
+
+    def frame_dt(self, buffer: ReferenceBuffer, i: int) -> float:  # pragma: no cover - abstract
+        raise NotImplementedError
+
+    def _frames_dt(self, buffer: ReferenceBuffer) -> np.ndarray:
+        """Required dt of every frame computed so far (cached per buffer; a live buffer grows)."""
+        if buffer is not self._buffer:
+            self._buffer, self._frame_dt = buffer, []
+        n = len(buffer)
+        # the newest frame of a live buffer is provisional (its successor may change it)
+        done = n if buffer.final else max(n - 1, 0)
+        while len(self._frame_dt) < done:
+            self._frame_dt.append(self.frame_dt(buffer, len(self._frame_dt)))
+        tail = [] if len(self._frame_dt) >= n else [self.frame_dt(buffer, n - 1)]
+        return np.asarray(self._frame_dt + tail)
+
+    def chunk(self, buffer: ReferenceBuffer, playhead_time: float) -> np.ndarray:
+        per_frame = self._frames_dt(buffer)
+        if per_frame.size == 0:
+            return np.full(self.horizon, DT_MIN)
+        fp = buffer.frame_period
+        n = len(per_frame)
+        out = np.empty(self.horizon)
+        s = playhead_time
+        for j in range(self.horizon):
+            i0 = min(int(math.floor(s / fp + 1e-9)), n - 1)
+            i1 = min(int(math.floor((s + self.lookahead) / fp + 1e-9)) + 1, n - 1)
+            out[j] = float(np.clip(per_frame[i0:i1 + 1].max(), DT_MIN, DT_MAX))
+            s += self.control_period * fp / out[j]
+        return out
+
+    def predict(self, context: dict) -> np.ndarray:
+        """The time optimizer's dt source: ``context["playhead"]`` is the current Playhead."""
+        ph = context["playhead"]
+        return self.chunk(ph.buffer, ph.time)
+
+
+class SpeedLimit(FrameDtRetimer):
+    def __init__(self, max_speed: float, horizon: int = 10, control_period: float = 0.02, lookahead: float = 0.3):
+        check_range("speed_limit", max_speed, 1e-3, 100.0)
+        super().__init__(horizon, control_period, lookahead)
+        self.max_speed = max_speed
+
+    def frame_dt(self, buffer: ReferenceBuffer, i: int) -> float:
+        v = float(np.max(np.abs(buffer.velocities[i]))) if buffer.velocities[i].size else 0.0
+        return FRAME_PERIOD * max(1.0, v / self.max_speed)
+
+
+class ZmpPreview(FrameDtRetimer):
+    def __init__(self, model, margin: float = 0.02, horizon: int = 10, control_period: float = 0.02,
+                 lookahead: float = 0.3):
+        """``model``: a :class:`top_core.centroidal.CentroidalModel` of the robot."""
+        check_range("zmp_margin", margin, 0.0, 0.2)
+        super().__init__(horizon, control_period, lookahead)
+        self.model = model
+        self.margin = margin
+
+    def frame_dt(self, buffer: ReferenceBuffer, i: int) -> float:
+        n, fp = len(buffer), buffer.frame_period
+        v = buffer.velocities
+        lo, hi = max(i - 1, 0), min(i + 1, n - 1)
+        acc = (v[hi] - v[lo]) / (fp * (hi - lo)) if hi > lo else np.zeros_like(v[i])
+        r2 = self.model.max_rate_squared(self.model.sample(buffer.positions[i], v[i], acc), self.margin)
+        if r2 <= 0.0:
+            return DT_MAX
+        return FRAME_PERIOD / min(1.0, math.sqrt(r2))
+
+
+def make_retimer(mode: str, robot=None, *, horizon: int = 10, control_period: float = 0.02,
+                 speed_limit: float = 1.0, lookahead: float = 0.3, zmp_margin: float = 0.02) -> FrameDtRetimer:
+    """The re-timer of a time-optimizer ``mode`` (one of RETIMER_MODES)."""
+    if mode == "speed_limit":
+        return SpeedLimit(speed_limit, horizon, control_period, lookahead)
+    if mode == "zmp_preview":
+        if robot is None:
+            raise ConfigError("zmp_preview needs the robot description (for its centroidal model)")
+        from top_core.centroidal import CentroidalModel
+
+        return ZmpPreview(CentroidalModel(robot), zmp_margin, horizon, control_period, lookahead)
+    raise ConfigError(f"re-timer mode {mode!r} is not one of {list(RETIMER_MODES)}")
