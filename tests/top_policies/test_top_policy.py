@@ -9,12 +9,12 @@ import pytest
 import torch
 
 from tests.conftest import SynthClip
-from top_core.errors import ModelMetadataError, UnknownNameError
+from top_core.errors import ConfigError, ModelMetadataError, UnknownNameError
 from top_core.retiming import ChunkBlender
 from top_core.robots import get_robot
 from top_policies.lower_body.env import MotionLibrary
 from top_policies.top_policy import rewards as R
-from top_policies.top_policy.config import TopRewardWeights
+from top_policies.top_policy.config import LEGACY_TOP_REWARDS, TopRewardWeights
 from top_policies.top_policy.env import BatchChunkBlender, action_to_dt, dt_to_action
 from top_policies.top_policy.ppo import StandingEpisodeReplay, SupervisedTimingTerm, TopPPO
 
@@ -45,11 +45,67 @@ def test_reward_terms():
     x = R.TopRewardInputs(dt=np.array([0.01, 0.1]), projected_gravity=np.tile([0.0, 0.0, -1.0], (2, 1)),
                           base_ang_vel=np.zeros((2, 3)), upper_q=np.zeros((2, 15)), upper_target=np.zeros((2, 15)),
                           chunk=np.full((2, 10), 0.01), last_chunk=np.full((2, 10), 0.01),
-                          fallen=np.array([False, True]))
+                          fallen=np.array([False, True]), feet_center=np.zeros((2, 2)), com=np.zeros((2, 2)))
     assert R.time(x) == pytest.approx([0.0, -1.0])  # slowing costs, linearly in dt
     assert R.upright(x) == pytest.approx([1.0, 1.0]) and R.tracking(x) == pytest.approx([1.0, 1.0])
-    total, parts = R.compute(x, TopRewardWeights())
-    assert total[0] > total[1] and set(parts) == set(R.TERMS)
+    total, parts = R.compute(x, LEGACY_TOP_REWARDS)
+    assert total[0] > total[1] and set(parts) == {"time", "upright", "base_ang_vel", "tracking", "dt_smooth",
+                                                   "termination"}
+
+
+def test_paper_reward_terms_as_read():
+    tilt = np.array([[0.0, 0.0, -1.0], [0.1, 0.0, -0.995], [0.6, 0.0, -0.8]])
+    slow = np.full(10, 0.1)
+    ramp = np.linspace(0.01, 0.1, 10)
+    x = R.TopRewardInputs(dt=np.full(3, 0.01), projected_gravity=tilt, base_ang_vel=np.zeros((3, 3)),
+                          upper_q=np.zeros((3, 15)), upper_target=np.zeros((3, 15)),
+                          chunk=np.stack([np.full(10, 0.01), slow, ramp]), last_chunk=np.full((3, 10), 0.01),
+                          fallen=np.zeros(3, bool), feet_center=np.zeros((3, 2)),
+                          com=np.array([[0.0, 0.0], [0.03, 0.04], [1.0, 0.0]]))
+    assert R.gravity_projection(x) == pytest.approx([1.0, np.exp(-2.0), np.exp(-12.0)])
+    assert R.balance_penalty(x) == pytest.approx([0.0, np.exp(2.0) - 1, np.exp(5.0) - 1])  # capped at 0.25
+    assert R.support_constraint(x) == pytest.approx([0.0, np.log10(1.35), np.log10(8.0)])
+    small = R.small_dt(x)
+    assert small[0] == pytest.approx(10 * np.exp(-0.0002)) and small[1] == pytest.approx(10 * np.exp(-0.02))
+    assert R.dt_chunk_smooth(x) == pytest.approx([0.0, 0.0, 0.09])
+    assert R.dt_norm(x)[1] == pytest.approx(1.0)
+    total, parts = R.compute(x, TopRewardWeights())   # the paper's table is the default
+    assert set(parts) == {"gravity_projection", "balance_penalty", "support_constraint", "small_dt",
+                          "dt_chunk_smooth", "dt_norm"}
+    assert total[0] > total[1] > total[2]
+
+
+def test_the_speed_limit_guide_matches_the_node_retimer_and_maps_residuals():
+    from top_core.retimers import SpeedLimit
+    from top_core.retiming import ReferenceBuffer
+    from top_policies.lower_body.env import MotionLibrary
+    from top_policies.top_policy.guide import BatchSpeedLimitGuide, parse_guide, residual_to_dt
+
+    rng = np.random.default_rng(3)
+
+    class C:
+        def __init__(self, i, n):
+            self.source_id = f"c{i}"
+            self.velocities = rng.uniform(-3.0, 3.0, (n, 15)) * (rng.uniform(size=(n, 1)) > 0.7)
+            self.positions = np.cumsum(self.velocities, axis=0) * 0.01
+
+    clips = [C(0, 120), C(1, 60)]
+    lib = MotionLibrary.from_clips(clips)
+    g = BatchSpeedLimitGuide(lib, 0.8, horizon=10, control_period=0.02)
+    heads = np.array([0.0, 0.337, 1.15, 0.2, 0.59])
+    ids = np.array([0, 0, 0, 1, 1])
+    batch = g.chunk(ids, heads)
+    for k, (c, t) in enumerate(zip(ids, heads, strict=True)):
+        buf = ReferenceBuffer()
+        for i in range(len(clips[c].positions)):
+            buf.append(clips[c].positions[i], clips[c].velocities[i], last=i == len(clips[c].positions) - 1)
+        assert batch[k] == pytest.approx(SpeedLimit(0.8, 10, 0.02, 0.3).chunk(buf, t))
+    assert residual_to_dt(np.array([0.0, 1.0, -1.0, 0.5]), np.full(4, 0.02)) == pytest.approx(
+        [0.02, 0.1, 0.01, 0.02 * 10 ** 0.5])
+    assert parse_guide("original") is None and parse_guide("speed_limit:0.8") == 0.8
+    for bad in ("speed_limit:x", "speed_limit:0", "fast"):
+        with pytest.raises(ConfigError, match="guide"):
+            parse_guide(bad)
 
 
 class FakeActor:
@@ -250,3 +306,17 @@ def test_diagnostic_overrides_name_a_bad_assignment():
         _set(base, "env.lower.random_start")
     with pytest.raises(ConfigError, match="'nothing' is not a section"):
         _set(base, "nothing.x=1")
+
+
+def test_the_legacy_rewards_config_is_the_named_alternative():
+    import pathlib
+
+    import yaml
+
+    from top_core.config import from_dict
+    from top_policies.top_policy.config import TopTrainConfig
+
+    root = pathlib.Path(__file__).resolve().parents[2]
+    with open(root / "configs" / "top_legacy_rewards.yaml", encoding="utf-8") as f:
+        cfg = from_dict(TopTrainConfig, yaml.safe_load(f))
+    assert cfg.env.rewards == LEGACY_TOP_REWARDS

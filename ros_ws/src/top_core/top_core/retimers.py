@@ -30,6 +30,20 @@ from top_core.retiming import DT_MAX, DT_MIN, FRAME_PERIOD, ReferenceBuffer
 RETIMER_MODES = ("speed_limit", "zmp_preview")
 
 
+def window_frames(lookahead: float, frame_period: float = FRAME_PERIOD) -> int:
+    """Frames after the playhead's frame that a look-ahead window spans: the frame at or before
+    the playhead and the next ``window_frames`` cover [t, t + lookahead] wherever t lies."""
+    return int(round(lookahead / frame_period)) + 1
+
+
+def speed_limit_dt(velocities: np.ndarray, max_speed: float) -> np.ndarray:
+    """Required dt per frame (rows of ``velocities``, rad/s at the original timing) so that no
+    joint exceeds ``max_speed``: 0.01 * max(1, max_j |v_j| / V)."""
+    v = np.abs(np.asarray(velocities, dtype=np.float64))
+    vmax = v.max(axis=-1) if v.shape[-1] else np.zeros(v.shape[:-1])
+    return FRAME_PERIOD * np.maximum(1.0, vmax / max_speed)
+
+
 class FrameDtRetimer:
     """Base: a required dt per source frame, maximised over a look-ahead window per chunk tick."""
 
@@ -64,12 +78,12 @@ class FrameDtRetimer:
             return np.full(self.horizon, DT_MIN)
         fp = buffer.frame_period
         n = len(per_frame)
+        width = window_frames(self.lookahead, fp)
         out = np.empty(self.horizon)
         s = playhead_time
         for j in range(self.horizon):
             i0 = min(int(math.floor(s / fp + 1e-9)), n - 1)
-            i1 = min(int(math.floor((s + self.lookahead) / fp + 1e-9)) + 1, n - 1)
-            out[j] = float(np.clip(per_frame[i0:i1 + 1].max(), DT_MIN, DT_MAX))
+            out[j] = float(np.clip(per_frame[i0:min(i0 + width, n - 1) + 1].max(), DT_MIN, DT_MAX))
             s += self.control_period * fp / out[j]
         return out
 
@@ -86,8 +100,7 @@ class SpeedLimit(FrameDtRetimer):
         self.max_speed = max_speed
 
     def frame_dt(self, buffer: ReferenceBuffer, i: int) -> float:
-        v = float(np.max(np.abs(buffer.velocities[i]))) if buffer.velocities[i].size else 0.0
-        return FRAME_PERIOD * max(1.0, v / self.max_speed)
+        return float(speed_limit_dt(buffer.velocities[i][None], self.max_speed)[0])
 
 
 class ZmpPreview(FrameDtRetimer):

@@ -64,6 +64,12 @@ def _env_model(robot, cfg: LowerBodyEnvConfig) -> tuple[RobotModel, dict]:
             s.type = mujoco.mjtSensor.mjSENS_FRAMEPOS if kind == "framepos" else mujoco.mjtSensor.mjSENS_FRAMELINVEL
             s.objtype = mujoco.mjtObj.mjOBJ_SITE
             s.objname = site
+    # whole-body CoM (TOP's support-constraint reward): the subtree of the root body
+    s = spec.add_sensor()
+    s.name = "com"
+    s.type = mujoco.mjtSensor.mjSENS_SUBTREECOM
+    s.objtype = mujoco.mjtObj.mjOBJ_BODY
+    s.objname = robot.base_body
     for name in robot.leg_joint_names:
         s = spec.add_sensor()
         s.name = f"{name}_force"
@@ -315,7 +321,7 @@ class LowerBodyEnv:
             self.episode_sums.setdefault(k, np.zeros(n))
             self.episode_sums[k] += v * cfg.control_period
         done = fallen | timeout
-        info = {"fallen": fallen, "timeout": timeout & ~fallen}
+        info = {"fallen": fallen, "timeout": timeout & ~fallen, "feet_pos": feet_pos, "com": sens("com").copy()}
         if done.any():
             ids = np.flatnonzero(done)
             self._update_curriculum(ids, fallen[ids])

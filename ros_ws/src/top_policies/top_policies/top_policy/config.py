@@ -9,27 +9,36 @@ from top_policies.lower_body.config import DomainRandomization, LowerBodyEnvConf
 
 @dataclass(frozen=True)
 class TopRewardWeights:
-    """Named TOP reward terms (:mod:`top_policies.top_policy.rewards`).
+    """Named TOP reward terms (:mod:`top_policies.top_policy.rewards`, one function each).
 
-    The paper's TOP reward table could not be retrieved here (only the abstract is reachable).
-    The terms follow its stated goals (balance, precision, time efficiency):
-    - time: -(dt - 0.01) / 0.09 per tick, so playing at the original speed costs nothing and the
-      slowest allowed dt costs 1; a time penalty must be linear in dt, not a log of a vector.
-    - upright, base_ang_vel: balance (the paper's E_g).
-    - tracking: upper-body joint error against the re-timed target (precision).
-    - dt_smooth: change of the predicted chunk between ticks.
-    - termination: a fall. -1000 (x 0.02 s per tick: 20 reward units per fall) since the second
-      TOP run; at -200 (4 units) a fall cost about as much as playing one episode at dt 0.03, and
-      the first run traded stability for speed while it learned: from iteration 100 to 475 its
-      training fall rate rose from 0.12 to 0.24-0.27 as the mean dt fell from 0.015 to 0.0118 s.
+    The defaults are the paper's table "REWARDS OF TOP" (gravity projection 2.5, balance
+    penalty -1.0, support constraint -5, encourage small dt 5.0, dt smooth -0.1, dt norm 0.1);
+    how each expression is read is in rewards.py. The paper has no fall term: a fall ends the
+    episode and with it the per-tick rewards (all but the penalties are positive).
+
+    The terms the first TOP models were trained with, before the table was available, are the
+    named alternative ``LEGACY_TOP_REWARDS`` (configs/top_legacy_rewards.yaml): time (-(dt -
+    0.01) / 0.09), upright, base_ang_vel, tracking, dt_smooth (squared chunk change) and
+    termination (-1000 per fall).
     """
 
-    time: float = 1.0
-    upright: float = 1.0
-    base_ang_vel: float = -0.05
-    tracking: float = 0.5
-    dt_smooth: float = -50.0
-    termination: float = -1000.0
+    gravity_projection: float = 2.5
+    balance_penalty: float = -1.0
+    support_constraint: float = -5.0
+    small_dt: float = 5.0
+    dt_chunk_smooth: float = -0.1
+    dt_norm: float = 0.1
+    time: float = 0.0
+    upright: float = 0.0
+    base_ang_vel: float = 0.0
+    tracking: float = 0.0
+    dt_smooth: float = 0.0
+    termination: float = 0.0
+
+
+LEGACY_TOP_REWARDS = TopRewardWeights(
+    gravity_projection=0.0, balance_penalty=0.0, support_constraint=0.0, small_dt=0.0, dt_chunk_smooth=0.0,
+    dt_norm=0.0, time=1.0, upright=1.0, base_ang_vel=-0.05, tracking=0.5, dt_smooth=-50.0, termination=-1000.0)
 
 
 @dataclass(frozen=True)
@@ -41,6 +50,7 @@ class TopEnvConfig:
     lower: LowerBodyEnvConfig = field(default_factory=lambda: LowerBodyEnvConfig(
         randomization=DomainRandomization(push_interval=0.0, disturbance_interval=0.0), episode_length=15.0))
     horizon: int = 10            # N, dt predictions per chunk
+    guide: str = "original"      # the initial guess: original | speed_limit:<V> (top_policy/guide.py)
     k: float = 0.5               # chunk weights w_i = exp(-k i)
     weight_order: str = "oldest_first"
     rewards: TopRewardWeights = field(default_factory=TopRewardWeights)
@@ -69,6 +79,9 @@ class TopTrainConfig:
 
     def __post_init__(self) -> None:
         from top_core.errors import UnknownNameError
+        from top_policies.top_policy.guide import parse_guide
+
+        parse_guide(self.env.guide)
         from top_policies.top_policy.ppo import SUPERVISED_MASKINGS, SUPERVISED_REDUCTIONS
 
         if self.supervised_reduction not in SUPERVISED_REDUCTIONS:

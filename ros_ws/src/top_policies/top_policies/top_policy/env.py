@@ -2,10 +2,13 @@
 the loop; TOP's action is a chunk of N dt values per tick, blended exactly like the node does
 (:func:`top_core.retiming.chunk_weights`), and the blended dt drives the playhead.
 
-Action mapping: a in [-1, 1]^N -> dt = 0.01 + 0.045 (a + 1), so a = -1 is the original timing
-(the "initial guess" of the supervised term) and a = 1 the slowest dt, 0.1 s.
+Action mapping (:mod:`top_policies.top_policy.guide`): with the ``original`` guide a in
+[-1, 1]^N -> dt = 0.01 + 0.045 (a + 1), so a = -1 is the original timing (the "initial guess" of
+the supervised term) and a = 1 the slowest dt, 0.1 s; with a ``speed_limit:<V>`` guide the
+action is a log-residual over the guide's chunk, dt = clip(g 10^a, 0.01, 0.1), a = 0 the guess.
 Observation: goal m_t (36), latent z_t (64, absent for no_prior), robot state s_t (72:
-the lower body's proprio vector with its last-action part zeroed), history h_t: the previous chunk (N) and the previous applied dt.
+the lower body's proprio vector with its last-action part zeroed), history h_t: the previous
+chunk (N) and the previous applied dt; with a speed-limit guide, its chunk (N) last.
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ from top_policies.lower_body.env import LowerBodyEnv, MotionLibrary
 from top_policies.lower_body.observation import projected_gravity_batch
 from top_policies.top_policy import rewards as R
 from top_policies.top_policy.config import TopEnvConfig
+from top_policies.top_policy.guide import BatchSpeedLimitGuide, guess_action, parse_guide, residual_to_dt
 
 INITIAL_GUESS_ACTION = -1.0
 
@@ -74,7 +78,11 @@ class TopEnv:
         self.blender = BatchChunkBlender(self.num_envs, cfg.horizon, cfg.k, cfg.weight_order)
         self.chunk = np.full((self.num_envs, cfg.horizon), DT_MIN)
         self.last_chunk = self.chunk.copy()
-        self.num_obs = 36 + self.latent_dim + 72 + cfg.horizon + 1
+        v = parse_guide(cfg.guide)
+        self.guide = None if v is None else BatchSpeedLimitGuide(motions, v, cfg.horizon, cfg.lower.control_period)
+        self.guess_action = guess_action(cfg.guide)
+        self.guide_chunk = np.full((self.num_envs, cfg.horizon), DT_MIN)
+        self.num_obs = 36 + self.latent_dim + 72 + cfg.horizon + 1 + (cfg.horizon if self.guide else 0)
         self.num_critic_obs = self.num_obs + 6
         self._lower_obs, _ = self.lower.observe()
         self.lower.dt[:] = DT_MIN
@@ -102,6 +110,9 @@ class TopEnv:
         goal = np.concatenate([np.tile(IDENTITY_6D, (self.num_envs, 1)), q_up - lo.robot.default_positions[lo._up],
                                0.1 * dq_up], axis=1)
         parts = [goal] + ([z] if self.latent_dim else []) + [proprio, dt_to_action(self.chunk), dt_to_action(lo.dt)[:, None]]
+        if self.guide is not None:  # the chunk this observation's action is a residual over
+            self.guide_chunk = self.guide.chunk(lo.clip, lo.playhead)
+            parts.append(dt_to_action(self.guide_chunk))
         obs = np.concatenate(parts, axis=1).astype(np.float32)
         priv = np.concatenate([s[:, lo._qvel0:lo._qvel0 + 3], s[:, lo._qpos0 + 2:lo._qpos0 + 3],
                                (lo.playhead / ((lo.motions.lengths[lo.clip] - 1) * 0.01))[:, None],
@@ -112,9 +123,9 @@ class TopEnv:
 
     def step(self, action: np.ndarray):
         lo = self.lower
-        action = np.nan_to_num(np.asarray(action, dtype=np.float64), nan=INITIAL_GUESS_ACTION)
+        action = np.nan_to_num(np.asarray(action, dtype=np.float64), nan=self.guess_action)
         self.last_chunk = self.chunk
-        self.chunk = action_to_dt(action)
+        self.chunk = action_to_dt(action) if self.guide is None else residual_to_dt(action, self.guide_chunk)
         lo.dt[:] = self.blender.push(self.chunk)
         applied = lo.dt.copy()
         leg = self.lower_policy(self._lower_obs)
@@ -125,6 +136,7 @@ class TopEnv:
             dt=applied, projected_gravity=projected_gravity_batch(s[:, lo._qpos0 + 3:lo._qpos0 + 7]),
             base_ang_vel=s[:, lo._qvel0 + 3:lo._qvel0 + 6], upper_q=s[:, lo._qpos0 + lo._qidx[lo._up]],
             upper_target=q_up, chunk=self.chunk, last_chunk=self.last_chunk, fallen=info["fallen"],
+            feet_center=info["feet_pos"][:, :, :2].mean(axis=1), com=info["com"][:, :2],
         )
         reward, parts = R.compute(x, self.cfg.rewards)
         reward = np.nan_to_num(reward, nan=0.0) * lo.cfg.control_period

@@ -8,6 +8,7 @@ import onnx
 
 from top_core.config import to_dict
 from top_policies.onnx_meta import sha256_file, write_metadata
+from top_policies.top_policy.guide import GUIDE_LOOKAHEAD
 
 POLICY_FILE = "policy.onnx"
 
@@ -30,8 +31,12 @@ def export(runner, env, cfg, out_dir: str) -> dict:
         "use_latent": cfg.env.lower.use_latent,
         "obs_dim": env.num_obs,
         "observation": ["goal (6D orientation, upper target - default, 0.1 upper target velocity)", "latent z",
-                        "lower-body proprio (72)", "previous chunk as actions (N)", "previous dt as action (1)"],
-        "action": "a in [-1, 1]^N -> dt = 0.01 + 0.045 (a + 1)",
+                        "lower-body proprio (72)", "previous chunk as actions (N)", "previous dt as action (1)"]
+                       + (["speed-limit guide chunk as actions (N)"] if env.guide is not None else []),
+        "action": ("a in [-1, 1]^N -> dt = 0.01 + 0.045 (a + 1)" if env.guide is None
+                   else "a in [-1, 1]^N -> dt = clip(guide * 10^a, 0.01, 0.1)"),
+        "guide": cfg.env.guide,
+        "guide_lookahead": GUIDE_LOOKAHEAD,
         "lower_policy_id": sha256_file(lower_onnx)[:16] if os.path.exists(lower_onnx) else "",
         "iteration": runner.current_learning_iteration,
         "config": to_dict(cfg),

@@ -35,7 +35,7 @@ from __future__ import annotations
 import torch
 from rsl_rl.algorithms import PPO
 
-from top_policies.top_policy.env import INITIAL_GUESS_ACTION
+from top_policies.top_policy.env import INITIAL_GUESS_ACTION  # the original-timing guide's guess
 
 # "mean": NLL per predicted dt (the joint NLL of the chunk divided by N); "sum": the joint NLL.
 SUPERVISED_REDUCTIONS = ("mean", "sum")
@@ -116,13 +116,15 @@ class SupervisedTimingTerm:
     use_mirror_loss = True  # rsl_rl's flag for "add coeff * compute_loss to the PPO loss"
 
     def __init__(self, coeff: float, num_actions: int, reduction: str = "sum", std_grad: bool = True,
-                 replay: StandingEpisodeReplay | None = None, obs_groups: tuple[str, ...] = ("policy",)):
+                 replay: StandingEpisodeReplay | None = None, obs_groups: tuple[str, ...] = ("policy",),
+                 guess_action: float = INITIAL_GUESS_ACTION):
         if reduction not in SUPERVISED_REDUCTIONS:
             from top_core.errors import UnknownNameError
 
             raise UnknownNameError("supervised_reduction", reduction, SUPERVISED_REDUCTIONS)
         self.mirror_loss_coeff = coeff
         self.num_actions = num_actions
+        self.guess_action = guess_action
         self.reduction = reduction
         self.std_grad = std_grad
         self.replay = replay
@@ -143,7 +145,7 @@ class SupervisedTimingTerm:
 
     def _guess_nll(self, actor, n: int) -> torch.Tensor:
         """(n,) joint NLL of the initial guess under the actor's current output distribution."""
-        guess = torch.full((n, self.num_actions), INITIAL_GUESS_ACTION, dtype=torch.float32)
+        guess = torch.full((n, self.num_actions), self.guess_action, dtype=torch.float32)
         if self.std_grad:
             return -actor.get_output_log_prob(guess)[:n]
         mean, std = actor.output_mean[:n], actor.output_std[:n].detach()
@@ -181,6 +183,7 @@ class TopPPO(PPO):
     supervised_std_grad = True
     replay_capacity = 30_000
     max_episode_ticks = 751
+    guess_action = INITIAL_GUESS_ACTION
 
     def __init__(self, actor, critic, storage, **kwargs):
         if self.supervised_masking not in SUPERVISED_MASKINGS:
@@ -193,7 +196,7 @@ class TopPPO(PPO):
         self.symmetry = SupervisedTimingTerm(self.supervised_coef / self.rl_coef, actor.output_dim
                                              if hasattr(actor, "output_dim") else storage.actions.shape[-1],
                                              self.supervised_reduction, self.supervised_std_grad, replay,
-                                             tuple(getattr(actor, "obs_groups", ("policy",))))
+                                             tuple(getattr(actor, "obs_groups", ("policy",))), self.guess_action)
         self._fell: list[torch.Tensor] = []
 
     def process_env_step(self, obs, rewards, dones, extras) -> None:

@@ -13,6 +13,7 @@ from top_policies.lower_body.observation import ObservationBuilder, projected_gr
 from top_policies.lower_body.runtime import session
 from top_policies.onnx_meta import load_verified
 from top_policies.top_policy.env import action_to_dt, dt_to_action
+from top_policies.top_policy.guide import GUIDE_LOOKAHEAD, parse_guide, residual_to_dt
 
 
 class TopPolicyRuntime:
@@ -26,6 +27,15 @@ class TopPolicyRuntime:
         self.robot = robot
         self.horizon = int(self.meta["horizon"])
         self.latent_dim = int(self.meta["latent_dim"])
+        # a guided TOP (metadata "guide": "speed_limit:<V>") acts as a residual over the speed-limit
+        # chunk of the reference ahead; models without the key use the original timing
+        v = parse_guide(self.meta.get("guide", "original"))
+        self.guide = None
+        if v is not None:
+            from top_core.retimers import SpeedLimit
+
+            self.guide = SpeedLimit(v, self.horizon, control_period, float(self.meta.get("guide_lookahead",
+                                                                                     GUIDE_LOOKAHEAD)))
         self.sess = session(self.path)
         self._in = self.sess.get_inputs()[0].name
         self._proprio = ObservationBuilder(robot, batch=1, history=0, latent_dim=0)
@@ -36,7 +46,7 @@ class TopPolicyRuntime:
         self.last_dt = 0.01
         self.no_action = np.zeros(12)  # s_t excludes the lower body's action (see env.py)
 
-    def observation(self, q, dq, quat, gyro, target_q, target_dq, target_ori6d, z) -> np.ndarray:
+    def observation(self, q, dq, quat, gyro, target_q, target_dq, target_ori6d, z, guide_chunk=None) -> np.ndarray:
         r = self.robot
         proprio = self._proprio.proprio(np.asarray(q)[None], np.asarray(dq)[None],
                                         projected_gravity_batch(np.asarray(quat, dtype=np.float64)[None]),
@@ -45,13 +55,15 @@ class TopPolicyRuntime:
                                0.1 * np.asarray(target_dq)])
         parts = [goal] + ([np.asarray(z, dtype=np.float64)] if self.latent_dim else []) + \
                 [proprio, dt_to_action(self.last_chunk), [dt_to_action(self.last_dt)]]
+        if self.guide is not None:
+            parts.append(dt_to_action(guide_chunk))
         return np.concatenate(parts).astype(np.float32)[None]
 
-    def chunk(self, obs: np.ndarray) -> np.ndarray:
+    def chunk(self, obs: np.ndarray, guide_chunk=None) -> np.ndarray:
         a = self.sess.run(None, {self._in: obs})[0].reshape(-1)
         if a.size != self.horizon or not np.all(np.isfinite(a)):
             raise InvalidInputError(f"{self.path}: policy returned {a.size} values (need {self.horizon}) or non-finite")
-        c = action_to_dt(a)
+        c = action_to_dt(a) if self.guide is None else residual_to_dt(a, guide_chunk)
         self.last_chunk = c
         return c
 
@@ -65,5 +77,6 @@ class TopPolicyRuntime:
         z = buf.latents[i] if self.latent_dim else None
         if self.latent_dim and z is None:
             raise InvalidInputError("TOP needs the reference latent z (use /reference/clip)")
-        obs = self.observation(st.q, st.dq, st.base_quat, st.base_ang_vel, tq, tdq, buf.orientations[i], z)
-        return self.chunk(obs)
+        g = self.guide.chunk(buf, ph.time) if self.guide is not None else None
+        obs = self.observation(st.q, st.dq, st.base_quat, st.base_ang_vel, tq, tdq, buf.orientations[i], z, g)
+        return self.chunk(obs, g)

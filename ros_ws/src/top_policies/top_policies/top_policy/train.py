@@ -62,6 +62,7 @@ def train(cfg: TopTrainConfig, out: str, motions, lower_policy, resume: bool = F
 
     from top_policies.top_policy import ppo
     from top_policies.top_policy.env import TopEnv
+    from top_policies.top_policy.guide import guess_action
     from top_policies.top_policy.vecenv import TopVecEnv
 
     os.makedirs(out, exist_ok=True)
@@ -77,6 +78,7 @@ def train(cfg: TopTrainConfig, out: str, motions, lower_policy, resume: bool = F
     ppo.TopPPO.supervised_std_grad = cfg.supervised_std_grad
     ppo.TopPPO.replay_capacity = cfg.supervised_replay
     ppo.TopPPO.max_episode_ticks = int(round(cfg.env.lower.episode_length / cfg.env.lower.control_period)) + 1
+    ppo.TopPPO.guess_action = guess_action(cfg.env.guide)
     torch.manual_seed(cfg.env.lower.seed)
     np.random.seed(cfg.env.lower.seed)
     torch.set_num_threads(1)
