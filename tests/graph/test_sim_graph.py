@@ -161,3 +161,19 @@ def test_lockstep_waits_at_t0_until_every_group_has_answered():
             assert {s.sim_time for s in cmd.status} == {0.0}, "the sim stepped before the upper body answered"
             cmd.upper_too = True
             cmd.wait(lambda: cmd.status and cmd.status[-1].sim_time >= 0.5, timeout=60, what="stepping")
+
+
+def test_a_lockstep_start_that_never_completes_fails_naming_the_joints():
+    """Nobody commands the sim: instead of waiting at t = 0 forever, the start fails within its
+    bound, and the launcher exits non-zero with the sim's reason."""
+    import time
+
+    from top_bringup.launcher import Launcher
+
+    lines: list[str] = []
+    launcher = Launcher(graph(sim_node(mode="lockstep", controller="external", start_timeout=2.0)), log=lines.append)
+    t0 = time.monotonic()
+    code = launcher.run()
+    text = "\n".join(lines)
+    assert code != 0 and time.monotonic() - t0 < 45.0, text
+    assert "the lockstep run never started" in text and "sim_bridge" in text, text

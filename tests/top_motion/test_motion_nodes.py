@@ -286,3 +286,37 @@ def test_recorder_process_closes_its_bag_on_ctrl_c(ctx, tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["rec"]  # no partial folder left
     ex.shutdown()
     src.destroy_node()
+
+
+def test_recorder_on_sim_time_discovers_a_publisher_that_appears_while_the_clock_stands(ctx, tmp_path):
+    """The start-up hang: in a lockstep graph sim time stands at 0 until every node has
+    answered, and the bag player waits for the recorder's subscription. A recorder whose
+    discovery ran on sim time never subscribed to a publisher that appeared after its start."""
+    rec = recorder(ctx, tmp_path / "rec", ["/reference/motion"], use_sim_time=True)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(rec)
+    clock_src = rclpy.create_node("test_clock", context=ctx)
+    clock_pub = clock_src.create_publisher(Clock, "/clock", qos.CLOCK)
+    clock_pub.publish(Clock())  # sim time 0, and it never moves
+    ex.add_node(clock_src)
+    spin_until(ex, lambda: False, timeout=0.5)  # the recorder's first discovery finds nothing
+    assert "/reference/motion" not in rec.subscriptions_by_topic
+    play = player(ctx, small_bag(tmp_path / "src"), use_sim_time=True, wait_for_subscribers=1)
+    ex.add_node(play)
+    assert spin_until(ex, lambda: "/reference/motion" in rec.subscriptions_by_topic, timeout=15.0), rec.state
+    assert spin_until(ex, lambda: play.state == "playing", timeout=15.0)  # and the player starts on it
+    ex.shutdown()
+    for n in (play, clock_src, rec):
+        n.destroy_node()
+
+
+def test_player_gives_up_naming_the_topic_when_its_subscribers_never_match(ctx, tmp_path):
+    play = player(ctx, small_bag(tmp_path / "src"), wait_for_subscribers=2, wait_timeout=1.0)
+    ex = SingleThreadedExecutor(context=ctx)
+    ex.add_node(play)
+    t0 = time.monotonic()
+    assert spin_until(ex, lambda: play.done, timeout=10.0)
+    assert time.monotonic() - t0 < 5.0 and play.exit_code == 1 and not play.ready
+    assert "/reference/motion has 0 of the 2 subscribers" in play.state
+    ex.shutdown()
+    play.destroy_node()

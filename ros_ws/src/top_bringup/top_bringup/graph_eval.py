@@ -106,7 +106,7 @@ def control_graph(spec: ControllerSpec, bag: str, record: str | None = None):
         nodes.append(NodeSpec("bag_recorder", "bag_recorder", required=False, parameters={
             "topics": ["/reference/motion", "/top/target", "/joint_states", "/imu", "/sim/status", "/sim/stability"],
             "output": record}))
-    return GraphSpec(name="graph_eval", nodes=tuple(nodes), ready_timeout=120.0, grace_period=3.0)
+    return GraphSpec(name="graph_eval", nodes=tuple(nodes), ready_timeout=60.0, grace_period=3.0)
 
 
 def _policy_uses_latent(lower_dir: str) -> bool:
@@ -114,6 +114,21 @@ def _policy_uses_latent(lower_dir: str) -> bool:
 
     with open(os.path.join(lower_dir, "policy.json"), encoding="utf-8") as f:
         return bool(json.load(f)["use_latent"])
+
+
+STALL_TIMEOUT = 60.0  # wall s without a new tick (at start-up or later) before the run fails
+
+
+def _check_progress(launcher, clip, lines, newest_ns: int, since: float, what: str) -> None:
+    """Raise, naming the node, when a node of the graph has exited or nothing has moved for
+    STALL_TIMEOUT s (a start-up that cannot complete must fail, never hang)."""
+    dead = launcher.exited()
+    if dead:
+        raise RuntimeError(f"graph evaluation of {clip.source_id}: node(s) {dead} exited ({what}); last node "
+                           "output:\n" + "\n".join(lines))
+    if time.monotonic() - since > STALL_TIMEOUT:
+        raise TimeoutError(f"graph evaluation of {clip.source_id}: {what} for {STALL_TIMEOUT:.0f} s (newest tick at "
+                           f"{newest_ns * 1e-9:.2f} s of sim time); last node output:\n" + "\n".join(lines))
 
 
 def run_clip_graph(spec: ControllerSpec, clip, max_time: float = 200.0, timeout: float = 900.0,
@@ -137,17 +152,19 @@ def run_clip_graph(spec: ControllerSpec, clip, max_time: float = 200.0, timeout:
         launcher.start()
         launcher.wait_ready()
         deadline = time.monotonic() + timeout
+        waiting_since = time.monotonic()
         while not col.heard_everything():
-            if time.monotonic() > deadline:
-                raise TimeoutError(f"graph evaluation of {clip.source_id}: the collector never heard the sim and "
-                                   f"matched every commander within {timeout} s; last node output:\n"
-                                   + "\n".join(lines))
+            _check_progress(launcher, clip, lines, 0, waiting_since,
+                            "the collector has not heard the sim and matched every commander")
             time.sleep(0.05)
         col.join_reference()
-        seen = 0
+        seen, newest, moved = 0, -1, time.monotonic()
         while time.monotonic() < deadline:
             time.sleep(0.05)
             ts = sorted(col.target)
+            if ts and ts[-1] > newest:
+                newest, moved = ts[-1], time.monotonic()
+            _check_progress(launcher, clip, lines, max(newest, 0), moved, "no new /top/target tick")
             for ns in ts[seen:]:
                 tg = col.target[ns]
                 if tg.motion_complete:

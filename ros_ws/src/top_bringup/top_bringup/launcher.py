@@ -198,6 +198,12 @@ class Launcher:
             rclpy.shutdown(context=ctx)
 
     # ----------------------------------------------------------- supervision
+    def exited(self, required_only: bool = True) -> dict[str, int]:
+        """{name: exit code} of the (required) nodes whose process has ended, for callers that
+        supervise the graph themselves, such as the graph evaluation."""
+        return {n: p.popen.returncode for n, p in self.procs.items()
+                if p.popen.poll() is not None and (p.spec.required or not required_only)}
+
     def supervise(self) -> int:
         """Watch the processes until the graph ends; returns the exit code."""
         while not self._stopping:

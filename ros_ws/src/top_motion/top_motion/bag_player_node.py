@@ -11,6 +11,7 @@ The schedule is top_motion.playback; bag reading is top_motion.bagio.
 from __future__ import annotations
 
 import json
+import time
 from dataclasses import dataclass
 
 from rclpy.clock import Clock, ClockType
@@ -42,6 +43,8 @@ class BagPlayerParams:
     loop: bool = param(False, "after the last frame start again at start_offset")
     max_frames_per_tick: int = param(50, "most frames published per 10 ms tick", 1, 100000)
     wait_for_subscribers: int = param(1, "start when this many subscribers match the output topic", 0, 1000)
+    wait_timeout: float = param(60.0, "fail (exit 1, naming the topic) when the subscribers have not matched within "
+                                      "this many wall seconds (0: wait forever)", 0.0, 86400.0)
     exit_at_end: bool = param(False, "exit once the bag has been played (when not looping)")
 
 
@@ -67,6 +70,7 @@ class BagPlayer(TopNode):
         self.ended = False
         self._last_ns: int | None = None
         self._loops_seen = 0
+        self._wait_start = time.monotonic()
         # NOTE: the tick runs on a steady clock: a sim-time timer would only fire when the sim
         # advances, and a lockstep sim only advances once it has references.
         self.create_timer(TICK, self.on_tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -82,7 +86,17 @@ class BagPlayer(TopNode):
         if self.done or self.ended and not self.params.loop:
             return
         if self._last_ns is None:
-            if self.pub.get_subscription_count() < self.params.wait_for_subscribers:
+            matched = self.pub.get_subscription_count()
+            if matched < self.params.wait_for_subscribers:
+                waited = time.monotonic() - self._wait_start
+                if self.params.wait_timeout and waited > self.params.wait_timeout:
+                    msg = (f"{self.params.topic} has {matched} of the {self.params.wait_for_subscribers} subscribers "
+                           f"it waits for after {waited:.0f} s: never started (is a reader of {self.params.topic} "
+                           f"missing or stuck?)")
+                    self.get_logger().error(msg)
+                    self.set_state(f"error: {msg}", ready=False)
+                    self.exit_code = 1
+                    self.done = True
                 return
             self._last_ns = self.get_clock().now().nanoseconds
             self.set_state("playing")

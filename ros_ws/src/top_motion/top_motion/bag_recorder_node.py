@@ -16,6 +16,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from rclpy.clock import Clock, ClockType
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from top_core.errors import BagError, ConfigError
@@ -83,8 +84,12 @@ class BagRecorder(TopNode):
         self.closed = False
         self._t0 = time.monotonic()
         self._warned = False
-        self.create_timer(0.1, self.on_discover)
-        self.create_timer(1.0, self.publish_counts)
+        # steady-clock timers: in a lockstep graph sim time stands at 0 until every commander has
+        # answered, and the bag player waits for this recorder's subscription before it starts,
+        # so a sim-time discovery timer would never fire (the start-up hang of a loaded machine)
+        steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self.create_timer(0.1, self.on_discover, clock=steady)
+        self.create_timer(1.0, self.publish_counts, clock=steady)
         self.get_logger().info(f"recording {list(p.topics)} to {self.output}")
         self.set_state(f"waiting for the types of {list(p.topics)}", ready=False)
         self.on_discover()

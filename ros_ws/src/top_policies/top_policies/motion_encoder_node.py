@@ -38,6 +38,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from rclpy.clock import Clock, ClockType
 
 from top_core.errors import InvalidInputError
 from top_core.robots import get_robot
@@ -127,7 +128,7 @@ class MotionEncoder(TopNode):
 
         self.pub = self.create_publisher(MotionClip, CLIP_TOPIC, qos.REFERENCE)
         self.create_subscription(MotionFrame, MOTION_TOPIC, self.on_frame, qos.REFERENCE)
-        self.create_timer(p.status_period, self.on_status_timer)
+        self.create_timer(p.status_period, self.on_status_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(
             f"encoder {self.encoder.id} from {model_dir}: W={self.encoder.window_half}, latent "
             f"{self.encoder.latent_dim}, live_pad_future={p.live_pad_future}")

@@ -42,6 +42,9 @@ class SimBridgeParams:
     payload_kg: float = param(0.0, "extra mass at each hand (kg)", 0.0, 10.0)
     lockstep_wait_for: tuple = param(("legs", "upper"), "joint groups whose commands the lockstep waits for (empty: free-run)")
     lockstep_timeout: float = param(1.0, "wall seconds to wait for commands before stepping anyway (after the whole graph has answered once)", 0.01, 60.0)
+    start_timeout: float = param(60.0, "lockstep: fail (exit 1, naming the joints) when the graph has not answered "
+                                       "the first state within this many wall seconds (0: wait forever)",
+                                 0.0, 86400.0)
     realtime_factor: float = param(1.0, "realtime pacing: sim seconds per wall second", 0.01, 100.0)
     duration: float = param(0.0, "sim seconds to run, then exit (0: forever)", 0.0, 1e6)
     friction_range: tuple = param((1.0, 1.0), "domain randomisation: friction scale range")
@@ -101,6 +104,7 @@ class SimBridge(TopNode):
         self._graph_answered = False  # every awaited group has answered one state
         self._deadline_misses = 0
         self._ticks = 0
+        self._start_wall = time.monotonic()
         self.publish_state()
         if p.mode == "realtime":
             period = p.control_period / p.realtime_factor
@@ -166,8 +170,18 @@ class SimBridge(TopNode):
                         f"no command for {len(missing)} joint(s) (e.g. {missing[:3]}) within "
                         f"{self.params.lockstep_timeout} s; stepping with the latest commands (watchdog applies)")
             self.advance()
-        elif not self._graph_answered and waited > 0.5:
-            self.publish_state()  # nobody has answered yet: repeat the state for late joiners
+        elif not self._graph_answered:
+            started = time.monotonic() - self._start_wall
+            if self.params.start_timeout and started > self.params.start_timeout:
+                missing = sorted(self.required - self.answered)
+                msg = (f"no /joint_command answered the first state for {len(missing)} joint(s) (e.g. {missing[:3]}) "
+                       f"within start_timeout={self.params.start_timeout} s: the lockstep run never started")
+                self.get_logger().error(msg)
+                self.set_state(f"error: {msg}", ready=False)
+                self.exit_code = 1
+                self.done = True
+            elif waited > 0.5:
+                self.publish_state()  # nobody has answered yet: repeat the state for late joiners
 
     def on_realtime_tick(self) -> None:
         if self.done:
