@@ -179,8 +179,10 @@ def test_baseline_controller_names():
     assert (st.lower, st.mode, st.speed_limit, st.name, st.uses_lower_policy) == (
         "stiff_stance", "speed_limit", 1.2, "stiff_stance+speed_limit:1.2", False)
     assert ControllerSpec.parse("stiff_stance+fixed:0.05", **dirs).time_optimizer_mode == "fixed"
+    st_top = ControllerSpec.parse("stiff_stance+top", **dirs)   # TOP trained on the stiff stance, without z
+    assert (st_top.top_dir, st_top.uses_latent, st_top.uses_lower_policy) == ("/m/top_stiff", False, False)
     for bad, why in (("speed_limit:fast", "not a number"), ("speed_limit:0", "outside"), ("zmp_preview:1", "outside"),
-                     ("stiff_stance+top", "pairs with"), ("fixed:0.5", "outside"), ("speed", "is not one of")):
+                     ("stiff_stance+no_chunk", "pairs with"), ("fixed:0.5", "outside"), ("speed", "is not one of")):
         with pytest.raises(ConfigError, match=why):
             ControllerSpec.parse(bad, **dirs)
 

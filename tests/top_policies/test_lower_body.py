@@ -11,7 +11,13 @@ from tests.conftest import SynthClip
 from top_core.errors import ModelFileError, ModelMetadataError
 from top_core.robots import get_robot
 from top_policies.lower_body import rewards as R
-from top_policies.lower_body.config import LowerBodyEnvConfig, LowerBodyTrainConfig, PPOConfig, RewardWeights
+from top_policies.lower_body.config import (
+    LEGACY_LOWER_REWARDS,
+    LowerBodyEnvConfig,
+    LowerBodyTrainConfig,
+    PPOConfig,
+    RewardWeights,
+)
 from top_policies.lower_body.env import LowerBodyEnv, MotionLibrary
 
 ROBOT = get_robot()
@@ -30,6 +36,7 @@ def standing_inputs(b=2):
         feet_height=np.zeros((b, 2)), leg_q=np.tile(ROBOT.default_positions[:12], (b, 1)),
         leg_q_default=ROBOT.default_positions[:12], action=np.zeros((b, 12)), last_action=np.zeros((b, 12)),
         leg_qacc=np.zeros((b, 12)), leg_torque=np.zeros((b, 12)), fallen=np.zeros(b, dtype=bool),
+        prev_base_lin_vel=np.zeros((b, 3)), prev_action=np.zeros((b, 12)), leg_dq=np.zeros((b, 12)),
     )
 
 
@@ -45,9 +52,28 @@ def test_rewards_on_hand_built_states():
     assert R.upright(x)[1] == pytest.approx(np.exp(-np.sin(0.1) ** 2 / 0.01))
     assert R.base_height(x)[1] == pytest.approx(np.exp(-1.0))
     assert R.feet_air(x).tolist() == [0.0, 1.0]
-    total, parts = R.compute(x, RewardWeights())
+    total, parts = R.compute(x, LEGACY_LOWER_REWARDS)
     assert total[0] > total[1] and parts["termination"][1] == -200.0
-    assert set(parts) == set(R.TERMS)
+    assert set(parts) == {n for n in R.TERMS if getattr(LEGACY_LOWER_REWARDS, n) != 0.0}
+
+
+def test_paper_reward_terms_as_read():
+    x = standing_inputs(3)
+    # standing still with both feet down: every paper term at its best
+    assert R.lin_vel_xy(x) == pytest.approx([1.0] * 3) and R.stand_still(x) == pytest.approx([1.0] * 3)
+    assert R.feet_contact(x) == pytest.approx([2.0] * 3) and R.base_acc(x) == pytest.approx([1.0] * 3)
+    x.base_lin_vel[1] = [0.5, 0.0, 0.2]
+    x.feet_height[1] = [0.05, 0.0]           # the left foot lifted
+    x.feet_vel[1, 1] = [0.04, 0.0, 0.0]      # the right one sliding
+    x.leg_q[2] += 0.1
+    x.action[2], x.last_action[2], x.prev_action[2] = 0.3, 0.1, 0.0
+    assert R.lin_vel_xy(x)[1] == pytest.approx(np.exp(-1.0)) and R.lin_vel_z(x)[1] == pytest.approx(0.04)
+    assert R.base_acc(x)[1] == pytest.approx(np.exp(-3.0 * np.hypot(0.5, 0.2)))
+    assert R.feet_contact(x)[1] == 1.0 and R.feet_contact_slip(x)[1] == pytest.approx(0.2)
+    assert R.stand_still(x)[2] == pytest.approx(np.exp(-10.0 * 0.1 * np.sqrt(12)))
+    assert R.action_acc(x)[2] == pytest.approx(12 * 0.1 ** 2)
+    total, parts = R.compute(x, RewardWeights())   # the paper's table is the default
+    assert total[0] > total[1] and total[0] > total[2] and "termination" not in parts
 
 
 def test_env_steps_and_observation_layout():
@@ -165,3 +191,29 @@ def test_runtime_refuses_bad_metadata(trained, tmp_path):
         LowerBodyRuntime(str(bad), ROBOT, 0.02)
     with pytest.raises(ModelFileError, match="does not exist"):
         LowerBodyRuntime(str(tmp_path / "missing"), ROBOT, 0.02)
+
+
+def test_the_legacy_rewards_config_is_the_named_alternative():
+    import pathlib
+
+    import yaml
+
+    from top_core.config import from_dict
+
+    root = pathlib.Path(__file__).resolve().parents[2]
+    with open(root / "configs" / "lower_legacy_rewards.yaml", encoding="utf-8") as f:
+        cfg = from_dict(LowerBodyTrainConfig, yaml.safe_load(f))
+    assert cfg.env.rewards == LEGACY_LOWER_REWARDS
+
+
+def test_hold_gains_reach_the_env_the_export_and_the_runtime(tmp_path):
+    """A policy trained on the hold gains is deployed on them: the env's servos, the exported
+    metadata and the runtime's leg gains all say the same."""
+    env = LowerBodyEnv(LowerBodyEnvConfig(num_envs=2, use_latent=False, seed=1, leg_gains="hold"), library())
+    leg = ROBOT.leg_indices
+    assert env.model.actuator_gainprm[leg, 0] == pytest.approx(ROBOT.hold_kp[leg])
+    assert env.model.actuator_biasprm[leg, 2] == pytest.approx(-ROBOT.hold_kd[leg])
+    up = ROBOT.upper_indices
+    assert env.model.actuator_gainprm[up, 0] == pytest.approx(ROBOT.kp[up])  # the upper body keeps its gains
+    with pytest.raises(Exception, match="leg_gains"):
+        ROBOT.gains("soft")

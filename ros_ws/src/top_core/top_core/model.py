@@ -25,10 +25,11 @@ HAND_SITES = ("left_hand", "right_hand")
 
 def build_spec(
     robot: RobotDescription, *, timestep: float = 0.002, payload_kg: float = 0.0, actuation: str = "torque",
-    fixed_base: bool = False,
+    fixed_base: bool = False, leg_gains: str = "policy",
 ) -> mujoco.MjSpec:
     """``actuation``: "torque" (motors, torque from our PD law) or "servo" (MuJoCo evaluates the
-    same PD law with the robot's default gains, see :func:`top_core.pd.servo_ctrl`).
+    same PD law with the robot's default gains, or with the hold gains on the legs when
+    ``leg_gains`` is "hold", see :func:`top_core.pd.servo_ctrl`).
     ``fixed_base``: pin the base in the air at the standing height (the "Fixed Root" reference
     execution of the evaluation: the upper body tracks with nothing to balance)."""
     if actuation not in ("torque", "servo"):
@@ -49,7 +50,8 @@ def build_spec(
         for j in list(base.joints):
             spec.delete(j)
         base.pos = np.array([0.0, 0.0, robot.default_base_height + 0.05])
-    for js in robot.joints:
+    kp_all, kd_all = robot.gains(leg_gains)
+    for k, js in enumerate(robot.joints):
         if spec.joint(js.name) is None:
             raise UnknownNameError("joint", js.name, sorted(joint_names))
         act = spec.add_actuator()
@@ -63,8 +65,8 @@ def build_spec(
         else:
             act.gaintype = mujoco.mjtGain.mjGAIN_FIXED
             act.biastype = mujoco.mjtBias.mjBIAS_AFFINE
-            act.gainprm[0] = js.kp
-            act.biasprm[:3] = (0.0, -js.kp, -js.kd)
+            act.gainprm[0] = kp_all[k]
+            act.biasprm[:3] = (0.0, -kp_all[k], -kd_all[k])
             act.ctrllimited = mujoco.mjtLimited.mjLIMITED_FALSE
             act.forcelimited = mujoco.mjtLimited.mjLIMITED_TRUE
             act.forcerange = np.array([-js.torque_limit, js.torque_limit])

@@ -184,7 +184,12 @@ class LowerBodyPolicy(TopNode):
             self.set_state(f"holding: {reason}" if reason else "running")
         if reason:
             self.controller.reset()
-        gains = {"kp": self.hold_kp, "kd": self.hold_kd} if reason else {}
+        if reason:
+            gains = {"kp": self.hold_kp, "kd": self.hold_kd}
+        elif self.controller.runtime.leg_gains != "policy":  # a policy trained on other gains: send them
+            gains = {"kp": self.controller.runtime.leg_kp.tolist(), "kd": self.controller.runtime.leg_kd.tolist()}
+        else:
+            gains = {}
         self._last_answer = JointCommand(header=js.header, joint_names=self.legs, position=legs, **gains)
         self.pub.publish(self._last_answer)
         self.latency_ms.append((time.perf_counter() - t0) * 1e3)

@@ -10,6 +10,8 @@ import numpy as np
 
 from top_core.errors import UnknownNameError
 
+LEG_GAINS = ("policy", "hold")  # the legs' PD gains: the policy gains (kp/kd) or the hold gains
+
 
 @dataclass(frozen=True)
 class JointSpec:
@@ -123,6 +125,17 @@ class RobotDescription:
     @cached_property
     def hold_kd(self) -> np.ndarray:
         return self._arr("hold_kd")
+
+    def gains(self, leg_gains: str = "policy") -> tuple[np.ndarray, np.ndarray]:
+        """(kp, kd) of every joint in control order: the default gains, with the legs' replaced by
+        the stiff hold gains when ``leg_gains`` is "hold"."""
+        if leg_gains not in LEG_GAINS:
+            raise UnknownNameError("leg_gains", leg_gains, LEG_GAINS)
+        kp, kd = self.kp.copy(), self.kd.copy()
+        if leg_gains == "hold":
+            leg = self.leg_indices
+            kp[leg], kd[leg] = self.hold_kp[leg], self.hold_kd[leg]
+        return kp, kd
 
     @cached_property
     def _index(self) -> dict[str, int]:

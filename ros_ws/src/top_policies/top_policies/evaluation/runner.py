@@ -62,7 +62,7 @@ class ControllerSpec:
 
     @property
     def uses_latent(self) -> bool:
-        return self.mode not in ("no_prior",)
+        return self.mode not in ("no_prior",) and self.lower != STIFF_STANCE
 
     @property
     def time_optimizer_mode(self) -> str:
@@ -72,10 +72,13 @@ class ControllerSpec:
     @classmethod
     def parse(cls, text: str, **dirs) -> ControllerSpec:
         if text.startswith(f"{STIFF_STANCE}+"):
-            inner = cls.parse(text[len(STIFF_STANCE) + 1:], **dirs)
+            rest = text[len(STIFF_STANCE) + 1:]
+            if rest == "top":  # TOP trained on the stiff stance (models/top_stiff), without z
+                return cls(text, "top", lower=STIFF_STANCE, **_siblings(dirs, "_stiff", ("top_dir", "top")))
+            inner = cls.parse(rest, **dirs)
             if inner.mode not in ("fixed", *RETIMER_MODES):
-                raise ConfigError(f"controller {text!r}: {STIFF_STANCE} pairs with fixed:<dt>, speed_limit:<V> or "
-                                  f"zmp_preview[:<margin>] (the learned time optimizers are trained on the policy)")
+                raise ConfigError(f"controller {text!r}: {STIFF_STANCE} pairs with fixed:<dt>, speed_limit:<V>, "
+                                  f"zmp_preview[:<margin>] or top (the TOP trained on it, models/top_stiff)")
             return replace(inner, name=text, lower=STIFF_STANCE)
         if text.startswith("fixed:"):
             return cls(text, "fixed", fixed_dt=_number(text, text.split(":", 1)[1], 0.01, 0.1), **dirs)
@@ -105,7 +108,7 @@ class ControllerSpec:
 
 STIFF_STANCE = "stiff_stance"
 CONTROLLER_FORMS = ("fixed:<dt>, speed_limit:<V rad/s>, zmp_preview[:<margin m>], top, top:k=<k>[:<order>], "
-                    f"no_chunk, no_prior, fixed_root, {STIFF_STANCE}+<fixed:..|speed_limit:..|zmp_preview..>")
+                    f"no_chunk, no_prior, fixed_root, {STIFF_STANCE}+<fixed:..|speed_limit:..|zmp_preview..|top>")
 
 
 def _number(text: str, value: str, lo: float, hi: float) -> float:
@@ -161,12 +164,13 @@ class Evaluator:
             self.retimer = make_retimer(spec.mode, self.robot, horizon=spec.horizon,
                                         control_period=base.control_period, speed_limit=spec.speed_limit,
                                         lookahead=spec.lookahead, zmp_margin=spec.zmp_margin)
-        # the stiff stance: legs commanded to the default pose at the hold gains, every tick
+        # the legs' gains: the hold gains for the stiff stance (legs commanded to the default pose),
+        # or those the lower-body policy was trained with; None: the robot's defaults
         self._kp, self._kd = None, None
-        if spec.lower == STIFF_STANCE:
-            leg = self.robot.leg_indices
-            self._kp, self._kd = self.robot.kp.copy(), self.robot.kd.copy()
-            self._kp[leg], self._kd[leg] = self.robot.hold_kp[leg], self.robot.hold_kd[leg]
+        gains = "hold" if spec.lower == STIFF_STANCE else (
+            self.controller.runtime.leg_gains if self.controller is not None else "policy")
+        if gains != "policy":
+            self._kp, self._kd = self.robot.gains(gains)
 
     def _core(self) -> TimeOptimizerCore:
         s = self.spec

@@ -9,51 +9,82 @@ from dataclasses import dataclass, field
 class RewardWeights:
     """Weights of the named reward terms in :mod:`top_policies.lower_body.rewards`.
 
-    The paper's RL reward table could not be retrieved (only its abstract is reachable from
-    here); these are the standard standing terms of legged_gym / unitree_rl_gym, chosen to
-    keep the base upright, still and at height while the legs move smoothly.
+    The defaults are the paper's RL reward table ("VAE PARAMETERS AND RL REWARDS"); how each
+    expression is read is in rewards.py (the feet-slip weight is read as a penalty, -0.2). The
+    paper has no fall term: a fall ends the episode and the per-tick rewards with it.
+
+    The standing terms of legged_gym / unitree_rl_gym that the committed policies were trained
+    with before the table was available are the named alternative ``LEGACY_LOWER_REWARDS``
+    (configs/lower_legacy_rewards.yaml).
     """
 
-    alive: float = 0.5
-    base_height: float = 1.0
-    upright: float = 1.0
-    base_lin_vel: float = -2.0
-    base_ang_vel: float = -0.05
-    feet_slip: float = -1.0
-    feet_air: float = -1.0
-    leg_deviation: float = -0.1
-    action_rate: float = -0.01
-    joint_acc: float = -2.5e-7
-    torque: float = -1e-5
-    termination: float = -200.0
+    lin_vel_xy: float = 3.0
+    lin_vel_z: float = -0.8
+    ang_vel_xy: float = -0.1
+    orientation: float = -1.5
+    base_acc: float = 0.2
+    stand_still: float = 1.0
+    feet_contact: float = 0.5
+    feet_contact_slip: float = -0.2
+    action_rate: float = -0.2
+    action_acc: float = -0.2
+    torque: float = -5e-6
+    dof_vel: float = -5e-4
+    joint_acc: float = -1e-7
+    alive: float = 0.0
+    base_height: float = 0.0
+    upright: float = 0.0
+    base_lin_vel: float = 0.0
+    base_ang_vel: float = 0.0
+    feet_slip: float = 0.0
+    feet_air: float = 0.0
+    leg_deviation: float = 0.0
+    termination: float = 0.0
+
+
+LEGACY_LOWER_REWARDS = RewardWeights(
+    lin_vel_xy=0.0, lin_vel_z=0.0, ang_vel_xy=0.0, orientation=0.0, base_acc=0.0, stand_still=0.0, feet_contact=0.0,
+    feet_contact_slip=0.0, action_acc=0.0, dof_vel=0.0,
+    alive=0.5, base_height=1.0, upright=1.0, base_lin_vel=-2.0, base_ang_vel=-0.05, feet_slip=-1.0, feet_air=-1.0,
+    leg_deviation=-0.1, action_rate=-0.01, joint_acc=-2.5e-7, torque=-1e-5, termination=-200.0)
 
 
 @dataclass(frozen=True)
 class DomainRandomization:
-    """Ranges sampled at every episode start (uniform)."""
+    """Ranges sampled at every episode start (uniform): the paper's table "Domain Randomization
+    Settings", scaled to the G1 where the paper's value belongs to its own robot (60 kg, 1.65 m,
+    6 kg arms; the G1 here: 33.3 kg, 1.32 m, 3.5 kg arms): masses by the mass ratio (0.556),
+    hand masses by the arm-mass ratio (0.59), lengths by the height ratio (0.8), torques by mass x
+    height (0.44). Unscaled: ratios, friction, delays, noise and velocities. Not modelled: the
+    initial base position (+-1 m on a flat floor changes nothing). The paper's payload (-1.0 to
+    3.5 kg "+ default") is read as 0 to 3.5 kg at each hand (the G1's hands carry no default
+    payload to subtract from); it keeps the 3 kg per hand of the payload test inside the range.
+    """
 
     enabled: bool = True
-    friction: tuple[float, float] = (0.5, 1.25)            # scale of the sliding friction
-    base_mass_delta: tuple[float, float] = (-1.0, 3.0)     # kg on the pelvis
-    com_displacement: float = 0.03                         # m, uniform per axis on the torso CoM
-    link_mass_scale: tuple[float, float] = (0.9, 1.1)
-    link_inertia_scale: tuple[float, float] = (0.9, 1.1)
-    hand_mass_delta: tuple[float, float] = (0.0, 1.0)      # kg payload on each hand
-    kp_scale: tuple[float, float] = (0.9, 1.1)
-    kd_scale: tuple[float, float] = (0.9, 1.1)
+    friction: tuple[float, float] = (0.35, 1.25)           # scale of the sliding friction
+    base_mass_delta: tuple[float, float] = (-2.8, 2.8)     # kg on the pelvis (paper +-5 kg x 0.556)
+    com_displacement: float = 0.04                         # m, per axis on the torso CoM (paper 0.05 x 0.8)
+    link_mass_scale: tuple[float, float] = (0.8, 1.2)
+    link_inertia_scale: tuple[float, float] = (0.8, 1.2)
+    hand_mass_delta: tuple[float, float] = (-0.3, 0.9)     # kg on each hand (paper -0.5..1.5 x 0.59)
+    payload_mass: tuple[float, float] = (0.0, 3.5)         # kg more on each hand (paper -1.0..3.5, see above)
+    kp_scale: tuple[float, float] = (0.8, 1.2)
+    kd_scale: tuple[float, float] = (0.8, 1.2)
     motor_strength: tuple[float, float] = (0.9, 1.1)       # scale of every actuator's output
-    joint_damping: tuple[float, float] = (0.0, 0.3)        # N m s/rad added to every joint
+    joint_damping: tuple[float, float] = (0.17, 2.2)       # N m s/rad added to every joint (paper 0.3..4.0 x 0.556)
     action_delay: tuple[float, float] = (0.0, 0.010)       # s, leg command latency
     push_interval: float = 5.0                             # s between base velocity pushes
-    push_velocity: float = 0.5                             # m/s, max horizontal push
+    push_velocity: float = 1.0                             # m/s, max horizontal push
+    push_ang_velocity: float = 0.4                         # rad/s, max base angular velocity push (each axis)
     disturbance_interval: float = 8.0                      # s between torque disturbances
-    disturbance_torque: float = 10.0                       # N m on the base, for disturbance_duration
+    disturbance_torque: float = 13.0                       # N m on the base (paper 30 x 0.44), for disturbance_duration
     disturbance_duration: float = 0.5
     init_base_tilt: float = 0.03                           # rad, initial roll/pitch noise
     init_base_velocity: float = 0.1                        # m/s, initial base velocity noise
-    obs_noise_q: float = 0.01                              # rad
-    obs_noise_dq: float = 0.5                              # rad/s
-    obs_noise_gravity: float = 0.03
+    obs_noise_q: float = 0.1                               # rad
+    obs_noise_dq: float = 1.0                              # rad/s
+    obs_noise_gravity: float = 0.05
     obs_noise_ang_vel: float = 0.1                         # rad/s
 
 
@@ -78,6 +109,7 @@ class LowerBodyEnvConfig:
     episode_length: float = 10.0     # s
     random_start: float = 0.7        # episodes start at a random point in the first 70% of the clip
     action_scale: float = 0.25       # rad per unit action
+    leg_gains: str = "policy"        # the legs' PD gains: policy (kp/kd, unitree_rl_gym) | hold (the stiff hold gains)
     history: int = 4                 # previous proprioceptive frames in the observation
     use_latent: bool = True          # False: the "w/o motion prior" ablation
     dt_range: tuple[float, float] = (0.01, 0.1)  # random fixed dt per episode
@@ -103,6 +135,9 @@ class PPOConfig:
     desired_kl: float = 0.01
     init_std: float = 0.5
     hidden_dims: tuple[int, ...] = (256, 128, 64)
+    # a fresh run's actor starts at mean action 0 (its output layer zeroed): with the hold gains
+    # that is the stiff stance, a policy that already stands, and PPO explores around it
+    zero_init_actions: bool = False
 
 
 @dataclass(frozen=True)

@@ -56,7 +56,7 @@ class MotionLibrary:
 
 
 def _env_model(robot, cfg: LowerBodyEnvConfig) -> tuple[RobotModel, dict]:
-    spec = build_spec(robot, timestep=cfg.physics_dt, actuation="servo")
+    spec = build_spec(robot, timestep=cfg.physics_dt, actuation="servo", leg_gains=cfg.leg_gains)
     for site in ("left_foot", "right_foot"):
         for kind in ("framepos", "framelinvel"):
             s = spec.add_sensor()
@@ -89,6 +89,7 @@ class LowerBodyEnv:
         self.motions = motions
         self.rng = np.random.default_rng(cfg.seed)
         self.rm, self._sensor = _env_model(robot, cfg)
+        self._kp, self._kd = robot.gains(cfg.leg_gains)
         m = self.model = self.rm.model
         n = self.num_envs = cfg.num_envs
         self.substeps = int(round(cfg.control_period / cfg.physics_dt))
@@ -123,6 +124,8 @@ class LowerBodyEnv:
         self.ticks = np.zeros(n, dtype=np.int64)
         self.action = np.zeros((n, 12))
         self.last_action = np.zeros((n, 12))
+        self.prev_action = np.zeros((n, 12))       # a_{t-2}
+        self.prev_lin_vel = np.zeros((n, 3))
         self.prev_leg_target = np.tile(robot.default_positions[leg], (n, 1))
         self.delay_steps = np.zeros(n, dtype=np.int64)
         self.feet_z0 = np.zeros((n, 2))
@@ -171,6 +174,7 @@ class LowerBodyEnv:
         self.ticks[ids] = 0
         self.action[ids] = 0.0
         self.last_action[ids] = 0.0
+        self.prev_action[ids] = 0.0
         self.prev_leg_target[ids] = robot.default_positions[self._leg]
         self.obs_builder.reset(ids)
         q_up, _, _ = self._reference()
@@ -194,6 +198,7 @@ class LowerBodyEnv:
             mujoco.mj_getState(self.model, d, st, self._spec)
             self.state[k] = st
         self.prev_dq[ids] = 0.0
+        self.prev_lin_vel[ids] = self.state[ids][:, self._qvel0:self._qvel0 + 3]
         self.delay_steps[ids] = (rng.uniform(*dr.action_delay, ids.size) / cfg.physics_dt).round().astype(int) if dr.enabled else 0
         self.next_push[ids] = dr.push_interval if dr.enabled and dr.push_interval > 0 else np.inf
         self.next_disturb[ids] = dr.disturbance_interval if dr.enabled and dr.disturbance_interval > 0 else np.inf
@@ -211,7 +216,7 @@ class LowerBodyEnv:
         m.body_ipos[self.rm.torso_body] += u(-dr.com_displacement, dr.com_displacement, 3)
         for b in self.robot.hand_bodies:
             bid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, b)
-            m.body_mass[bid] += u(*dr.hand_mass_delta)
+            m.body_mass[bid] = max(m.body_mass[bid] + u(*dr.hand_mass_delta) + u(*dr.payload_mass), 0.05)
         kp_s = u(*dr.kp_scale, size=m.nu)
         kd_s = u(*dr.kd_scale, size=m.nu)
         m.actuator_gainprm[:] = nom["actuator_gainprm"]
@@ -251,6 +256,7 @@ class LowerBodyEnv:
     def step(self, action: np.ndarray):
         cfg, robot, n = self.cfg, self.robot, self.num_envs
         action = np.clip(np.nan_to_num(np.asarray(action, dtype=np.float64), nan=0.0), -10.0, 10.0)
+        self.prev_action = self.last_action
         self.last_action = self.action
         self.action = action
         # advance the playhead (control_period * 0.01 / dt of source time per tick)
@@ -265,7 +271,7 @@ class LowerBodyEnv:
         for k in range(self.substeps):
             legs = np.where((k < self.delay_steps)[:, None], self.prev_leg_target, leg_t)
             q_des[:, self._leg] = legs
-            ctrl[:, k, :self.model.nu] = servo_ctrl(q_des, dq_des, robot.kp, robot.kd, 0.0)
+            ctrl[:, k, :self.model.nu] = servo_ctrl(q_des, dq_des, self._kp, self._kd, 0.0)
         self.prev_leg_target = leg_t
         # disturbances: base pushes (velocity impulses) and base torques
         t = self.ticks * cfg.control_period
@@ -273,6 +279,9 @@ class LowerBodyEnv:
         push = t >= self.next_push
         if push.any():
             self.state[push, self._qvel0:self._qvel0 + 2] += self.rng.uniform(-dr.push_velocity, dr.push_velocity, (push.sum(), 2))
+            if dr.push_ang_velocity > 0:
+                self.state[push, self._qvel0 + 3:self._qvel0 + 6] += self.rng.uniform(
+                    -dr.push_ang_velocity, dr.push_ang_velocity, (push.sum(), 3))
             self.next_push[push] += dr.push_interval
         start = t >= self.next_disturb
         if start.any():
@@ -312,11 +321,12 @@ class LowerBodyEnv:
             feet_vel=feet_vel, feet_height=feet_pos[:, :, 2] - self.feet_z0, leg_q=s[:, self._qpos0 + self._qidx[self._leg]],
             leg_q_default=robot.default_positions[self._leg], action=self.action, last_action=self.last_action,
             leg_qacc=(dq[:, self._leg] - self.prev_dq[:, self._leg]) / cfg.control_period, leg_torque=torques,
-            fallen=fallen,
+            fallen=fallen, prev_base_lin_vel=self.prev_lin_vel, prev_action=self.prev_action, leg_dq=dq[:, self._leg],
         )
         reward, parts = R.compute(x, cfg.rewards)
         reward = np.nan_to_num(reward, nan=0.0, posinf=0.0, neginf=-1e3) * cfg.control_period
         self.prev_dq = dq
+        self.prev_lin_vel = s[:, self._qvel0:self._qvel0 + 3].copy()
         for k, v in parts.items():
             self.episode_sums.setdefault(k, np.zeros(n))
             self.episode_sums[k] += v * cfg.control_period

@@ -29,6 +29,7 @@ def export(runner, env, cfg, out_dir: str) -> dict:
         "upper_joint_names": list(robot.upper_joint_names),
         "default_positions": [float(x) for x in robot.default_positions],
         "action_scale": cfg.env.action_scale,
+        "leg_gains": cfg.env.leg_gains,
         "control_period": cfg.env.control_period,
         "observation": layout.describe(),
         "obs_dim": layout.dim,

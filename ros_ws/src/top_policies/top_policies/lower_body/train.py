@@ -85,6 +85,16 @@ def load_motions(dataset: str, encoder: str, use_latent: bool, latent_cache: str
     return MotionLibrary.from_clips(clips, latents)
 
 
+def zero_output_layer(actor) -> None:
+    """Zero the weights and bias of the actor MLP's last linear layer: mean action 0 everywhere."""
+    import torch
+
+    last = [m for m in actor.modules() if isinstance(m, torch.nn.Linear)][-1]
+    with torch.no_grad():
+        last.weight.zero_()
+        last.bias.zero_()
+
+
 def latest_checkpoint(out: str) -> str | None:
     found = glob.glob(os.path.join(out, "model_*.pt"))
     if not found:
@@ -168,6 +178,8 @@ def train(cfg: LowerBodyTrainConfig, out: str, motions, resume: bool = False, co
     # TensorBoard events (one file per learn() chunk) and rsl_rl's own saves go to tb/ (not committed)
     runner = OnPolicyRunner(env, rsl_rl_config(cfg), log_dir=os.path.join(out, "tb"), device="cpu")
     ckpt = latest_checkpoint(out) if resume else None
+    if cfg.ppo.zero_init_actions and not ckpt:
+        zero_output_layer(runner.alg.actor)
     if ckpt:
         infos = runner.load(ckpt) or {}
         if not cfg.env.curriculum.enabled:

@@ -37,7 +37,8 @@ def export(runner, env, cfg, out_dir: str) -> dict:
                    else "a in [-1, 1]^N -> dt = clip(guide * 10^a, 0.01, 0.1)"),
         "guide": cfg.env.guide,
         "guide_lookahead": GUIDE_LOOKAHEAD,
-        "lower_policy_id": sha256_file(lower_onnx)[:16] if os.path.exists(lower_onnx) else "",
+        "lower_policy_id": sha256_file(lower_onnx)[:16] if os.path.exists(lower_onnx) else cfg.lower_policy,
+        "leg_gains": cfg.env.lower.leg_gains,
         "iteration": runner.current_learning_iteration,
         "config": to_dict(cfg),
     }

@@ -49,10 +49,23 @@ def lower_policy_fn(model_dir: str, robot, control_period: float):
     return act, rt.meta
 
 
+STIFF_STANCE = "stiff_stance"
+
+
+def stiff_stance_policy(cfg: TopTrainConfig):
+    """The no-learning lower body as a "frozen policy": action 0 (the default leg pose) on the
+    hold gains, every tick; metadata like an exported policy's."""
+    meta = {"use_latent": False, "history": cfg.env.lower.history, "action_scale": cfg.env.lower.action_scale,
+            "leg_gains": "hold"}
+    return (lambda obs: np.zeros((len(obs), 12), dtype=np.float32)), meta
+
+
 def with_lower_policy(cfg: TopTrainConfig, meta: dict) -> TopTrainConfig:
-    """``cfg`` with the lower-body env's observation history and action scale taken from the
-    frozen lower-body policy's metadata (the TOP env must feed that policy what it was trained on)."""
-    lower = replace(cfg.env.lower, history=int(meta["history"]), action_scale=float(meta["action_scale"]))
+    """``cfg`` with the lower-body env's observation history, action scale and leg gains taken
+    from the frozen lower-body policy's metadata (the TOP env must feed that policy what it was
+    trained on, and drive its legs on the gains it was trained with)."""
+    lower = replace(cfg.env.lower, history=int(meta["history"]), action_scale=float(meta["action_scale"]),
+                    leg_gains=str(meta.get("leg_gains", "policy")))
     return replace(cfg, env=replace(cfg.env, lower=lower))
 
 
@@ -146,7 +159,8 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int)
     ap.add_argument("--num-envs", type=int)
     ap.add_argument("--dataset")
-    ap.add_argument("--lower", help="frozen lower-body policy folder")
+    ap.add_argument("--lower", help=f"frozen lower-body policy folder, or {STIFF_STANCE!r} (no learning: the legs "
+                                    "held at the stance on the hold gains)")
     ap.add_argument("--horizon", type=int, help="dt chunk length (1: the w/o chunking ablation)")
     ap.add_argument("--no-latent", action="store_true", help="the w/o motion prior ablation")
     ap.add_argument("--resume", action="store_true")
@@ -171,7 +185,10 @@ def main(argv=None) -> int:
     from top_policies.lower_body.train import load_motions
 
     robot = get_robot(cfg.env.lower.robot)
-    policy, meta = lower_policy_fn(cfg.lower_policy, robot, cfg.env.lower.control_period)
+    if cfg.lower_policy == STIFF_STANCE:
+        policy, meta = stiff_stance_policy(cfg)
+    else:
+        policy, meta = lower_policy_fn(cfg.lower_policy, robot, cfg.env.lower.control_period)
     if bool(meta["use_latent"]) != cfg.env.lower.use_latent:
         from top_core.errors import ModelMetadataError
 
