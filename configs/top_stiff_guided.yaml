@@ -6,13 +6,16 @@
 # The lower env's physical randomisation is the one the committed TOP models were trained with
 # (the lower body's previous defaults), not the paper's lower-body table: under the paper's
 # payload (to 3.5 kg a hand) the stiff stance falls at rest (35 of 16 envs' 10 s episodes fell with
-# zero action), falls that no timing prevents; the evaluation runs without randomisation.
+# zero action), falls that no timing prevents; the evaluation runs without randomisation. The
+# sliding friction is drawn from [0.9, 1.25] instead of [0.5, 1.25]: with both feet down, stiff
+# legs press the feet apart, and on the low-friction draws they slid (6 of 16 envs fell within
+# 5 s at zero action with friction the only randomised term; 0 with none randomised).
 env:
   guide: speed_limit:1.2
   lower:
     use_latent: false
     randomization:
-      friction: [0.5, 1.25]
+      friction: [0.9, 1.25]
       base_mass_delta: [-1.0, 3.0]
       com_displacement: 0.03
       link_mass_scale: [0.9, 1.1]

@@ -77,15 +77,22 @@ env:
       step_up: 0.2
       step_down: 0.1
   horizon: 10
+  guide: speed_limit:0.8
   k: 0.5
   weight_order: oldest_first
   rewards:
-    time: 1.0
-    upright: 1.0
-    base_ang_vel: -0.05
-    tracking: 0.5
-    dt_smooth: -50.0
-    termination: -1000.0
+    gravity_projection: 2.5
+    balance_penalty: -1.0
+    support_constraint: -5.0
+    small_dt: 5.0
+    dt_chunk_smooth: -0.1
+    dt_norm: 0.1
+    time: 0.0
+    upright: 0.0
+    base_ang_vel: 0.0
+    tracking: 0.0
+    dt_smooth: 0.0
+    termination: 0.0
 ppo:
   iterations: 500
   num_steps_per_env: 24
@@ -103,7 +110,7 @@ ppo:
   - 256
   - 256
   - 128
-supervised_coef: 0.0
+supervised_coef: 0.1
 rl_coef: 0.5
 supervised_reduction: sum
 supervised_masking: episode

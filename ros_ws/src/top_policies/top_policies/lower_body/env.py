@@ -96,7 +96,7 @@ class LowerBodyEnv:
         self.max_ticks = int(round(cfg.episode_length / cfg.control_period))
         self._nominal = {k: getattr(m, k).copy() for k in (
             "geom_friction", "body_mass", "body_inertia", "body_ipos", "actuator_gainprm", "actuator_biasprm",
-            "actuator_gear", "dof_damping")}
+            "actuator_forcerange", "dof_damping")}
         self.models = [copy.deepcopy(m) for _ in range(n)] if cfg.randomization.enabled else [m] * n
         self.datas = [mujoco.MjData(m) for _ in range(max(1, cfg.threads))]
         self._scratch = mujoco.MjData(m)
@@ -224,8 +224,14 @@ class LowerBodyEnv:
         m.actuator_gainprm[:, 0] *= kp_s
         m.actuator_biasprm[:, 1] *= kp_s
         m.actuator_biasprm[:, 2] *= kd_s
-        m.actuator_gear[:] = nom["actuator_gear"]
-        m.actuator_gear[:, 0] *= u(*dr.motor_strength)
+        # motor strength scales the torque the PD law produces (and its limit), not the gear: a
+        # servo's gear also scales the joint angle it sees, which moved every setpoint by the same
+        # factor (a 10 % strength draw bent the stance by 10 % and a stiff stance fell over it)
+        strength = u(*dr.motor_strength, size=m.nu)
+        m.actuator_gainprm[:, 0] *= strength
+        m.actuator_biasprm[:, 1] *= strength
+        m.actuator_biasprm[:, 2] *= strength
+        m.actuator_forcerange[:] = nom["actuator_forcerange"] * strength[:, None]
         m.dof_damping[:] = nom["dof_damping"]
         m.dof_damping[6:] += u(*dr.joint_damping)
 
