@@ -110,6 +110,11 @@ def cmd_teleop(args) -> int:
                               "moves in wall time, so the sim must run in real time")
         overrides["teleop"]["pace"] = "clock"
         overrides["sim_bridge"] = {"mode": "lockstep"}
+        # the run starts on the tick the first reference frame reaches the time optimizer: no node
+        # answers a tick before it (no target without z, no hold that depends on discovery timing),
+        # and /clock stands at 0 until then, so the operator file cannot run ahead of its reader
+        overrides["time_optimizer"]["wait_for_reference"] = True
+        overrides["time_optimizer"]["live_sync"] = True
     graph = load_graph("teleop", overrides)
     nodes = []
     for n in graph.nodes:
@@ -121,7 +126,26 @@ def cmd_teleop(args) -> int:
                         grace_period=graph.grace_period)
     print(f"[teleop] source {args.source}, time optimizer {args.mode}, lower body {args.lower}, "
           f"{'lockstep sim, frames on /clock' if args.lockstep else 'realtime sim'}, recording to {out}")
-    return Launcher(graph).run()
+    code = Launcher(graph).run()
+    return _teleop_summary(out, args.max_lag, code)
+
+
+def _teleop_summary(bag: str, max_lag: float, code: int) -> int:
+    """Print what the session did (final sim state hash included); a session whose reference
+    never reached the robot is an error, whatever the graph's exit code."""
+    from top_bringup.teleop_session import session_summary
+
+    if not os.path.exists(os.path.join(bag, "metadata.yaml")):
+        print(f"[teleop] error: no finished bag at {bag}", file=sys.stderr)
+        return code or 1
+    try:
+        summary = session_summary(bag, max_lag)
+    except ValueError as e:  # no target ever followed the operator
+        print(f"[teleop] error: {e}", file=sys.stderr)
+        return code or 1
+    for k, v in summary.items():
+        print(f"[teleop] {k:26s} {v}")
+    return code
 
 
 def cmd_teleop_session(args) -> int:

@@ -88,6 +88,33 @@ def analyze(bag: str, max_lag: float, fast_part: tuple[float, float] = FAST_PART
     }
 
 
+def session_summary(bag: str, max_lag: float) -> dict:
+    """The figures of any recorded session (no assumption about the operator's motion)."""
+    targets = read_topic(bag, "/top/target")
+    status = read_topic(bag, "/sim/status")
+    live = [m for m in targets if m.source_id]
+    if not live:
+        raise ValueError(f"bag {bag}: no /top/target followed the operator: the reference never reached the robot")
+    # the session ends when the motion has been executed (or at the fall): a point every rerun of
+    # a lockstep session reaches on the same tick, unlike the graph's stop some ticks after it
+    done_ns = next((stamp_to_ns(m.header.stamp) for m in live if m.motion_complete), None)
+    if done_ns is not None:
+        live = [m for m in live if stamp_to_ns(m.header.stamp) <= done_ns]
+    dt = np.array([m.applied_dt for m in live])
+    lag = np.array([m.lag for m in live])
+    fell_at = next((s.sim_time for s in status if s.fallen), None)
+    end = next((x for x in status if fell_at is not None and x.fallen
+                or done_ns is not None and round(x.sim_time * 1e9) >= done_ns), status[-1] if status else None)
+    return {"bag": bag, "ticks": len(live), "operator_time_executed": float(max(m.playhead for m in live)),
+            "motion_executed_at_sim_time": None if done_ns is None else done_ns * 1e-9,
+            "state_hash_at_end_of_motion": end.state_hash if end is not None else "",
+            "stood_throughout": fell_at is None, "fell_at_sim_time": fell_at,
+            "dt_mean": float(dt.mean()), "dt_max": float(dt.max()), "lag_max": float(lag.max()),
+            "time_over_lag_bound_s": float(np.sum(lag > max_lag + 1e-9) * 0.02),
+            "deadline_misses": int(status[-1].deadline_misses) if status else -1,
+            "control_ticks": int(status[-1].control_ticks) if status else -1}
+
+
 def run(out: str, source: str, max_lag: float = 1.0, pacings: tuple[str, ...] = PACINGS, readme: str = "") -> dict:
     """Every mode x pacing through `top teleop`, then their analysis (``<out>/session.json``, ``.md``)."""
     bad = [p for p in pacings if p not in PACINGS]

@@ -40,6 +40,9 @@ class TimeOptimizerParams:
                               0.0, 0.2)
     state_timeout: float = param(0.1, "sim s after which robot state is stale: hold", 0.0, 10.0)
     max_lag: float = param(1.0, "live sources: bound on the lag behind the operator (s); caught up smoothly", 0.1, 10.0)
+    live_sync: bool = param(False, "lockstep with a live source paced on /clock: answer the tick at sim time t only "
+                                   "once the live clip's frames up to operator time t - t_first have arrived (the "
+                                   "buffer then holds the same frames at every tick of every run)")
     wait_for_reference: bool = param(False, "publish no target before the first reference frame (a lockstep sim then "
                                             "starts with the motion, at t=0, as the fast evaluator does)")
 
@@ -72,6 +75,8 @@ class TimeOptimizer(TopNode):
         self._last_tick_ns = -1
         self._imu = None
         self._pending: JointState | None = None
+        self._sync_clip = None   # live_sync: the live clip being followed and the stamp of its first tick
+        self._sync_t0 = 0
         self._last_out: MotionTarget | None = None
         self.set_state(f"running ({p.mode}, dt={p.fixed_dt})", ready=True)
 
@@ -95,10 +100,28 @@ class TimeOptimizer(TopNode):
             self.reject(topic, type(e).__name__, str(e))
             return
         self.accept()
+        self._try_pending()
 
     def on_imu(self, msg: Imu) -> None:
         self._imu = msg
-        if self._pending is not None and stamp_to_ns(msg.header.stamp) >= stamp_to_ns(self._pending.header.stamp):
+        self._try_pending()
+
+    def _inputs_ready(self, ns: int) -> bool:
+        """Whether the tick at stamp ``ns`` has what it observes: its own /imu (policy modes) and,
+        with live_sync, the live clip's frames up to that tick."""
+        if self.core.mode in POLICY_MODES and (self._imu is None or stamp_to_ns(self._imu.header.stamp) < ns):
+            return False
+        if not self.params.live_sync:
+            return True
+        clip = self.core.clips[-1] if self.core.clips else self.core.current
+        if clip is None or not clip.live or clip.buffer.final:
+            return True
+        if clip is not self._sync_clip:
+            self._sync_clip, self._sync_t0 = clip, ns
+        return clip.buffer.newest_time >= (ns - self._sync_t0) * 1e-9 - 1e-9
+
+    def _try_pending(self) -> None:
+        if self._pending is not None and self._inputs_ready(stamp_to_ns(self._pending.header.stamp)):
             js, self._pending = self._pending, None
             self._tick(js)
 
@@ -124,10 +147,10 @@ class TimeOptimizer(TopNode):
         if ns <= self._last_tick_ns:
             return  # a repeated state is not a new tick
         self._last_tick_ns = ns
-        if self.core.mode in POLICY_MODES and (self._imu is None or stamp_to_ns(self._imu.header.stamp) < ns):
+        if not self._inputs_ready(ns):
             if self._pending is not None:
-                self._tick(self._pending)  # the previous tick never got its /imu: answer it (it will hold)
-            self._pending = msg  # TOP observes the IMU of this very tick: wait for it
+                self._tick(self._pending)  # the previous tick never got its inputs: answer it (it may hold)
+            self._pending = msg  # wait for this very tick's /imu (TOP observes it) or live frames
             return
         self._tick(msg)
 
