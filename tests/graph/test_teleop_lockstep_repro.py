@@ -29,7 +29,7 @@ def test_five_lockstep_sessions_of_one_file_end_in_the_same_state(tmp_path):
         for i in range(5):
             bag = tmp_path / f"session_{i}"
             r = subprocess.run([top, "teleop", "--source", f"file:{ROOT}/bags/teleop/fast_wave.npz", "--lockstep",
-                                "--mode", "top", "--record", str(bag)], capture_output=True, text=True, timeout=300,
+                                "--controller", "top", "--record", str(bag)], capture_output=True, text=True, timeout=300,
                                cwd=ROOT)
             assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
             from top_bringup.teleop_session import session_summary

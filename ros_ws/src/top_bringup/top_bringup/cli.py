@@ -90,16 +90,13 @@ def cmd_teleop(args) -> int:
     from top_bringup.launcher import Launcher
 
     out = args.record or os.path.join("runs", "teleop", datetime.datetime.now(datetime.UTC).strftime("%Y%m%dT%H%M%S"))
-    overrides = {"teleop": {"source": args.source}, "time_optimizer": {"mode": args.mode, "max_lag": args.max_lag},
+    from top_bringup.controllers import node_parameters, parse
+
+    params = node_parameters(parse(args.controller))
+    overrides = {"teleop": {"source": args.source},
+                 "time_optimizer": {**params["time_optimizer"], "use_latent": True, "max_lag": args.max_lag},
+                 "lower_body_policy": params["lower_body_policy"],
                  "bag_recorder": {"output": os.path.abspath(out)}}
-    if args.mode == "fixed":
-        overrides["time_optimizer"]["fixed_dt"] = args.fixed_dt
-    if args.mode == "speed_limit":
-        overrides["time_optimizer"]["speed_limit"] = args.speed_limit
-    if args.mode == "zmp_preview":
-        overrides["time_optimizer"]["zmp_margin"] = args.zmp_margin
-    if args.lower != "policy":
-        overrides["lower_body_policy"] = {"controller": args.lower}
     if args.source.startswith("file:"):
         overrides["teleop"]["exit_at_end"] = True
     if args.lockstep:
@@ -124,7 +121,7 @@ def cmd_teleop(args) -> int:
         nodes.append(n)
     graph = type(graph)(name=graph.name, nodes=tuple(nodes), ready_timeout=graph.ready_timeout,
                         grace_period=graph.grace_period)
-    print(f"[teleop] source {args.source}, time optimizer {args.mode}, lower body {args.lower}, "
+    print(f"[teleop] source {args.source}, controller {args.controller}, "
           f"{'lockstep sim, frames on /clock' if args.lockstep else 'realtime sim'}, recording to {out}")
     code = Launcher(graph).run()
     return _teleop_summary(out, args.max_lag, code)
@@ -212,7 +209,7 @@ def _register_optional(sub) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from top_policies.time_optimizer import MODES as TIME_OPTIMIZER_MODES
+    from top_bringup.controllers import DEFAULT_CONTROLLER
 
     p = argparse.ArgumentParser(prog="top", description="TOP standing-manipulation stack for the Unitree G1")
     p.add_argument("--version", action="version", version=f"top {VERSION}")
@@ -244,14 +241,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     s = sub.add_parser("teleop", help="a teleoperation session, recorded to a bag")
     s.add_argument("--source", default="udp", help="file:PATH | udp | keyboard")
-    s.add_argument("--mode", default="top", choices=TIME_OPTIMIZER_MODES,
-                   help="time optimizer: the learned TOP (top, no_chunk, no_prior), a fixed dt, or a baseline "
-                        "re-timer (speed_limit, zmp_preview)")
-    s.add_argument("--fixed-dt", type=float, default=0.01, help="dt of --mode fixed (s per source interval)")
-    s.add_argument("--speed-limit", type=float, default=1.0, help="V of --mode speed_limit (rad/s)")
-    s.add_argument("--zmp-margin", type=float, default=0.02, help="margin of --mode zmp_preview (m)")
-    s.add_argument("--lower", default="policy", choices=("policy", "stiff_stance"),
-                   help="lower body: the learned balance policy, or the legs held stiff at the stance")
+    s.add_argument("--controller", default=DEFAULT_CONTROLLER,
+                   help="what re-times and balances, as in top eval: top | fixed:<dt> | speed_limit:<V> | "
+                        "zmp_preview[:<m>] | stiff_stance+<fixed:..|speed_limit:..|top> | no_chunk | no_prior "
+                        "(default: %(default)s, the best of the committed results)")
     s.add_argument("--max-lag", type=float, default=1.0, help="bound on the lag behind the operator (s)")
     s.add_argument("--record", default="", help="bag folder (default runs/teleop/<UTC time>)")
     s.add_argument("--lockstep", action="store_true",

@@ -2,8 +2,9 @@
 (set T) once per controller, and the demo prints a side-by-side table and writes a run folder
 (metrics, recorded bags, plots; a short video with video=True).
 
-Controllers: TOP against fixed dt 0.01 once TOP is trained (models/top); until then the best
-available comparison, fixed dt 0.05 against 0.01, and the demo says so.
+Controllers: the default controller (``top_bringup.controllers.DEFAULT_CONTROLLER``, the best of
+the committed results), TOP when the default is another one, and fixed dt 0.01 (the original
+timing); without a trained TOP, fixed dt 0.05 against 0.01, and the demo says so.
 """
 
 from __future__ import annotations
@@ -17,12 +18,14 @@ from top_core.robots import get_robot
 
 
 def _models(root: str) -> tuple[list[str], str, str]:
+    from top_bringup.controllers import DEFAULT_CONTROLLER
+
     lower = os.path.join(root, "models", "lower_body")
     if not os.path.isfile(os.path.join(lower, "policy.onnx")):
         lower = os.path.join(root, "models", "lower_body_no_prior")
     top = os.path.join(root, "models", "top")
     if os.path.isfile(os.path.join(top, "policy.onnx")):
-        return ["top", "fixed:0.01"], lower, ""
+        return list(dict.fromkeys([DEFAULT_CONTROLLER, "top", "fixed:0.01"])), lower, ""
     return ["fixed:0.05", "fixed:0.01"], lower, "TOP is not trained yet: comparing fixed dt 0.05 with 0.01"
 
 

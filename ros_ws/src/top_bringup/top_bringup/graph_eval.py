@@ -83,22 +83,20 @@ class _Collector:
 
 
 def control_graph(spec: ControllerSpec, bag: str, record: str | None = None):
+    from top_bringup.controllers import node_parameters
     from top_bringup.graph import GraphSpec, NodeSpec
 
-    latent = spec.uses_latent and spec.uses_lower_policy and _policy_uses_latent(spec.lower_dir)
+    params = node_parameters(spec)
+    latent = params["time_optimizer"]["use_latent"]
     nodes = [
         NodeSpec("sim_bridge", "sim_bridge", use_sim_time=False, parameters={
             "mode": "lockstep", "controller": "external"}),
         # its reader (time_optimizer or motion_encoder), the collector and the recorder
         NodeSpec("bag_player", "bag_player", parameters={"bag": bag, "wait_for_subscribers": 2 + bool(record)}),
-        NodeSpec("time_optimizer", "time_optimizer", parameters={
-            "mode": spec.time_optimizer_mode, "fixed_dt": spec.fixed_dt, "use_latent": latent,
-            "policy_dir": spec.top_dir, "wait_for_reference": True,
-            "k": spec.k, "weight_order": spec.weight_order, "horizon": spec.horizon,
-            "speed_limit": spec.speed_limit, "lookahead": spec.lookahead, "zmp_margin": spec.zmp_margin}),
+        NodeSpec("time_optimizer", "time_optimizer", parameters={**params["time_optimizer"],
+                                                                 "wait_for_reference": True}),
         NodeSpec("upper_body_tracker", "upper_body_tracker"),
-        NodeSpec("lower_body_policy", "lower_body_policy", parameters={
-            "policy_dir": spec.lower_dir, "controller": spec.lower}),
+        NodeSpec("lower_body_policy", "lower_body_policy", parameters=params["lower_body_policy"]),
     ]
     if latent:
         nodes.append(NodeSpec("motion_encoder", "motion_encoder", parameters={"model_dir": spec.encoder_dir}))
@@ -107,13 +105,6 @@ def control_graph(spec: ControllerSpec, bag: str, record: str | None = None):
             "topics": ["/reference/motion", "/top/target", "/joint_states", "/imu", "/sim/status", "/sim/stability"],
             "output": record}))
     return GraphSpec(name="graph_eval", nodes=tuple(nodes), ready_timeout=60.0, grace_period=3.0)
-
-
-def _policy_uses_latent(lower_dir: str) -> bool:
-    import json
-
-    with open(os.path.join(lower_dir, "policy.json"), encoding="utf-8") as f:
-        return bool(json.load(f)["use_latent"])
 
 
 STALL_TIMEOUT = 60.0  # wall s without a new tick (at start-up or later) before the run fails

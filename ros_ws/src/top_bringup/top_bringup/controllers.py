@@ -1,0 +1,44 @@
+"""One home for "which controller runs": the default a user gets (`top demo`, `top teleop`, the
+built-in graphs) and the node parameters that make a graph run a given controller.
+
+Controller texts are the evaluation's (:class:`top_policies.evaluation.runner.ControllerSpec`):
+``top``, ``fixed:<dt>``, ``speed_limit:<V>``, ``zmp_preview[:<m>]``, ``stiff_stance+<...>``, ...
+"""
+
+from __future__ import annotations
+
+import json
+import os
+
+# The best controller of the committed results (README, Results): see the README for the numbers
+# that chose it. TOP stays one flag away (--controller top).
+DEFAULT_CONTROLLER = "top"
+
+
+def default_dirs(root: str | None = None) -> dict:
+    root = root if root is not None else os.environ.get("TOP_ROOT", ".")
+    return {"lower_dir": os.path.join(root, "models", "lower_body"), "top_dir": os.path.join(root, "models", "top"),
+            "encoder_dir": os.path.join(root, "models", "vae")}
+
+
+def parse(text: str, root: str | None = None):
+    from top_policies.evaluation.runner import ControllerSpec
+
+    return ControllerSpec.parse(text, **default_dirs(root))
+
+
+def _policy_uses_latent(lower_dir: str) -> bool:
+    with open(os.path.join(lower_dir, "policy.json"), encoding="utf-8") as f:
+        return bool(json.load(f)["use_latent"])
+
+
+def node_parameters(spec) -> dict[str, dict]:
+    """Parameters of the time optimizer and the lower-body node that run ``spec`` in a graph."""
+    latent = spec.uses_latent and spec.uses_lower_policy and _policy_uses_latent(spec.lower_dir)
+    return {
+        "time_optimizer": {
+            "mode": spec.time_optimizer_mode, "fixed_dt": spec.fixed_dt, "use_latent": latent,
+            "policy_dir": spec.top_dir, "k": spec.k, "weight_order": spec.weight_order, "horizon": spec.horizon,
+            "speed_limit": spec.speed_limit, "lookahead": spec.lookahead, "zmp_margin": spec.zmp_margin},
+        "lower_body_policy": {"policy_dir": spec.lower_dir, "controller": spec.lower},
+    }
