@@ -54,3 +54,20 @@ def test_parameter_docs_are_generated_from_the_schemas():
     assert committed == parameters_markdown(), "docs/parameters.md is stale: run `top docs`"
     for node in ("sim_bridge", "time_optimizer", "lower_body_policy", "motion_encoder", "bag_player", "teleop"):
         assert f"## {node}" in committed
+
+
+def test_graphs_run_the_default_controller_and_a_named_one():
+    from top_bringup.controllers import DEFAULT_CONTROLLER, node_parameters, parse
+    from top_bringup.graph import load_graph
+
+    want = node_parameters(parse(DEFAULT_CONTROLLER))
+    for name in ("pipeline", "teleop"):
+        g = {n.name: n.parameters for n in load_graph(name).nodes}
+        for node, params in want.items():
+            assert {k: g[node][k] for k in params} == params, (name, node)
+    g = {n.name: n.parameters for n in load_graph("pipeline", controller="stiff_stance+speed_limit:1.2").nodes}
+    assert g["time_optimizer"]["mode"] == "speed_limit" and g["time_optimizer"]["speed_limit"] == 1.2
+    assert g["lower_body_policy"]["controller"] == "stiff_stance"
+    g = {n.name: n.parameters for n in load_graph("pipeline", {"time_optimizer": {"fixed_dt": 0.03}},
+                                                  controller="fixed:0.05").nodes}
+    assert g["time_optimizer"]["fixed_dt"] == 0.03  # the command line's overrides win

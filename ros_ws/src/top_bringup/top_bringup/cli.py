@@ -33,7 +33,7 @@ def cmd_launch(args) -> int:
     from top_bringup.graph import load_graph
     from top_bringup.launcher import Launcher
 
-    graph = load_graph(args.graph, _parse_overrides(args.set))
+    graph = load_graph(args.graph, _parse_overrides(args.set), controller=args.controller)
     return Launcher(graph).run()
 
 
@@ -90,12 +90,7 @@ def cmd_teleop(args) -> int:
     from top_bringup.launcher import Launcher
 
     out = args.record or os.path.join("runs", "teleop", datetime.datetime.now(datetime.UTC).strftime("%Y%m%dT%H%M%S"))
-    from top_bringup.controllers import node_parameters, parse
-
-    params = node_parameters(parse(args.controller))
-    overrides = {"teleop": {"source": args.source},
-                 "time_optimizer": {**params["time_optimizer"], "use_latent": True, "max_lag": args.max_lag},
-                 "lower_body_policy": params["lower_body_policy"],
+    overrides = {"teleop": {"source": args.source}, "time_optimizer": {"max_lag": args.max_lag},
                  "bag_recorder": {"output": os.path.abspath(out)}}
     if args.source.startswith("file:"):
         overrides["teleop"]["exit_at_end"] = True
@@ -112,7 +107,7 @@ def cmd_teleop(args) -> int:
         # and /clock stands at 0 until then, so the operator file cannot run ahead of its reader
         overrides["time_optimizer"]["wait_for_reference"] = True
         overrides["time_optimizer"]["live_sync"] = True
-    graph = load_graph("teleop", overrides)
+    graph = load_graph("teleop", overrides, controller=args.controller)
     nodes = []
     for n in graph.nodes:
         if n.name == "teleop":
@@ -120,7 +115,7 @@ def cmd_teleop(args) -> int:
                             "ends_graph": args.source.startswith("file:")})
         nodes.append(n)
     graph = type(graph)(name=graph.name, nodes=tuple(nodes), ready_timeout=graph.ready_timeout,
-                        grace_period=graph.grace_period)
+                        grace_period=graph.grace_period, controller=graph.controller)
     print(f"[teleop] source {args.source}, controller {args.controller}, "
           f"{'lockstep sim, frames on /clock' if args.lockstep else 'realtime sim'}, recording to {out}")
     code = Launcher(graph).run()
@@ -216,8 +211,10 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
 
     s = sub.add_parser("launch", help="launch a node graph (a YAML file or a built-in graph name)")
-    s.add_argument("graph")
+    s.add_argument("graph", help="a graph YAML file, or the name of a built-in graph (see `top graphs`)")
     s.add_argument("--set", action="append", metavar="NODE.PARAM=VALUE", help="override a node parameter")
+    s.add_argument("--controller", default="", help="the controller the graph's time optimizer and lower body "
+                                                    "run (a top eval controller text; default: the graph's own)")
     s.set_defaults(func=cmd_launch)
 
     s = sub.add_parser("demo", help="the main job: run the graph headless and print a summary")

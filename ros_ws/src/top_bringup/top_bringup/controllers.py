@@ -16,7 +16,11 @@ DEFAULT_CONTROLLER = "top"
 
 
 def default_dirs(root: str | None = None) -> dict:
-    root = root if root is not None else os.environ.get("TOP_ROOT", ".")
+    """The committed model folders under ``root`` (default: the checkout, as the launcher's nodes see it)."""
+    if root is None:
+        from top_bringup.launcher import repo_root
+
+        root = repo_root()
     return {"lower_dir": os.path.join(root, "models", "lower_body"), "top_dir": os.path.join(root, "models", "top"),
             "encoder_dir": os.path.join(root, "models", "vae")}
 

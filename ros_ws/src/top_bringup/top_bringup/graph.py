@@ -8,6 +8,11 @@
         restart: false            # restart it instead (max_restarts times)
         ends_graph: true          # a clean exit (code 0) ends the whole graph cleanly
         parameters: {mode: lockstep, controller: hold, duration: 10.0}
+
+A graph with a time optimizer and a lower-body node may name the controller they run
+(``controller: default`` is ``top_bringup.controllers.DEFAULT_CONTROLLER``, or any controller
+text of ``top eval``): its node parameters come first, the nodes' own parameters and the
+command line's overrides go on top.
 """
 
 from __future__ import annotations
@@ -48,6 +53,7 @@ class GraphSpec:
     nodes: tuple[NodeSpec, ...]
     ready_timeout: float = 60.0       # s to wait for every node's ready status
     grace_period: float = 5.0         # s between SIGINT, SIGTERM and SIGKILL
+    controller: str = ""              # controller text for time_optimizer and lower_body_policy ("" none)
 
     def __post_init__(self) -> None:
         names = [n.name for n in self.nodes]
@@ -68,8 +74,9 @@ def builtin_graphs() -> list[str]:
     return sorted(f[:-5] for f in os.listdir(GRAPH_DIR) if f.endswith(".yaml"))
 
 
-def load_graph(path_or_name: str, overrides: dict[str, dict] | None = None) -> GraphSpec:
-    """Load a graph file (or a built-in graph by name) and apply per-node parameter overrides."""
+def load_graph(path_or_name: str, overrides: dict[str, dict] | None = None, controller: str = "") -> GraphSpec:
+    """Load a graph file (or a built-in graph by name), with its controller's node parameters
+    (``controller`` replaces the file's) and per-node parameter overrides on top."""
     path = path_or_name
     if not os.path.isfile(path):
         candidate = os.path.join(GRAPH_DIR, f"{path_or_name}.yaml")
@@ -82,14 +89,23 @@ def load_graph(path_or_name: str, overrides: dict[str, dict] | None = None) -> G
     except yaml.YAMLError as e:
         raise ConfigError(f"graph file {path} is not valid YAML: {e}") from None
     spec = from_dict(GraphSpec, data, where=path)
-    if overrides:
-        nodes = []
-        known = {n.name for n in spec.nodes}
-        unknown = sorted(set(overrides) - known)
-        if unknown:
-            raise ConfigError(f"parameter overrides for unknown node(s) {unknown}; graph nodes: {sorted(known)}")
-        for n in spec.nodes:
-            params = {**n.parameters, **overrides.get(n.name, {})}
-            nodes.append(NodeSpec(**{**n.__dict__, "parameters": params}))
-        spec = GraphSpec(name=spec.name, nodes=tuple(nodes), ready_timeout=spec.ready_timeout, grace_period=spec.grace_period)
-    return spec
+    controller = controller or spec.controller
+    base: dict[str, dict] = {}
+    if controller:
+        from top_bringup.controllers import DEFAULT_CONTROLLER, node_parameters, parse
+
+        base = node_parameters(parse(DEFAULT_CONTROLLER if controller == "default" else controller))
+        missing = sorted(set(base) - {n.name for n in spec.nodes})
+        if missing:
+            raise ConfigError(f"graph {spec.name!r} names controller {controller!r} but has no {missing} node")
+    overrides = overrides or {}
+    known = {n.name for n in spec.nodes}
+    unknown = sorted(set(overrides) - known)
+    if unknown:
+        raise ConfigError(f"parameter overrides for unknown node(s) {unknown}; graph nodes: {sorted(known)}")
+    nodes = []
+    for n in spec.nodes:
+        params = {**base.get(n.name, {}), **n.parameters, **overrides.get(n.name, {})}
+        nodes.append(NodeSpec(**{**n.__dict__, "parameters": params}))
+    return GraphSpec(name=spec.name, nodes=tuple(nodes), ready_timeout=spec.ready_timeout,
+                     grace_period=spec.grace_period, controller=controller)

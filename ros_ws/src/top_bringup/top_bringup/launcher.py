@@ -22,9 +22,14 @@ import yaml
 from top_bringup.graph import GraphSpec, NodeSpec
 
 
+def repo_root() -> str:
+    """TOP_ROOT, or the checkout this package is installed from (editable install)."""
+    return os.environ.get("TOP_ROOT") or os.path.abspath(os.path.join(os.path.dirname(__file__), *[".."] * 4))
+
+
 def node_environment() -> dict[str, str]:
     env = dict(os.environ)
-    root = env.get("TOP_ROOT") or os.path.abspath(os.path.join(os.path.dirname(__file__), *[".."] * 4))
+    root = repo_root()
     env.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", os.path.join(root, "config", "fastdds_localhost.xml"))
     env.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
     env.setdefault("TOP_ROOT", root)

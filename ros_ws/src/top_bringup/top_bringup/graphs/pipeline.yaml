@@ -1,8 +1,10 @@
 # The full TOP pipeline on a motion bag, in lockstep: bag -> encoder -> time optimizer ->
 # upper-body PD + lower-body policy -> simulated G1. Override per node with --set, e.g.
-#   top launch pipeline --set time_optimizer.fixed_dt=0.03 --set bag_player.bag=bags/eval_T
+#   top launch pipeline --controller fixed:0.03 --set bag_player.bag=bags/eval_T
+# The time optimizer and the lower body run the default controller (top_bringup.controllers).
 name: pipeline
 ready_timeout: 120.0
+controller: default
 nodes:
   - name: sim_bridge
     executable: sim_bridge
@@ -22,13 +24,7 @@ nodes:
       model_dir: ${TOP_ROOT}/models/vae
   - name: time_optimizer
     executable: time_optimizer
-    parameters:
-      mode: fixed
-      fixed_dt: 0.01
-      policy_dir: ${TOP_ROOT}/models/top
   - name: upper_body_tracker
     executable: upper_body_tracker
   - name: lower_body_policy
     executable: lower_body_policy
-    parameters:
-      policy_dir: ${TOP_ROOT}/models/lower_body

@@ -3,8 +3,11 @@
 # realtime sim), recorded to a bag. Use `top teleop --source file:PATH|udp|keyboard`.
 # The control chain (sim, encoder, time optimizer, both controllers) runs at nice -5 where permitted: on a
 # machine without a core to spare, the operator stream and the recorder wait, not the 50 Hz loop.
+# The time optimizer and the lower body run the default controller (top_bringup.controllers);
+# `top teleop --controller ...` picks another.
 name: teleop
 ready_timeout: 120.0
+controller: default
 nodes:
   - name: sim_bridge
     executable: sim_bridge
@@ -28,8 +31,6 @@ nodes:
     executable: time_optimizer
     nice: -5
     parameters:
-      mode: top
-      policy_dir: ${TOP_ROOT}/models/top
       max_lag: 1.0
   - name: upper_body_tracker
     executable: upper_body_tracker
@@ -37,8 +38,6 @@ nodes:
   - name: lower_body_policy
     executable: lower_body_policy
     nice: -5
-    parameters:
-      policy_dir: ${TOP_ROOT}/models/lower_body
   - name: bag_recorder
     executable: bag_recorder
     required: false
