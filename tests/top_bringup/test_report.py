@@ -257,3 +257,11 @@ def test_the_oracle_takes_the_smallest_standing_dt_per_clip_and_runs_only_what_i
     assert ran == [(0.015, "c1"), (0.02, "c1"), (0.015, "c2"), (0.02, "c2"), (0.07, "c2"), (0.1, "c2")]
     with pytest.raises(ValueError, match="expected"):
         baselines.oracle_rows(clips[1:], cached, run_clip)   # cached rows of other clips
+
+
+def test_graph_clips_include_a_top_fall_and_successes():
+    rows = [{"success": s} for s in (True, True, True, False, True, False)]
+    assert report.graph_clip_indices(rows, 4, 6) == [0, 1, 2, 3]
+    rows = [{"success": s} for s in (True, True, True, True, True, False)]
+    assert report.graph_clip_indices(rows, 4, 6) == [0, 1, 2, 5]
+    assert report.graph_clip_indices([], 2, 6) == [0, 1]  # no TOP row: the first clips

@@ -205,6 +205,15 @@ def _graph_agreement(clips: list, controllers: list[str], dirs: dict, per_episod
     return "\n".join(lines)
 
 
+def graph_clip_indices(top_rows: list[dict], n: int, n_clips: int) -> list[int]:
+    """The clips of T re-run through the graph: the first clip TOP falls on (when it falls on
+    any), then the first others, n in all, in bag order: the agreement is checked on a fall and
+    on successes."""
+    falls = [i for i, r in enumerate(top_rows) if not r["success"]]
+    pick = falls[:1] + [i for i in range(n_clips) if i not in falls[:1]][:max(n - len(falls[:1]), 0)]
+    return sorted(pick[:n])
+
+
 def best_k(results: dict) -> tuple[float, str] | None:
     """Highest success, then lowest time cost, over the ``top:k=<k>:<order>`` rows."""
     scored = []
@@ -447,7 +456,9 @@ def report(out: str, episodes: int, k_episodes: int, graph_clips: int, workers: 
 
     if graph_clips and "T" in sets:
         ctrl = [t for t in ("fixed:0.01", "top") if t in rows]
-        table = _graph_agreement(clips["T"][:graph_clips], ctrl, dirs, per_by_set["T"])
+        idx = graph_clip_indices(per_by_set["T"].get("top", []), graph_clips, len(clips["T"]))
+        table = _graph_agreement([clips["T"][i] for i in idx], ctrl, dirs,
+                                 {t: [per_by_set["T"][t][i] for i in idx] for t in ctrl})
         with open(os.path.join(out, "graph_agreement.md"), "w", encoding="utf-8") as f:
             f.write(table + "\n")
         summary.append("**Graph mode (ROS nodes, lockstep) against the fast mode, same clips**\n\n" + table)
