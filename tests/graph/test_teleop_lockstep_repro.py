@@ -2,6 +2,7 @@
 same operator file, with a busy loop competing for the CPU, reach the end of the motion on the
 same tick with the same simulator state hash."""
 
+import json
 import multiprocessing
 import os
 import subprocess
@@ -32,9 +33,8 @@ def test_five_lockstep_sessions_of_one_file_end_in_the_same_state(tmp_path):
                                 "--controller", "top", "--record", str(bag)], capture_output=True, text=True, timeout=300,
                                cwd=ROOT)
             assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
-            from top_bringup.teleop_session import session_summary
-
-            summaries.append(session_summary(str(bag), 1.0))
+            with open(bag / "session.json", encoding="utf-8") as f:  # every top teleop run writes one
+                summaries.append(json.load(f))
     finally:
         stop.set()
         burner.join(timeout=5)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import os
 import sys
 import time
@@ -135,8 +136,13 @@ def _teleop_summary(bag: str, max_lag: float, code: int) -> int:
     except ValueError as e:  # no target ever followed the operator
         print(f"[teleop] error: {e}", file=sys.stderr)
         return code or 1
+    path = os.path.join(bag, "session.json")
+    with open(path + ".tmp", "w", encoding="utf-8") as f:
+        json.dump({**summary, "graph_exit_code": code}, f, indent=1)
+    os.replace(path + ".tmp", path)
     for k, v in summary.items():
-        print(f"[teleop] {k:26s} {v}")
+        print(f"[teleop] {k:30s} {v}")
+    print(f"[teleop] written to {path}")
     return code
 
 

@@ -102,7 +102,7 @@ def run(set_name: str, controllers: list[str], episodes: int, out: str, dirs: di
 
 def register(subparsers) -> None:
     p = subparsers.add_parser("eval", help="evaluate controllers on the committed evaluation bags")
-    p.add_argument("--set", required=True, choices=("M", "T"))
+    p.add_argument("--set", choices=("M", "T"), help="evaluation bag bags/eval_<set> (with --bag: only a label)")
     p.add_argument("--controller", action="append", required=True,
                    help="fixed:<dt> | top | no_chunk | no_prior | fixed_root (repeatable)")
     p.add_argument("--episodes", type=int, default=40, help="clips (of up to 15 s) to run")
@@ -117,14 +117,22 @@ def register(subparsers) -> None:
 
 
 def _cmd(a) -> int:
+    from top_core.errors import ConfigError
     from top_policies.evaluation.runner import default_dirs
+
+    if not a.set and not a.bag:
+        raise ConfigError("give --set M|T (an evaluation bag) or --bag PATH (any motion bag)")
+    label = a.set or os.path.basename(os.path.normpath(a.bag))
 
     dirs = default_dirs()
     for key, value in (("lower_dir", a.lower), ("top_dir", a.top), ("encoder_dir", a.encoder)):
         if value:
             dirs[key] = os.path.abspath(value)
-    run(a.set, a.controller, a.episodes, a.out or f"runs/eval_{a.set}", dirs=dirs, max_time=a.max_time, bag=a.bag,
-        graph=a.graph)
+    doc = run(label, a.controller, a.episodes, a.out or f"runs/eval_{label}", dirs=dirs, max_time=a.max_time,
+              bag=a.bag, graph=a.graph)
+    note = f" (the bag has {doc['episodes']} clip(s); --episodes {a.episodes} asked for more)" \
+        if doc["episodes"] < a.episodes else ""
+    print(f"[eval] {doc['episodes']} clip(s) of {doc['bag']} ran{note}; {a.out or f'runs/eval_{label}'}/table.md")
     return 0
 
 
