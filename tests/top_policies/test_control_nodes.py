@@ -66,23 +66,30 @@ def frames(n=11, source="clip/0", nan_at=None):
     return out
 
 
+def time_optimizer_io(ctx, **params):
+    """A time optimizer on /reference/motion with the given parameters, and the harness's
+    target list, reference and state publishers, matched."""
+    from top_policies.time_optimizer_node import TimeOptimizer
+
+    node = TimeOptimizer(context=ctx, parameter_overrides=[Parameter("use_latent", value=False)] + [
+        Parameter(k, value=v) for k, v in params.items()])
+    h = Harness(ctx, node)
+    targets = []
+    h.io.create_subscription(MotionTarget, "/top/target", targets.append, qos.CONTROL)
+    ref = h.io.create_publisher(MotionFrame, "/reference/motion", qos.REFERENCE)
+    js = h.io.create_publisher(JointState, "/joint_states", qos.CONTROL)
+    h.spin_until(lambda: ref.get_subscription_count() and js.get_subscription_count(), what="matching")
+    return node, h, targets, ref, js
+
+
 def joint_state(t):
     return JointState(header=Header(stamp=seconds_to_stamp(t)), name=list(ROBOT.joint_names),
                       position=ROBOT.default_positions.tolist(), velocity=[0.0] * 27)
 
 
 def test_time_optimizer_answers_each_tick_once_and_holds_at_the_end(ctx):
-    from top_policies.time_optimizer_node import TimeOptimizer
-
-    node = TimeOptimizer(context=ctx, parameter_overrides=[
-        Parameter("use_latent", value=False), Parameter("fixed_dt", value=0.02)])
-    h = Harness(ctx, node)
+    node, h, targets, ref, js = time_optimizer_io(ctx, fixed_dt=0.02)
     try:
-        targets = []
-        h.io.create_subscription(MotionTarget, "/top/target", targets.append, qos.CONTROL)
-        ref = h.io.create_publisher(MotionFrame, "/reference/motion", qos.REFERENCE)
-        js = h.io.create_publisher(JointState, "/joint_states", qos.CONTROL)
-        h.spin_until(lambda: ref.get_subscription_count() and js.get_subscription_count(), what="matching")
         for f in frames(nan_at=None):
             ref.publish(f)
         bad = frames(n=1, source="bad")[0]
@@ -213,18 +220,8 @@ def test_lower_body_stiff_stance_answers_every_tick_with_the_stance_at_hold_gain
 
 
 def test_time_optimizer_speed_limit_mode_slows_a_fast_reference(ctx):
-    from top_policies.time_optimizer_node import TimeOptimizer
-
-    node = TimeOptimizer(context=ctx, parameter_overrides=[
-        Parameter("use_latent", value=False), Parameter("mode", value="speed_limit"),
-        Parameter("speed_limit", value=0.25), Parameter("horizon", value=1)])
-    h = Harness(ctx, node)
+    node, h, targets, ref, js = time_optimizer_io(ctx, mode="speed_limit", speed_limit=0.25, horizon=1)
     try:
-        targets = []
-        h.io.create_subscription(MotionTarget, "/top/target", targets.append, qos.CONTROL)
-        ref = h.io.create_publisher(MotionFrame, "/reference/motion", qos.REFERENCE)
-        js = h.io.create_publisher(JointState, "/joint_states", qos.CONTROL)
-        h.spin_until(lambda: ref.get_subscription_count() and js.get_subscription_count(), what="matching")
         for f in frames():  # the elbow at 1 rad/s against a 0.25 rad/s limit: four times slower
             ref.publish(f)
         h.spin_until(lambda: node.messages_in == 11, what="frames buffered")
