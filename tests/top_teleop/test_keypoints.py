@@ -82,3 +82,41 @@ def test_unknown_names_can_be_ignored_and_orientations_checked():
     with pytest.raises(KeypointError) as e:
         make_pose(names, pos, time=float("nan"))
     assert e.value.reason == "non_finite"
+
+
+def test_smpl_names_are_their_own_canonical_names():
+    from top_teleop.keypoints import SMPL_NAMES, canonical_names, naming_convention
+
+    assert naming_convention(SMPL_NAMES) == "smpl"
+    assert canonical_names(list(SMPL_NAMES)) == (list(SMPL_NAMES), list(range(24)))
+
+
+def test_smpl_h_bone_names_are_read_as_smpl_h_defines_them():
+    """SMPL-H's Torso is spine1 (then Spine, Chest), its Thorax the collar, its Toe the foot:
+    index for index the SMPL joints; its finger joints are accepted and dropped."""
+    from top_teleop.keypoints import SMPL_NAMES, SMPLH_BONE_NAMES, canonical_names, naming_convention
+
+    assert naming_convention(SMPLH_BONE_NAMES) == "smpl_h"
+    fingers = [f"{s}_{f}{k}" for s in ("L", "R") for f in ("Index", "Middle", "Pinky", "Ring", "Thumb") for k in (1, 2, 3)]
+    canon, kept = canonical_names(list(SMPLH_BONE_NAMES) + fingers)
+    assert canon == list(SMPL_NAMES) and kept == list(range(24))
+    assert canonical_names(["L_Thorax", "R_Thorax", "L_Shoulder"])[0] == ["left_collar", "right_collar",
+                                                                        "left_shoulder"]
+
+
+def test_smpl_x_joint_names_keep_the_body_and_drop_jaw_eyes_and_fingers():
+    from top_teleop.keypoints import SMPL_NAMES, canonical_names, naming_convention
+
+    body = list(SMPL_NAMES[:22])   # SMPL-X: SMPL's first 22, then jaw, eyes and 30 finger joints
+    extra = ["jaw", "left_eye_smplhf", "right_eye_smplhf"] + [
+        f"{s}_{f}{k}" for s in ("left", "right") for f in ("index", "middle", "pinky", "ring", "thumb") for k in (1, 2, 3)]
+    names = body + extra
+    assert len(names) == 55 and naming_convention(names) == "smpl"
+    assert canonical_names(names) == (body, list(range(22)))
+
+
+def test_generic_aliases_still_read_torso_as_the_upper_spine():
+    """Without SMPL-H's bone names around it, "torso" keeps the generic meaning (spine3)."""
+    from top_teleop.keypoints import canonical_names
+
+    assert canonical_names(["pelvis", "torso", "left_shoulder"])[0] == ["pelvis", "spine3", "left_shoulder"]

@@ -8,7 +8,11 @@ for that keypoint (apps that track only some orientations send zeros for the res
 Names: the 24 SMPL joints (``SMPL_NAMES``). ``canonical_name`` accepts the usual spellings:
 ``left_shoulder``, ``L_Shoulder``, ``LeftShoulder``, ``left-shoulder``, ``shoulder_l``,
 ``Left Shoulder``; ``torso``/``chest``/``thorax`` for ``spine3``; ``hips``/``root`` for
-``pelvis``; ``clavicle`` for ``collar``; ``palm`` for ``hand``. Retargeting needs
+``pelvis``; ``clavicle`` for ``collar``; ``palm`` for ``hand``. The SMPL-H bone names
+(``Pelvis, L_Hip, ..., Torso, Spine, Chest, L_Toe, L_Thorax, ...``: ``SMPLH_BONE_NAMES``) are read
+as their own convention defines them (Torso is spine1, Spine spine2, Chest spine3, Thorax the
+collar, Toe the foot) when a pose's names are in that convention (``naming_convention``); the
+joints SMPL-H and SMPL-X add to SMPL (fingers, jaw, eyes) are accepted and dropped. Retargeting needs
 ``REQUIRED`` (shoulders, elbows, wrists); ``left_hand``/``right_hand`` (the hand's pointing
 direction) and orientations are optional.
 """
@@ -52,6 +56,19 @@ _SIDED = {
 }
 _SIDE_TOKENS = {"l": "left", "left": "left", "r": "right", "right": "right"}
 
+# SMPL-H's own bone names (the AMASS / SMPL+H kinematic tree), in SMPL order.
+SMPLH_BONE_NAMES: tuple[str, ...] = (
+    "Pelvis", "L_Hip", "R_Hip", "Torso", "L_Knee", "R_Knee", "Spine", "L_Ankle", "R_Ankle", "Chest", "L_Toe",
+    "R_Toe", "Neck", "L_Thorax", "R_Thorax", "Head", "L_Shoulder", "R_Shoulder", "L_Elbow", "R_Elbow", "L_Wrist",
+    "R_Wrist", "L_Hand", "R_Hand",
+)
+_SMPLH_UNSIDED = {"torso": "spine1", "spine": "spine2", "chest": "spine3"}
+_SMPLH_SIDED = {"thorax": "collar", "toe": "foot"}
+# Joints that SMPL-H (hands) and SMPL-X (hands, jaw, eyes) add to SMPL's 24: known, not used.
+_FINGERS = ("index", "middle", "ring", "pinky", "thumb")
+_EXTRA_UNSIDED = {"jaw"}
+_EXTRA_SIDED = {"eye", "eye_smplhf"}
+
 MAX_KEYPOINTS = 64
 MAX_DISTANCE = 3.0  # m from the pelvis: beyond this a keypoint is a tracking error, not a pose
 
@@ -72,20 +89,45 @@ def _tokens(name: str) -> list[str]:
     return [t for t in s.split("_") if t]
 
 
-def canonical_name(name: str) -> str:
-    """The SMPL name for ``name`` (see the module docstring for accepted spellings).
-
-    Raises UnknownNameError listing the SMPL names when nothing matches.
-    """
-    if not isinstance(name, str):
-        raise UnknownNameError("keypoint", name, SMPL_NAMES)
+def _split_side(name: str) -> tuple[str | None, str]:
     toks = _tokens(name)
     side = None
     if len(toks) >= 2 and toks[0] in _SIDE_TOKENS:
         side, toks = _SIDE_TOKENS[toks[0]], toks[1:]
     elif len(toks) >= 2 and toks[-1] in _SIDE_TOKENS:
         side, toks = _SIDE_TOKENS[toks[-1]], toks[:-1]
-    part = "_".join(toks)
+    return side, "_".join(toks)
+
+
+def naming_convention(names: Sequence[str]) -> str:
+    """"smpl_h" when the names are SMPL-H's bone names (a Thorax or Toe, or Torso with Chest),
+    else "smpl" (SMPL / SMPL-X names and the usual aliases)."""
+    parts = [_split_side(n) for n in names if isinstance(n, str)]
+    sided = {p for s, p in parts if s is not None}
+    unsided = {p for s, p in parts if s is None}
+    return "smpl_h" if sided & set(_SMPLH_SIDED) or {"torso", "chest"} <= unsided else "smpl"
+
+
+def is_extra_joint(name: str) -> bool:
+    """A joint SMPL-H or SMPL-X adds to SMPL (fingers, jaw, eyes): accepted, not used."""
+    side, part = _split_side(name)
+    if side is None:
+        return part in _EXTRA_UNSIDED
+    return part in _EXTRA_SIDED or re.fullmatch(rf"({'|'.join(_FINGERS)})\d?", part) is not None
+
+
+def canonical_name(name: str, convention: str = "smpl") -> str:
+    """The SMPL name for ``name`` (see the module docstring for accepted spellings), read in
+    ``convention`` ("smpl" or "smpl_h"). Raises UnknownNameError listing the SMPL names when
+    nothing matches."""
+    if not isinstance(name, str):
+        raise UnknownNameError("keypoint", name, SMPL_NAMES)
+    side, part = _split_side(name)
+    if convention == "smpl_h":
+        if side is None and part in _SMPLH_UNSIDED:
+            return _SMPLH_UNSIDED[part]
+        if side is not None and part in _SMPLH_SIDED:
+            return f"{side}_{_SMPLH_SIDED[part]}"
     if side is None and part in _UNSIDED:
         return _UNSIDED[part]
     if side is not None and part in _SIDED:
@@ -94,14 +136,16 @@ def canonical_name(name: str) -> str:
 
 
 def canonical_names(names: Sequence[str], *, ignore_unknown: bool = False) -> tuple[list[str], list[int]]:
-    """(canonical names, indices into ``names`` that were kept). Duplicates after aliasing fail."""
+    """(canonical names, indices into ``names`` that were kept), in the names' own convention.
+    Extra joints (fingers, jaw, eyes) are dropped; duplicates after aliasing fail."""
+    convention = naming_convention(names)
     out: list[str] = []
     kept: list[int] = []
     for i, n in enumerate(names):
         try:
-            c = canonical_name(n)
+            c = canonical_name(n, convention)
         except UnknownNameError as e:
-            if ignore_unknown:
+            if ignore_unknown or (isinstance(n, str) and is_extra_joint(n)):
                 continue
             raise KeypointError("unknown_keypoint", str(e)) from None
         if c in out:
