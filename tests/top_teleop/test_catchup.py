@@ -36,10 +36,24 @@ def test_static_stretches_are_compressed_more_than_fast_ones():
     speeds = [0.0, 0.2, 0.5, 1.0, 3.0, 10.0]
     dts = [catchup_dt(1.0, s, cfg) for s in speeds]
     assert dts == sorted(dts) and dts[0] == pytest.approx(cfg.dt_floor)
-    assert dts[-1] <= cfg.dt_original and dts[-1] > 0.0095       # fast: about the original speed
-    # far beyond the bound, fast stretches are compressed too
-    assert catchup_dt(cfg.hard_lag_factor * cfg.max_lag, 10.0, cfg) == pytest.approx(cfg.dt_floor)
-    assert catchup_dt(1.25, 10.0, cfg) < catchup_dt(1.05, 10.0, cfg)
+    # motion (from static_speed on): the operator's own speed, at any lag
+    assert all(catchup_dt(lag, s, cfg) == cfg.dt_original for lag in (1.0, 1.5, 5.0) for s in (0.5, 1.0, 10.0))
+
+
+def test_a_fast_stretch_past_the_bound_is_never_played_faster_than_the_operator():
+    """All motion, no still stretch to compress, the policy slowing it five times: near the bound
+    the motion plays at the operator's speed (no more lag added), never faster; the lag that
+    built up stays (nothing can be compressed)."""
+    c = CatchUp(CatchUpConfig(max_lag=1.0))
+    lags, dts, speeds = simulate(c, seconds=20.0, fast=(0.0, 5.0))   # 2 rad/s throughout
+    assert np.all(dts >= c.config.dt_original - 1e-12)
+    assert 0.5 < lags[-1] <= c.config.max_lag and np.ptp(lags[-100:]) < 1e-9
+    # entering motion from a compressed still stretch: the first fast tick is at the operator's speed
+    c = CatchUp(CatchUpConfig(max_lag=1.0))
+    for _ in range(100):
+        c.step(1.5, 0.012, speed=0.0)
+    assert c.last_dt < 0.006
+    assert c.step(1.5, 0.012, speed=2.0) == pytest.approx(0.01)
 
 
 def test_lag_growth_matches_a_simulated_ramp():

@@ -17,11 +17,13 @@ Behaviour:
   ``max_lag``, and again once the lag falls below ``release_fraction * max_lag``.
 - **Catching up** starts when that sum plus ``engage_margin`` (lag still in flight) reaches ``max_lag`` (so the ramp ends at the bound
   instead of overshooting it by up to 0.7 s when the policy plays 10x slower) and ends below
-  the release level. The target dt is ``dt_catch = dt_floor + (dt_original - dt_floor) * (1 - s) * (1 - h)``
-  with ``s = 1 / (1 + (speed / static_speed)^2)`` (1 when still, 0 when fast), so near-static
-  stretches are compressed the most and fast ones play at the original speed (the policy's
-  slow-down is overridden there, but they add no lag); ``h`` rises from 0 at ``max_lag`` to 1
-  at ``hard_lag_factor * max_lag``, where even fast stretches are compressed to the floor.
+  the release level. The target dt is ``dt_catch = dt_floor + (dt_original - dt_floor) * (1 - s)``
+  with ``s = max(0, 1 - (speed / static_speed)^2)`` (1 when still, 0 from ``static_speed`` on),
+  so near-static stretches are compressed the most and motion plays at the original speed (the
+  policy's slow-down is overridden there, but it adds no lag).
+- **Never faster than the operator on motion**: at or above ``static_speed`` the applied dt is
+  at least ``dt_original``, at any lag. When the still stretches cannot absorb the lag, it grows
+  past the bound (the teleop session summary reports the time over it).
 - **Never jumping**: the applied dt is ``policy_dt * ratio``, and the ratio (1 when idle)
   moves towards its target at most ``max_log_rate`` per second in log space, so engaging,
   releasing and speed changes all ramp. The policy's own dt changes pass through as it
@@ -29,7 +31,9 @@ Behaviour:
   the applied dt rises at most ``max_log_rate`` per second as well, so a policy that suddenly
   slows down cannot push the lag past the bound faster than the ramp takes it back.
 
-Output is always within ``[dt_floor, policy_dt]``: catch-up only ever speeds up.
+Output is always within ``[dt_floor, policy_dt]``: catch-up only ever speeds up, and only still
+stretches beyond the operator's own speed. The ramp of the ratio applies within still stretches;
+entering motion from a compressed still stretch, the dt steps up to the operator's speed.
 
 Integration (the time optimizer, per control tick, for live clips)::
 
@@ -58,10 +62,9 @@ POLICY_DT_RANGE = (0.01, 0.1)   # s, what the TOP policy may ask for (top_core.r
 class CatchUpConfig:
     max_lag: float = 1.0             # s behind the newest live frame
     release_fraction: float = 0.5    # catch-up ends below release_fraction * max_lag
-    hard_lag_factor: float = 1.5     # from this many max_lags on, fast stretches are compressed too
     dt_floor: float = 0.005          # s per source interval: the fastest playback (2x)
     dt_original: float = 0.01        # s per source interval: the source's own speed
-    static_speed: float = 0.5        # rad/s at which a stretch counts half static
+    static_speed: float = 0.5        # rad/s from which a stretch counts as motion (never compressed)
     max_log_rate: float = 2.0        # 1/s, largest |d ln(dt ratio) / dt|
     # s of lag not yet visible when the decision is made: live frames reach the time optimizer
     # through the encoder in bursts (up to ~0.1 s late on a loaded machine: a lockstep teleop
@@ -71,7 +74,6 @@ class CatchUpConfig:
     def __post_init__(self):
         check_range("max_lag", self.max_lag, 0.05, 60.0)
         check_range("release_fraction", self.release_fraction, 0.0, 0.95)
-        check_range("hard_lag_factor", self.hard_lag_factor, 1.01, 10.0)
         check_range("dt_floor", self.dt_floor, 0.001, self.dt_original)
         check_range("dt_original", self.dt_original, 0.001, POLICY_DT_RANGE[0])
         check_range("static_speed", self.static_speed, 1e-3, 100.0)
@@ -108,11 +110,14 @@ def lag_growth(dt_now: float, config: CatchUpConfig) -> float:
 
 
 def catchup_dt(lag: float, speed: float, config: CatchUpConfig) -> float:
-    """dt (s per source interval) wanted while catching up, before rate limiting."""
+    """dt (s per source interval) wanted while catching up, before rate limiting: a stretch
+    at or above ``static_speed`` plays at the operator's speed (never faster: fast motion is
+    what topples the robot), a stiller one faster, down to ``dt_floor`` when still. ``lag`` does
+    not enter: past the bound fast stretches are still never compressed (the lag then exceeds
+    the bound, and the session summary counts the time over it)."""
     c = config
-    s = 1.0 / (1.0 + (speed / c.static_speed) ** 2)
-    h = min(max((lag - c.max_lag) / ((c.hard_lag_factor - 1.0) * c.max_lag), 0.0), 1.0)
-    return c.dt_floor + (c.dt_original - c.dt_floor) * (1.0 - s) * (1.0 - h)
+    s = max(0.0, 1.0 - (speed / c.static_speed) ** 2)   # 1 when still, 0 from static_speed on
+    return c.dt_floor + (c.dt_original - c.dt_floor) * (1.0 - s)
 
 
 class CatchUp:
@@ -150,6 +155,10 @@ class CatchUp:
             # otherwise adds lag faster than the ratio ramp can take it back (overshoots of
             # 0.15-0.6 s past the bound in the closed-loop test, 0.37 s in a teleop session).
             dt = max(min(dt, self.last_dt * math.exp(step)), c.dt_floor)
+        if speed >= c.static_speed:
+            # a fast stretch never plays faster than the operator, even on the tick the ramp from
+            # a compressed still stretch reaches it
+            dt = max(dt, min(c.dt_original, policy_dt))
         self.ratio = dt / policy_dt   # NOTE: from the clamped dt, so that the ratio never winds up below the floor
         self.last_dt = dt
         return dt
