@@ -247,3 +247,14 @@ def test_fast_frame_decoder_agrees_with_rosbags(tmp_path):
             for a, b in zip(p[6:], (m.position, m.velocity, m.base_orientation_6d, m.root_position), strict=True):
                 assert np.array_equal(a, b)
     assert fast.parse(b"\x00\x01\x00\x00garbage") is None
+
+
+def test_an_empty_folder_is_a_place_to_write_a_bag(tmp_path):
+    (tmp_path / "empty").mkdir()   # what `mktemp -d` hands a user
+    small_bag(tmp_path / "empty")
+    assert len(load_clips(tmp_path / "empty")) == 2
+    (tmp_path / "full").mkdir()
+    (tmp_path / "full" / "notes.txt").write_text("mine")
+    with pytest.raises(BagError, match="not empty"):
+        small_bag(tmp_path / "full")
+    assert (tmp_path / "full" / "notes.txt").read_text() == "mine"

@@ -93,6 +93,8 @@ def cmd_teleop(args) -> int:
     out = args.record or os.path.join("runs", "teleop", datetime.datetime.now(datetime.UTC).strftime("%Y%m%dT%H%M%S"))
     overrides = {"teleop": {"source": args.source}, "time_optimizer": {"max_lag": args.max_lag},
                  "bag_recorder": {"output": os.path.abspath(out)}}
+    if args.port is not None:
+        overrides["teleop"]["udp_port"] = args.port
     if args.source.startswith("file:"):
         overrides["teleop"]["exit_at_end"] = True
     if args.lockstep:
@@ -242,14 +244,16 @@ def build_parser() -> argparse.ArgumentParser:
 
     _register_optional(sub)
 
-    s = sub.add_parser("teleop", help="a teleoperation session, recorded to a bag")
+    s = sub.add_parser("teleop", help="a teleoperation session, recorded to a bag",
+                       formatter_class=argparse.ArgumentDefaultsHelpFormatter)
     s.add_argument("--source", default="udp", help="file:PATH | udp | keyboard")
     s.add_argument("--controller", default=DEFAULT_CONTROLLER,
                    help="what re-times and balances, as in top eval: top | fixed:<dt> | speed_limit:<V> | "
-                        "zmp_preview[:<m>] | stiff_stance+<fixed:..|speed_limit:..|top> | no_chunk | no_prior "
-                        "(default: %(default)s, the best of the committed results)")
+                        "zmp_preview[:<m>] | stiff_stance+<fixed:..|speed_limit:..|top> | no_chunk | no_prior; "
+                        "the default is the best of the committed results")
     s.add_argument("--max-lag", type=float, default=1.0, help="bound on the lag behind the operator (s)")
-    s.add_argument("--record", default="", help="bag folder (default runs/teleop/<UTC time>)")
+    s.add_argument("--port", type=int, default=None, help="UDP port of --source udp (default: the teleop node's)")
+    s.add_argument("--record", default="", help="bag folder, new or empty (default runs/teleop/<UTC time>)")
     s.add_argument("--lockstep", action="store_true",
                    help="file sources: lockstep sim, operator frames paced by /clock (results independent of CPU load)")
     s.set_defaults(func=cmd_teleop)

@@ -129,6 +129,10 @@ def _reliable_qos():
 
 
 # ---------------------------------------------------------------- writing
+def _empty_dir(path: Path) -> bool:
+    return path.is_dir() and not any(path.iterdir())
+
+
 class AtomicBagWriter:
     """A rosbag2 MCAP writer that builds the bag in a hidden folder and renames it on success.
 
@@ -144,8 +148,9 @@ class AtomicBagWriter:
         from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
 
         self.path = Path(path)
-        if self.path.exists() and not overwrite:
-            raise BagError(f"bag {self.path}: already exists; choose another folder or remove it")
+        # an empty folder (as `mktemp -d` makes) is a place to write the bag, not a bag
+        if self.path.exists() and not overwrite and not _empty_dir(self.path):
+            raise BagError(f"bag {self.path}: already exists and is not empty; choose another folder or remove it")
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self._tmp_root = self.path.parent / f".{self.path.name}.partial-{os.getpid()}"
         if self._tmp_root.exists():
@@ -186,10 +191,13 @@ class AtomicBagWriter:
             shutil.rmtree(self._tmp_root, ignore_errors=True)
             raise
         if self.path.exists():
-            if not self._overwrite:
+            if _empty_dir(self.path):
+                self.path.rmdir()
+            elif not self._overwrite:
                 # keep the finished bag where it is rather than lose it
                 raise BagError(f"bag {self.path}: appeared while writing; the finished bag is in {self._tmp_root}")
-            shutil.rmtree(self.path)
+            else:
+                shutil.rmtree(self.path)
         (self._tmp_root / self.path.name).rename(self.path)
         shutil.rmtree(self._tmp_root, ignore_errors=True)
         return self.path

@@ -42,5 +42,5 @@ nodes:
     executable: bag_recorder
     required: false
     parameters:
-      topics: [/reference/motion, /top/target, /sim/status, /sim/stability, /joint_states]
+      topics: [/teleop/human_pose, /reference/motion, /top/target, /sim/status, /sim/stability, /joint_states]
       output: ""
