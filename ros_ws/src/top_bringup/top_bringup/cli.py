@@ -252,8 +252,8 @@ def build_parser() -> argparse.ArgumentParser:
                         "zmp_preview[:<m>] | stiff_stance+<fixed:..|speed_limit:..|top> | no_chunk | no_prior; "
                         "the default is the best of the committed results")
     s.add_argument("--max-lag", type=float, default=1.0, help="bound on the lag behind the operator (s)")
-    s.add_argument("--port", type=int, default=None, help="UDP port of --source udp (default: the teleop node's)")
-    s.add_argument("--record", default="", help="bag folder, new or empty (default runs/teleop/<UTC time>)")
+    s.add_argument("--port", type=int, default=None, help="UDP port of --source udp (None: the teleop node's udp_port, 9870)")
+    s.add_argument("--record", default="", help="bag folder, new or empty ('': runs/teleop/<UTC time>)")
     s.add_argument("--lockstep", action="store_true",
                    help="file sources: lockstep sim, operator frames paced by /clock (results independent of CPU load)")
     s.set_defaults(func=cmd_teleop)
