@@ -21,7 +21,7 @@ import os
 import re
 from concurrent.futures import ProcessPoolExecutor
 
-ROWS = ("fixed_root", "fixed:0.01", "fixed:0.03", "fixed:0.05", "no_prior", "no_chunk", "top")
+ROWS = ("fixed_root", "fixed:0.01", "fixed:0.03", "fixed:0.05", "no_prior", "no_chunk", "top", "stiff_stance+top")
 # the no-learning lower body at every fixed dt (a baseline the balance policy must beat)
 STIFF_ROWS = ("stiff_stance+fixed:0.01", "stiff_stance+fixed:0.03", "stiff_stance+fixed:0.05")
 TRAINING_BAGS = {"T": ("cache/datasets/T_train", 200), "M": ("cache/datasets/M_train", 300)}
