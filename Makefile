@@ -12,6 +12,9 @@ help:
 	@echo "make demo    - the main job: run the graph headless and print a summary"
 	@echo "make bench   - benchmarks (writes bench.json and docs/bench.md)"
 	@echo "make soak    - 10-minute realtime soak (deadline misses, memory)"
+	@echo "make test-fast - the suite without the multi-process graph tests"
+	@echo "make lint    - ruff on the packages and the tests"
+	@echo "make clean   - remove the colcon build folders and runs/"
 
 setup:
 	@bash scripts/setup.sh

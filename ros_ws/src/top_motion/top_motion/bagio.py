@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 
 from top_core.errors import BagError
+from top_core.rotations import IDENTITY_6D
 from top_motion.clip import DT, Clip, motion_statistics
 
 MOTION_TOPIC = "/reference/motion"
@@ -41,7 +42,6 @@ MOTION_TYPE = "top_msgs/msg/MotionFrame"
 STRING_TYPE = "std_msgs/msg/String"
 BAG_EPOCH_NS = 1_700_000_000 * 1_000_000_000
 FRAME_ID = "pelvis"
-IDENTITY_6D = (1.0, 0.0, 0.0, 0.0, 1.0, 0.0)
 CUSTOM_KEY = "top_motion"
 _U32 = struct.Struct("<I")
 _F64 = struct.Struct("<d")
@@ -235,7 +235,7 @@ def frame_message(store, *, stamp_ns: int, source_id: str, frame_index: int, sou
         live=bool(live), last_frame=bool(last_frame), joint_names=list(joint_names),
         position=np.ascontiguousarray(position, dtype=np.float64),
         velocity=np.ascontiguousarray(velocity, dtype=np.float64),
-        base_orientation_6d=np.array(IDENTITY_6D), root_position=np.asarray(root_position, dtype=np.float64))
+        base_orientation_6d=IDENTITY_6D.copy(), root_position=np.asarray(root_position, dtype=np.float64))
 
 
 @dataclass

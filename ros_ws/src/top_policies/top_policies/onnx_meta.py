@@ -22,7 +22,8 @@ def sha256_file(path: str) -> str:
 
 
 def write_metadata(onnx_path: str, meta: Mapping) -> dict:
-    """Add the file hash and write ``metadata.json`` beside the ONNX file (write, then rename)."""
+    """Add the file hash and write the metadata beside the ONNX file, as ``<name>.json``
+    (``policy.json`` for ``policy.onnx``; write, then rename)."""
     meta = dict(meta)
     meta["onnx_file"] = os.path.basename(onnx_path)
     meta["sha256"] = sha256_file(onnx_path)

@@ -4,7 +4,7 @@
 
 Writes into --out: checkpoints (model_<it>.pt, rsl_rl format), config.yaml (the resolved config),
 command.txt, train_log.csv (one row per iteration), TensorBoard events, and on completion the
-ONNX export (policy.onnx + metadata.json, see export.py) and curves.png.
+ONNX export (policy.onnx + policy.json, see export.py) and curves.png.
 """
 
 from __future__ import annotations
