@@ -214,8 +214,9 @@ def test_sweep_pick_is_the_fastest_setting_that_stands_and_its_neighbours_are_ev
         (1.5, 60.0, 40.0))}
     m = {k: {"success": 100.0, "time_cost": 15.0} for k in t}
     assert baselines.pick(fam, {"T": t, "M": m}) == "speed_limit:0.8"
-    assert baselines.evaluated_settings(fam, "speed_limit:0.8") == ["speed_limit:1.0", "speed_limit:0.8"]
-    assert baselines.evaluated_settings(fam, "speed_limit:1.5") == ["speed_limit:1.5"]  # the fastest of its grid
+    assert baselines.evaluated_settings(fam, "speed_limit:0.8") == ["speed_limit:1.0", "speed_limit:0.8",
+                                                                     "speed_limit:0.65"]
+    assert baselines.evaluated_settings(fam, "speed_limit:1.5") == ["speed_limit:1.5", "speed_limit:1.2"]
     m["speed_limit:0.8"] = {"success": 97.0, "time_cost": 20.0}   # M must stand everywhere too
     assert baselines.pick(fam, {"T": t, "M": m}) == "speed_limit:0.65"
     none = {k: {"success": 10.0 * i, "time_cost": 1.0} for i, k in enumerate(baselines.FAMILIES["zmp_preview"])}

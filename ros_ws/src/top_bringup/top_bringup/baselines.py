@@ -50,11 +50,10 @@ def pick(family: str, train: dict[str, dict[str, dict]], target: float = SWEEP_T
 
 
 def evaluated_settings(family: str, picked: str) -> list[str]:
-    """The picked setting and the next faster one of its grid (the side where a baseline could
-    take TOP's time; a slower setting than the pick buys success the pick already has)."""
+    """The picked setting and its grid neighbours (one faster, one slower)."""
     order = fastest_first(family)
     i = order.index(picked)
-    return order[max(i - 1, 0):i + 1]
+    return order[max(i - 1, 0):i + 2]
 
 
 def dominates(a: dict, b: dict) -> bool:
