@@ -1,7 +1,7 @@
 """The paper's evaluation columns, computed from per-tick episode logs (pure numpy).
 
-Definitions (the paper's text beyond its abstract could not be retrieved here; these follow
-the usual definitions and are stated so results can be compared):
+Definitions (the paper names its columns but defines only the ZMP / ZML of its "Analysis of
+Stability"; the others follow the usual definitions and are stated so results can be compared):
 - time cost: seconds of execution per 15 s of source motion (execution_time * 15 / source
   seconds executed). Fixed dt = 0.01 gives 15 s; dt = 0.05 gives 75 s. For an episode that falls,
   the source seconds executed before the fall (sum of control_period * 0.01 / dt) are the
