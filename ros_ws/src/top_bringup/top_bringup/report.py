@@ -403,14 +403,17 @@ def report(out: str, episodes: int, k_episodes: int, graph_clips: int, workers: 
                       notes=tuple(set_notes))
         with open(os.path.join(out, s, "table.md"), encoding="utf-8") as f:
             summary.append(f.read())
-        for name in [t for t in ("top", "stiff_stance+fixed:0.05") if t in res]:
+        from top_bringup.controllers import DEFAULT_CONTROLLER
+
+        for name in [t for t in dict.fromkeys(("top", "stiff_stance+top", DEFAULT_CONTROLLER, "stiff_stance+fixed:0.05"))
+                     if t in res]:
             by = baselines.dominated_by(name, {t: a for t, a in res.items() if t != "fixed_root"})
             summary.append(f"Set {s}: `{name}` ({res[name]['success']:.1f} % in {res[name]['time_cost']:.1f} s) is "
                            + (f"dominated by {', '.join(f'`{t}`' for t in by)}." if by else
                               "not dominated by any other row (none stands on at least as many clips in no more "
                               "time)."))
         png = plots.pareto_set(res, s, os.path.join(fig_dir, f"pareto_{s}.png"))
-        figures.append((f"Set {s}: success rate against time cost, every row (front in grey)", png))
+        figures.append((f"Set {s}: success rate against time cost, every row (the controllers' front in grey)", png))
     if sweep_episodes:
         summary.append(sweep_md)
 

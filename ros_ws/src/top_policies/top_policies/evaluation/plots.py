@@ -68,9 +68,9 @@ def pareto_set(results: dict[str, dict], set_name: str, png: str) -> str:
     pts = {n: (a["time_cost"], a["success"]) for n, a in results.items() if n != "fixed_root"}
     families = sorted({_family(n) for n in pts})
     colors = {f: plt.cm.tab10(i % 10) for i, f in enumerate(families)}
-    front = pareto_front(pts)
+    front = pareto_front({n: p for n, p in pts.items() if not n.startswith("oracle")})  # controllers only
     ax.plot([pts[n][0] for n in front], [pts[n][1] for n in front], color="0.75", lw=2.5, zorder=1,
-            label="non-dominated front")
+            label="non-dominated front of the controllers (the oracle sees the outcome)")
     for name, (t, s) in pts.items():
         is_top = name == "top"
         ax.scatter(t, s, color="red" if is_top else colors[_family(name)], s=90 if is_top else 40,
