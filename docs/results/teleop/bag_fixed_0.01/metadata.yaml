@@ -3,15 +3,15 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data: null
   duration:
-    nanoseconds: 10780000000
+    nanoseconds: 10820000000
   files:
   - duration:
-      nanoseconds: 10780000000
-    message_count: 3142
+      nanoseconds: 10820000000
+    message_count: 4166
     path: bag_fixed_0.01.new.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 3142
+  message_count: 4166
   relative_file_paths:
   - bag_fixed_0.01.new.mcap
   ros_distro: rosbags
@@ -19,7 +19,7 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 1000
+  - message_count: 1001
     topic_metadata:
       name: /reference/motion
       offered_qos_profiles:
@@ -42,7 +42,7 @@ rosbag2_bagfile_information:
       type: top_msgs/msg/MotionFrame
       type_description_hash: 
         RIHS01_69c02fa095ef574d1716f8981f7facee9905f1ed5bfb26279423807333a7f505
-  - message_count: 539
+  - message_count: 541
     topic_metadata:
       name: /top/target
       offered_qos_profiles:
@@ -88,7 +88,7 @@ rosbag2_bagfile_information:
       type: sensor_msgs/msg/JointState
       type_description_hash: 
         RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 532
+  - message_count: 541
     topic_metadata:
       name: /sim/status
       offered_qos_profiles:
@@ -111,7 +111,7 @@ rosbag2_bagfile_information:
       type: top_msgs/msg/SimStatus
       type_description_hash: 
         RIHS01_23a7cf15ec6fb5846776aeb9cc1b2c2aadfc4c266ce9948dcc4da6aa7a6aec2f
-  - message_count: 529
+  - message_count: 541
     topic_metadata:
       name: /sim/stability
       offered_qos_profiles:
@@ -134,4 +134,27 @@ rosbag2_bagfile_information:
       type: top_msgs/msg/StabilityState
       type_description_hash: 
         RIHS01_c300ec6d89b99b4c5bff8a2fd85f274219a23d1562ff68de2c90b0f98f3d5f40
+  - message_count: 1000
+    topic_metadata:
+      name: /teleop/human_pose
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 500
+        durability: volatile
+        history: keep_last
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: reliable
+      serialization_format: cdr
+      type: top_msgs/msg/HumanPose
+      type_description_hash: 
+        RIHS01_75fb079867e803bd69e0442d133ac8fff4d32e3d87040f862dfe9c631511a90a
   version: 9
