@@ -71,3 +71,20 @@ def test_graphs_run_the_default_controller_and_a_named_one():
     g = {n.name: n.parameters for n in load_graph("pipeline", {"time_optimizer": {"fixed_dt": 0.03}},
                                                   controller="fixed:0.05").nodes}
     assert g["time_optimizer"]["fixed_dt"] == 0.03  # the command line's overrides win
+
+
+def test_a_misspelt_node_parameter_is_refused_before_anything_starts():
+    from top_bringup.docs import node_schemas
+    from top_bringup.graph import load_graph
+    from top_bringup.launcher import Launcher
+    from top_core.errors import ConfigError
+
+    schemas = node_schemas()
+    assert {"sim_bridge", "time_optimizer", "lower_body_policy", "teleop", "bag_player"} <= set(schemas)
+    graph = load_graph("pipeline", {"lower_body_policy": {"controler": "hold"}})
+    launcher = Launcher(graph, log=lambda _: None)
+    with pytest.raises(ConfigError, match=r"lower_body_policy.*unknown parameter\(s\) \['controler'\].*valid: .*controller"):
+        launcher.start()
+    assert launcher.procs == {}   # nothing was started
+    for name in ("pipeline", "teleop", "sim_hold"):   # the built-in graphs are clean
+        Launcher(load_graph(name), log=lambda _: None).check()

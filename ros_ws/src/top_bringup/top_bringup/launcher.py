@@ -142,7 +142,15 @@ class Launcher:
             if not self._quiet:
                 self._log(f"[{name}] {line}")
 
+    def check(self) -> None:
+        """Refuse a graph whose nodes are given parameters they do not declare, before anything starts."""
+        from top_bringup.docs import check_parameters
+
+        for spec in self.graph.nodes:
+            check_parameters(spec.executable, spec.name, spec.parameters)
+
     def start(self) -> None:
+        self.check()
         for spec in self.graph.nodes:
             self._start(spec)
         self._log(f"[launch] started {len(self.procs)} node(s) of graph {self.graph.name!r}: {', '.join(self.procs)}")
