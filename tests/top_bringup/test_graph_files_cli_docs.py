@@ -88,3 +88,11 @@ def test_a_misspelt_node_parameter_is_refused_before_anything_starts():
     assert launcher.procs == {}   # nothing was started
     for name in ("pipeline", "teleop", "sim_hold"):   # the built-in graphs are clean
         Launcher(load_graph(name), log=lambda _: None).check()
+
+
+def test_top_graphs_says_what_each_graph_is_for():
+    from top_bringup.graph import builtin_graphs, graph_summary
+
+    for name in builtin_graphs():
+        assert graph_summary(name) != "(no description)", name
+    assert "simulator alone" in graph_summary("sim_hold")

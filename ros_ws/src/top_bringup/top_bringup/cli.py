@@ -173,9 +173,12 @@ def cmd_docs(args) -> int:
 
 
 def cmd_graphs(args) -> int:
-    from top_bringup.graph import builtin_graphs
+    from top_bringup.graph import builtin_graphs, graph_summary
 
-    print("\n".join(builtin_graphs()))
+    names = builtin_graphs()
+    width = max(len(n) for n in names)
+    for name in names:
+        print(f"{name:{width}s}  {graph_summary(name)}")
     return 0
 
 

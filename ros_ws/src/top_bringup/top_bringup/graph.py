@@ -74,6 +74,18 @@ def builtin_graphs() -> list[str]:
     return sorted(f[:-5] for f in os.listdir(GRAPH_DIR) if f.endswith(".yaml"))
 
 
+def graph_summary(name: str) -> str:
+    """The first comment sentence of a built-in graph file: what the graph is for."""
+    lines = []
+    with open(os.path.join(GRAPH_DIR, f"{name}.yaml"), encoding="utf-8") as f:
+        for line in f:
+            if not line.startswith("#"):
+                break
+            lines.append(line.lstrip("#").strip())
+    text = " ".join(lines)
+    return text.split(". ")[0].rstrip(".") if text else "(no description)"
+
+
 def load_graph(path_or_name: str, overrides: dict[str, dict] | None = None, controller: str = "") -> GraphSpec:
     """Load a graph file (or a built-in graph by name), with its controller's node parameters
     (``controller`` replaces the file's) and per-node parameter overrides on top."""
