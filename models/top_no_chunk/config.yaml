@@ -7,6 +7,7 @@ env:
     episode_length: 15.0
     random_start: 0.7
     action_scale: 0.25
+    leg_gains: policy
     history: 4
     use_latent: true
     dt_range:
@@ -15,61 +16,75 @@ env:
     threads: 2
     seed: 0
     rewards:
-      alive: 0.5
-      base_height: 1.0
-      upright: 1.0
-      base_lin_vel: -2.0
-      base_ang_vel: -0.05
-      feet_slip: -1.0
-      feet_air: -1.0
-      leg_deviation: -0.1
-      action_rate: -0.01
-      joint_acc: -2.5e-07
-      torque: -1.0e-05
-      termination: -200.0
+      lin_vel_xy: 3.0
+      lin_vel_z: -0.8
+      ang_vel_xy: -0.1
+      orientation: -1.5
+      base_acc: 0.2
+      stand_still: 1.0
+      feet_contact: 0.5
+      feet_contact_slip: -0.2
+      action_rate: -0.2
+      action_acc: -0.2
+      torque: -5.0e-06
+      dof_vel: -0.0005
+      joint_acc: -1.0e-07
+      alive: 0.0
+      base_height: 0.0
+      upright: 0.0
+      base_lin_vel: 0.0
+      base_ang_vel: 0.0
+      feet_slip: 0.0
+      feet_air: 0.0
+      leg_deviation: 0.0
+      termination: 0.0
     randomization:
       enabled: true
       friction:
-      - 0.5
+      - 0.35
       - 1.25
       base_mass_delta:
-      - -1.0
-      - 3.0
-      com_displacement: 0.03
+      - -2.8
+      - 2.8
+      com_displacement: 0.04
       link_mass_scale:
-      - 0.9
-      - 1.1
+      - 0.8
+      - 1.2
       link_inertia_scale:
-      - 0.9
-      - 1.1
+      - 0.8
+      - 1.2
       hand_mass_delta:
+      - -0.3
+      - 0.9
+      payload_mass:
       - 0.0
-      - 1.0
+      - 3.5
       kp_scale:
-      - 0.9
-      - 1.1
+      - 0.8
+      - 1.2
       kd_scale:
-      - 0.9
-      - 1.1
+      - 0.8
+      - 1.2
       motor_strength:
       - 0.9
       - 1.1
       joint_damping:
-      - 0.0
-      - 0.3
+      - 0.17
+      - 2.2
       action_delay:
       - 0.0
       - 0.01
       push_interval: 0.0
-      push_velocity: 0.5
+      push_velocity: 1.0
+      push_ang_velocity: 0.4
       disturbance_interval: 0.0
-      disturbance_torque: 10.0
+      disturbance_torque: 13.0
       disturbance_duration: 0.5
       init_base_tilt: 0.03
       init_base_velocity: 0.1
-      obs_noise_q: 0.01
-      obs_noise_dq: 0.5
-      obs_noise_gravity: 0.03
+      obs_noise_q: 0.1
+      obs_noise_dq: 1.0
+      obs_noise_gravity: 0.05
       obs_noise_ang_vel: 0.1
     curriculum:
       enabled: true
@@ -77,15 +92,22 @@ env:
       step_up: 0.2
       step_down: 0.1
   horizon: 1
+  guide: speed_limit:0.8
   k: 0.5
   weight_order: oldest_first
   rewards:
-    time: 1.0
-    upright: 1.0
-    base_ang_vel: -0.05
-    tracking: 0.5
-    dt_smooth: -50.0
-    termination: -1000.0
+    gravity_projection: 2.5
+    balance_penalty: -1.0
+    support_constraint: -5.0
+    small_dt: 5.0
+    dt_chunk_smooth: -0.1
+    dt_norm: 0.1
+    time: 0.0
+    upright: 0.0
+    base_ang_vel: 0.0
+    tracking: 0.0
+    dt_smooth: 0.0
+    termination: 0.0
 ppo:
   iterations: 500
   num_steps_per_env: 24
@@ -103,7 +125,8 @@ ppo:
   - 256
   - 256
   - 128
-supervised_coef: 0.0
+  zero_init_actions: false
+supervised_coef: 0.1
 rl_coef: 0.5
 supervised_reduction: sum
 supervised_masking: episode
