@@ -93,8 +93,11 @@ def control_graph(spec: ControllerSpec, bag: str, record: str | None = None):
             "mode": "lockstep", "controller": "external"}),
         # its reader (time_optimizer or motion_encoder), the collector and the recorder
         NodeSpec("bag_player", "bag_player", parameters={"bag": bag, "wait_for_subscribers": 2 + bool(record)}),
+        # the margin covers what a tick can look at: the re-timers' and TOP's guide look-ahead
+        # (0.3 s) plus a chunk's advance at full speed (10 ticks of 0.02 s)
         NodeSpec("time_optimizer", "time_optimizer", parameters={**params["time_optimizer"],
-                                                                 "wait_for_reference": True}),
+                                                                 "wait_for_reference": True,
+                                                                 "reference_margin": 1.0}),
         NodeSpec("upper_body_tracker", "upper_body_tracker"),
         NodeSpec("lower_body_policy", "lower_body_policy", parameters=params["lower_body_policy"]),
     ]

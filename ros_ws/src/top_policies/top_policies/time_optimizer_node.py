@@ -43,6 +43,10 @@ class TimeOptimizerParams:
     live_sync: bool = param(False, "lockstep with a live source paced on /clock: answer the tick at sim time t only "
                                    "once the live clip's frames up to operator time t - t_first have arrived (the "
                                    "buffer then holds the same frames at every tick of every run)")
+    reference_margin: float = param(0.0, "lockstep with a recorded clip: answer a tick only once the clip's frames "
+                                         "reach this many s of source time past the playhead (or its last frame): "
+                                         "what a tick looks ahead at never depends on delivery timing (0: off)",
+                                    0.0, 10.0)
     wait_for_reference: bool = param(False, "publish no target before the first reference frame (a lockstep sim then "
                                             "starts with the motion, at t=0, as the fast evaluator does)")
 
@@ -111,6 +115,12 @@ class TimeOptimizer(TopNode):
         with live_sync, the live clip's frames up to that tick."""
         if self.core.mode in POLICY_MODES and (self._imu is None or stamp_to_ns(self._imu.header.stamp) < ns):
             return False
+        if self.params.reference_margin > 0.0:
+            cur = self.core.current or (self.core.clips[0] if self.core.clips else None)
+            head = self.core.playhead.time if self.core.current is not None and self.core.playhead else 0.0
+            if cur is not None and not cur.live and not cur.buffer.final and \
+                    cur.buffer.newest_time < head + self.params.reference_margin:
+                return False
         if not self.params.live_sync:
             return True
         clip = self.core.clips[-1] if self.core.clips else self.core.current
