@@ -34,10 +34,10 @@ def test_above_the_bound_dt_ramps_below_original_speed_without_jumps():
 def test_static_stretches_are_compressed_more_than_fast_ones():
     cfg = CatchUpConfig()
     speeds = [0.0, 0.2, 0.5, 1.0, 3.0, 10.0]
-    dts = [catchup_dt(1.0, s, cfg) for s in speeds]
+    dts = [catchup_dt(s, cfg) for s in speeds]
     assert dts == sorted(dts) and dts[0] == pytest.approx(cfg.dt_floor)
-    # motion (from static_speed on): the operator's own speed, at any lag
-    assert all(catchup_dt(lag, s, cfg) == cfg.dt_original for lag in (1.0, 1.5, 5.0) for s in (0.5, 1.0, 10.0))
+    # motion (from static_speed on): the operator's own speed (the lag does not enter)
+    assert all(catchup_dt(s, cfg) == cfg.dt_original for s in (0.5, 1.0, 10.0))
 
 
 def test_a_fast_stretch_past_the_bound_is_never_played_faster_than_the_operator():

@@ -18,20 +18,13 @@ import os
 DEFAULT_CONTROLLER = "stiff_stance+speed_limit:1.0"
 
 
-def default_dirs(root: str | None = None) -> dict:
-    """The committed model folders under ``root`` (default: the checkout, as the launcher's nodes see it)."""
-    if root is None:
-        from top_bringup.launcher import repo_root
-
-        root = repo_root()
-    return {"lower_dir": os.path.join(root, "models", "lower_body"), "top_dir": os.path.join(root, "models", "top"),
-            "encoder_dir": os.path.join(root, "models", "vae")}
-
-
 def parse(text: str, root: str | None = None):
-    from top_policies.evaluation.runner import ControllerSpec
+    """The spec of a controller text, with the model folders of ``root`` (default: the checkout,
+    as the launcher's nodes see it)."""
+    from top_bringup.launcher import repo_root
+    from top_policies.evaluation.runner import ControllerSpec, default_dirs
 
-    return ControllerSpec.parse(text, **default_dirs(root))
+    return ControllerSpec.parse(text, **default_dirs(root if root is not None else repo_root()))
 
 
 def _policy_uses_latent(lower_dir: str) -> bool:

@@ -4,14 +4,17 @@ never hand-copied)."""
 from __future__ import annotations
 
 import dataclasses
+import functools
 import importlib
 
 from top_ros.params import markdown_table
 
 
+@functools.cache
 def node_schemas() -> dict[str, type | None]:
     """{executable: parameter dataclass (None: the node declares no parameters)} of every
-    installed node: the console scripts of our packages whose module ends in ``_node``."""
+    installed node: the console scripts of our packages whose module ends in ``_node``
+    (read once per process: the launcher checks every graph it starts against it)."""
     from importlib.metadata import entry_points
 
     out: dict[str, type | None] = {}

@@ -333,6 +333,7 @@ def report(out: str, episodes: int, k_episodes: int, graph_clips: int, workers: 
            sets: tuple[str, ...] = ("M", "T"), k_set: str = "M", only: tuple[str, ...] = (),
            jobs_only: bool = False, sweep_episodes: int = 16, oracle: bool = True) -> dict:
     from top_bringup import baselines
+    from top_bringup.controllers import DEFAULT_CONTROLLER
     from top_bringup.eval_cli import eval_bag, source_minutes, write_results
     from top_core.robots import get_robot
     from top_motion.bagio import load_clips
@@ -403,8 +404,6 @@ def report(out: str, episodes: int, k_episodes: int, graph_clips: int, workers: 
                       notes=tuple(set_notes))
         with open(os.path.join(out, s, "table.md"), encoding="utf-8") as f:
             summary.append(f.read())
-        from top_bringup.controllers import DEFAULT_CONTROLLER
-
         for name in [t for t in dict.fromkeys(("top", "stiff_stance+top", DEFAULT_CONTROLLER, "stiff_stance+fixed:0.05"))
                      if t in res]:
             by = baselines.dominated_by(name, {t: a for t, a in res.items() if t != "fixed_root"})

@@ -109,12 +109,12 @@ def lag_growth(dt_now: float, config: CatchUpConfig) -> float:
     return ramp - (1.0 - c.dt_original / dt_now) / c.max_log_rate
 
 
-def catchup_dt(lag: float, speed: float, config: CatchUpConfig) -> float:
+def catchup_dt(speed: float, config: CatchUpConfig) -> float:
     """dt (s per source interval) wanted while catching up, before rate limiting: a stretch
     at or above ``static_speed`` plays at the operator's speed (never faster: fast motion is
-    what topples the robot), a stiller one faster, down to ``dt_floor`` when still. ``lag`` does
-    not enter: past the bound fast stretches are still never compressed (the lag then exceeds
-    the bound, and the session summary counts the time over it)."""
+    what topples the robot), a stiller one faster, down to ``dt_floor`` when still, whatever the
+    lag: past the bound fast stretches are still never compressed (the lag then exceeds the
+    bound, and the session summary counts the time over it)."""
     c = config
     s = max(0.0, 1.0 - (speed / c.static_speed) ** 2)   # 1 when still, 0 from static_speed on
     return c.dt_floor + (c.dt_original - c.dt_floor) * (1.0 - s)
@@ -144,7 +144,7 @@ class CatchUp:
             self.engaged = False
         if lag + lag_growth(policy_dt * self.ratio, c) + c.engage_margin >= c.max_lag:
             self.engaged = True
-        self.target = min(catchup_dt(lag, speed, c) / policy_dt, 1.0) if self.engaged else 1.0
+        self.target = min(catchup_dt(speed, c) / policy_dt, 1.0) if self.engaged else 1.0
         step = c.max_log_rate * period
         log_ratio = math.log(self.ratio)
         log_ratio += min(max(math.log(self.target) - log_ratio, -step), step)

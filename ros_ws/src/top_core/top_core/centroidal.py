@@ -30,19 +30,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from top_core.robots.description import RobotDescription
-from top_core.stability import convex_hull_2d
+from top_core.stability import convex_hull_2d, signed_distance_to_polygon
 
 GRAVITY = 9.81
 
 
 @dataclass(frozen=True)
 class ZmpSample:
-    """Per source frame: CoM (world, m), its ZMP offset D at the original speed (m), and the
-    signed distance of the static ZMP (the CoM's ground projection) to the support polygon."""
+    """Per source frame: CoM (world, m) and its ZMP offset D at the original speed (m)."""
 
     com: np.ndarray        # (3,)
     offset: np.ndarray     # (2,) ZMP - c_xy at rate r = 1
-    static_margin: float   # m, positive inside
 
 
 class CentroidalModel:
@@ -132,12 +130,11 @@ class CentroidalModel:
         denom = max(GRAVITY + cdd[2], 0.1 * GRAVITY)
         offset = np.array([-(h * cdd[0] + ldot[1] / self.mass) / denom,
                            -(h * cdd[1] - ldot[0] / self.mass) / denom])
-        return ZmpSample(com=c, offset=offset, static_margin=self.margin(c[:2]))
+        return ZmpSample(com=c, offset=offset)
 
     def margin(self, point_xy: np.ndarray) -> float:
         """Signed distance (m) of a ground point to the support polygon; positive inside."""
-        n, b = self._edges
-        return float(np.min(b - n @ np.asarray(point_xy, dtype=np.float64)))
+        return signed_distance_to_polygon(np.asarray(point_xy, dtype=np.float64), self.support_polygon)
 
     def max_rate_squared(self, s: ZmpSample, margin: float) -> float:
         """The largest r^2 for which c_xy + r^2 D keeps ``margin`` (m) to every polygon edge;

@@ -14,10 +14,9 @@ from types import SimpleNamespace
 import numpy as np
 from sensor_msgs.msg import Imu, JointState
 
-from top_core.retimers import RETIMER_MODES, make_retimer
 from top_core.robots import get_robot
 from top_msgs.msg import MotionClip, MotionFrame, MotionTarget
-from top_policies.time_optimizer import MODES, POLICY_MODES, TimeOptimizerCore
+from top_policies.time_optimizer import MODES, POLICY_MODES, TimeOptimizerCore, make_dt_source
 from top_ros import qos
 from top_ros.conversions import finite_array, named_joint_array, stamp_to_ns
 from top_ros.node import TopNode, run
@@ -57,16 +56,9 @@ class TimeOptimizer(TopNode):
         p = self.params = declare(self, TimeOptimizerParams)
         self.robot = get_robot()
         self.upper = list(self.robot.upper_joint_names)
-        dt_source = None
-        if p.mode in POLICY_MODES:
-            from top_policies.top_policy.runtime import TopPolicyRuntime
-
-            self.policy = TopPolicyRuntime(p.policy_dir, self.robot, p.control_period, horizon=p.horizon)
-            dt_source = self.policy.predict
-        elif p.mode in RETIMER_MODES:
-            dt_source = make_retimer(p.mode, self.robot, horizon=p.horizon, control_period=p.control_period,
-                                     speed_limit=p.speed_limit, lookahead=p.lookahead,
-                                     zmp_margin=p.zmp_margin).predict
+        dt_source, self.policy = make_dt_source(p.mode, self.robot, p.control_period, p.horizon,
+                                                policy_dir=p.policy_dir, speed_limit=p.speed_limit,
+                                                lookahead=p.lookahead, zmp_margin=p.zmp_margin)
         self.core = TimeOptimizerCore(p.mode, p.fixed_dt, p.control_period, p.horizon, p.k, p.weight_order, dt_source,
                                       max_lag=p.max_lag)
         self.pub = self.create_publisher(MotionTarget, "/top/target", qos.CONTROL)

@@ -18,11 +18,11 @@ import mujoco
 import numpy as np
 
 from top_core.errors import ConfigError
-from top_core.retimers import RETIMER_MODES, make_retimer
+from top_core.retimers import RETIMER_MODES
 from top_core.retiming import WEIGHT_ORDERS
 from top_core.robots import get_robot
 from top_policies.evaluation.metrics import EpisodeLog
-from top_policies.time_optimizer import POLICY_MODES, TimeOptimizerCore
+from top_policies.time_optimizer import POLICY_MODES, TimeOptimizerCore, make_dt_source
 from top_sim_bridge.config import SimConfig
 from top_sim_bridge.simulator import Simulator
 
@@ -152,32 +152,21 @@ class Evaluator:
             from top_policies.vae.runtime import EncoderRuntime
 
             self.encoder = EncoderRuntime(spec.encoder_dir, self.robot)
-        self.dt_source = None
-        self.top = None
-        if spec.uses_top_policy:
-            from top_policies.top_policy.runtime import TopPolicyRuntime
-
-            self.top = TopPolicyRuntime(spec.top_dir, self.robot, base.control_period, horizon=spec.horizon)
-            self.dt_source = self.top.predict
-        self.retimer = None
-        if spec.uses_retimer:
-            self.retimer = make_retimer(spec.mode, self.robot, horizon=spec.horizon,
-                                        control_period=base.control_period, speed_limit=spec.speed_limit,
-                                        lookahead=spec.lookahead, zmp_margin=spec.zmp_margin)
+        self.dt_source, self.top = make_dt_source(
+            spec.time_optimizer_mode, self.robot, base.control_period, spec.horizon, policy_dir=spec.top_dir,
+            speed_limit=spec.speed_limit, lookahead=spec.lookahead, zmp_margin=spec.zmp_margin)
         # the legs' gains: the hold gains for the stiff stance (legs commanded to the default pose),
-        # or those the lower-body policy was trained with; None: the robot's defaults
-        self._kp, self._kd = None, None
+        # or those the lower-body policy was trained with; none given: the robot's defaults
         gains = "hold" if spec.lower == STIFF_STANCE else (
             self.controller.runtime.leg_gains if self.controller is not None else "policy")
-        if gains != "policy":
-            self._kp, self._kd = self.robot.gains(gains)
+        kp, kd = self.robot.gains(gains)
+        self._gains = {"kp": kp, "kd": kd} if gains != "policy" else {}
 
     def _core(self) -> TimeOptimizerCore:
         s = self.spec
         dt = s.fixed_dt if s.mode == "fixed" else 0.01
-        source = self.retimer.predict if self.retimer is not None else self.dt_source
         return TimeOptimizerCore(s.time_optimizer_mode, dt, self.sim.config.control_period, s.horizon, s.k,
-                                 s.weight_order, source)
+                                 s.weight_order, self.dt_source)
 
     def run_clip(self, clip, max_time: float = 200.0) -> EpisodeLog:
         """Execute one clip from the standing pose until it completes, the robot falls, or max_time."""
@@ -212,10 +201,7 @@ class Evaluator:
             if self.controller is not None:
                 q_cmd[leg] = self.controller.step(st.q, st.dq, st.base_quat, st.base_ang_vel, target.position,
                                                   target.velocity, target.orientation_6d, target.latent)
-            if self._kp is not None:
-                sim.set_command(all_names, q_cmd, dq_cmd, kp=self._kp, kd=self._kd)
-            else:
-                sim.set_command(all_names, q_cmd, dq_cmd)
+            sim.set_command(all_names, q_cmd, dq_cmd, **self._gains)
             sim.step_control_period()
             self._record(log, target, q_cmd[leg].copy())
             if sim.fallen:
@@ -263,7 +249,8 @@ class Evaluator:
         return self._ref_base_offset
 
 
-def default_dirs() -> dict:
-    root = os.environ.get("TOP_ROOT", ".")
+def default_dirs(root: str | None = None) -> dict:
+    """The committed model folders under ``root`` (default: TOP_ROOT, else the working directory)."""
+    root = root if root is not None else os.environ.get("TOP_ROOT", ".")
     return {"lower_dir": os.path.join(root, "models/lower_body"), "top_dir": os.path.join(root, "models/top"),
             "encoder_dir": os.path.join(root, "models/vae")}
