@@ -18,6 +18,7 @@ from dataclasses import dataclass
 from sensor_msgs.msg import Imu, JointState
 
 from top_core.robots import get_robot
+from top_core.ticks import TickSync
 from top_msgs.msg import JointCommand, MotionTarget
 from top_policies.lower_body.controller import LowerBodyController
 from top_policies.lower_body.runtime import LowerBodyRuntime
@@ -62,8 +63,7 @@ class LowerBodyPolicy(TopNode):
         self._imu: dict[int, Imu] = {}
         self._target: dict[int, MotionTarget] = {}
         self._pending: deque[JointState] = deque(maxlen=5)
-        self._last_ns = -1
-        self._last_answer: JointCommand | None = None
+        self._ticks: TickSync[JointCommand] = TickSync()
         self._holding = ""
         self.latency_ms: deque[float] = deque(maxlen=1000)
         self.set_state("running" if self.controller else "running (stiff_stance: legs held at the stance)", ready=True)
@@ -101,19 +101,20 @@ class LowerBodyPolicy(TopNode):
         if not self._valid("/joint_states", lambda: (
                 named_joint_array("joint_states.position", msg.name, msg.position, self.names),
                 named_joint_array("joint_states.velocity", msg.name, msg.velocity, self.names))):
-            if ns > self._last_ns:  # a new tick with a broken state: answer it with the hold pose
-                self._last_ns = ns
+            if self._ticks.is_new(ns):  # a new tick with a broken state: answer it with the hold pose
+                self._ticks.take(ns)
                 self._answer(msg, None, None, reason="non-finite or malformed /joint_states")
             return
-        if ns == self._last_ns and self._last_answer is not None:
+        again = self._ticks.repeat(ns)
+        if again is not None:
             # the sim repeats a state it has no complete answer for (a lockstep start on a slow
             # machine, where an answer can go out before the sim has matched us): answer it again
-            self.pub.publish(self._last_answer)
+            self.pub.publish(again)
             return
-        if ns <= self._last_ns or any(stamp_to_ns(m.header.stamp) == ns for m in self._pending):
+        if not self._ticks.is_new(ns) or any(stamp_to_ns(m.header.stamp) == ns for m in self._pending):
             return
         if self.controller is None:  # the stiff stance answers from the state's stamp alone
-            self._last_ns = ns
+            self._ticks.take(ns)
             self._answer(msg, None, None)
             return
         self._pending.append(msg)
@@ -137,16 +138,17 @@ class LowerBodyPolicy(TopNode):
                 imu = imu or (self._imu[max(self._imu)] if self._imu else None)
                 target = target or (self._target[max(self._target)] if self._target else None)
             self._pending.popleft()
-            self._last_ns = ns
+            self._ticks.take(ns)
             self._answer(js, imu, target)
 
     def _answer(self, js: JointState, imu: Imu | None, target: MotionTarget | None, reason: str = "") -> None:
         t0 = time.perf_counter()
         ns = stamp_to_ns(js.header.stamp)
         if self.controller is None:
-            self._last_answer = JointCommand(header=js.header, joint_names=self.legs, position=self.default_legs,
-                                             kp=self.hold_kp, kd=self.hold_kd)
-            self.pub.publish(self._last_answer)
+            answer = JointCommand(header=js.header, joint_names=self.legs, position=self.default_legs,
+                                  kp=self.hold_kp, kd=self.hold_kd)
+            self._ticks.answered(ns, answer)
+            self.pub.publish(answer)
             self.latency_ms.append((time.perf_counter() - t0) * 1e3)
             return
         if not reason:  # else the caller already knows why this tick holds
@@ -190,8 +192,9 @@ class LowerBodyPolicy(TopNode):
             gains = {"kp": self.controller.runtime.leg_kp.tolist(), "kd": self.controller.runtime.leg_kd.tolist()}
         else:
             gains = {}
-        self._last_answer = JointCommand(header=js.header, joint_names=self.legs, position=legs, **gains)
-        self.pub.publish(self._last_answer)
+        answer = JointCommand(header=js.header, joint_names=self.legs, position=legs, **gains)
+        self._ticks.answered(ns, answer)
+        self.pub.publish(answer)
         self.latency_ms.append((time.perf_counter() - t0) * 1e3)
 
 

@@ -15,6 +15,7 @@ import numpy as np
 from sensor_msgs.msg import Imu, JointState
 
 from top_core.robots import get_robot
+from top_core.ticks import TickSync
 from top_msgs.msg import MotionClip, MotionFrame, MotionTarget
 from top_policies.time_optimizer import MODES, POLICY_MODES, TimeOptimizerCore, make_dt_source
 from top_ros import qos
@@ -68,12 +69,11 @@ class TimeOptimizer(TopNode):
             self.create_subscription(MotionFrame, "/reference/motion", self.on_frame, qos.REFERENCE)
         self.create_subscription(JointState, "/joint_states", self.on_state, qos.CONTROL)
         self.create_subscription(Imu, "/imu", self.on_imu, qos.CONTROL)
-        self._last_tick_ns = -1
+        self._ticks: TickSync[MotionTarget] = TickSync()
         self._imu = None
         self._pending: JointState | None = None
         self._sync_clip = None   # live_sync: the live clip being followed and the stamp of its first tick
         self._sync_t0 = 0
-        self._last_out: MotionTarget | None = None
         self.set_state(f"running ({p.mode}, dt={p.fixed_dt})", ready=True)
 
     def on_clip(self, msg: MotionClip) -> None:
@@ -143,12 +143,13 @@ class TimeOptimizer(TopNode):
 
     def on_state(self, msg: JointState) -> None:
         ns = stamp_to_ns(msg.header.stamp)
-        if ns == self._last_tick_ns and self._last_out is not None and stamp_to_ns(self._last_out.header.stamp) == ns:
-            self.pub.publish(self._last_out)  # a repeated state is not a new tick: the same answer again
+        again = self._ticks.repeat(ns)
+        if again is not None:
+            self.pub.publish(again)  # a repeated state is not a new tick: the same answer again
             return
-        if ns <= self._last_tick_ns:
-            return  # a repeated state is not a new tick
-        self._last_tick_ns = ns
+        if not self._ticks.is_new(ns):
+            return
+        self._ticks.take(ns)
         if not self._inputs_ready(ns):
             if self._pending is not None:
                 self._tick(self._pending)  # the previous tick never got its inputs: answer it (it may hold)
@@ -177,7 +178,7 @@ class TimeOptimizer(TopNode):
             self.reject("/top/target", type(e).__name__, f"tick failed: {e}")
             return
         if target is None and self.params.wait_for_reference:
-            self._last_tick_ns = -1  # unanswered: the sim's repeat of this state is a tick again
+            self._ticks.release()  # unanswered: the sim's repeat of this state is a tick again
             return
         out = MotionTarget()
         out.header.stamp = msg.header.stamp
@@ -206,7 +207,7 @@ class TimeOptimizer(TopNode):
             out.holding = target.holding
             out.hold_reason = target.hold_reason
             out.motion_complete = target.complete
-        self._last_out = out
+        self._ticks.answered(stamp_to_ns(msg.header.stamp), out)
         self.pub.publish(out)
 
 
