@@ -1,6 +1,7 @@
 """TOP: action mapping, vectorised chunk blending against the node's ChunkBlender, reward terms,
 the supervised term and its omission on falls, a training smoke run, runtime refusal."""
 
+import dataclasses
 import json
 import shutil
 
@@ -293,6 +294,11 @@ def test_constant_dt_diagnostic_counts_the_episodes_that_end(tiny_lower_policy):
     assert [r.dt for r in rates] == [0.01, 0.1]
     for r in rates:  # 45 ticks of 20-tick episodes: every env ended at least twice
         assert r.ticks == 45 and r.episodes >= 6 and 0 <= r.falls <= r.episodes and 0.0 <= r.rate <= 1.0
+    # a guided recipe's config still plays the constant itself, not the guide's chunk scaled by it
+    guided = dataclasses.replace(cfg, guide="speed_limit:0.5")
+    rates = constant_dt_fall_rates(guided, MotionLibrary.from_clips([SynthClip(i) for i in range(2)]), policy,
+                                   [0.01, 0.1], ticks=45)
+    assert [round(r.applied_dt, 6) for r in rates] == [0.01, 0.1]
 
 
 def test_diagnostic_overrides_name_a_bad_assignment():

@@ -24,6 +24,7 @@ class FallRate:
     falls: int
     episodes: int       # episodes that ended (falls and time outs)
     ticks: int
+    applied_dt: float   # mean dt the env applied (the constant, once the first chunk is blended in)
 
     @property
     def rate(self) -> float:
@@ -35,14 +36,16 @@ def constant_dt_fall_rates(env_cfg, motions, lower_policy, dts, ticks: int | Non
     with every chunk entry at that dt."""
     from top_policies.top_policy.env import TopEnv, dt_to_action
 
+    # a constant dt is an absolute action: without a guide, whose chunk would turn it into a
+    # residual (dt = guess x 10^a) and play the guess's timing scaled instead
+    env_cfg = replace(env_cfg, guide="original")
     out = []
     for dt in dts:
         env = TopEnv(env_cfg, motions, lower_policy)
         action = np.full((env.num_envs, env.horizon), float(dt_to_action(np.array([dt]))[0]))
         n = ticks or env.max_ticks
-        for _ in range(n):
-            env.step(action)
-        out.append(FallRate(float(dt), env.fall_episodes, env.episodes, n))
+        applied = [env.step(action)[4]["dt"].mean() for _ in range(n)]
+        out.append(FallRate(float(dt), env.fall_episodes, env.episodes, n, float(np.mean(applied[1:] or applied))))
     return out
 
 
@@ -66,12 +69,12 @@ def main(argv=None) -> int:
     from top_core.robots import get_robot
     from top_policies.lower_body.train import base_config, load_motions
     from top_policies.top_policy.config import TopTrainConfig
-    from top_policies.top_policy.train import lower_policy_fn, with_lower_policy
+    from top_policies.top_policy.train import STIFF_STANCE, lower_policy_fn, stiff_stance_policy, with_lower_policy
 
     ap = argparse.ArgumentParser(prog="python -m top_policies.top_policy.diagnose", description=__doc__.split("\n")[0])
     ap.add_argument("--dataset", required=True)
     ap.add_argument("--dt", default="0.01,0.03,0.05", help="comma-separated constant dt values (s)")
-    ap.add_argument("--lower", default="models/lower_body")
+    ap.add_argument("--lower", default="models/lower_body", help=f"lower-body policy folder, or {STIFF_STANCE!r}")
     ap.add_argument("--config", help="YAML overrides of the TOP training config")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     ap.add_argument("--ticks", type=int, help="control ticks per dt (default: one episode length)")
@@ -81,7 +84,10 @@ def main(argv=None) -> int:
         _set(base, a)
     cfg = from_dict(TopTrainConfig, base)
     robot = get_robot(cfg.env.lower.robot)
-    policy, meta = lower_policy_fn(args.lower, robot, cfg.env.lower.control_period)
+    if args.lower == STIFF_STANCE:
+        policy, meta = stiff_stance_policy(cfg)
+    else:
+        policy, meta = lower_policy_fn(args.lower, robot, cfg.env.lower.control_period)
     cfg = with_lower_policy(cfg, meta)
     lower = replace(cfg.env.lower, use_latent=bool(meta["use_latent"]))  # z exactly when the policy takes it
     env_cfg = replace(cfg.env, lower=lower)
