@@ -105,10 +105,11 @@ def test_a_longer_job_runs_only_the_clips_after_a_cached_job_on_its_first_ones(t
         return {**vals, "source_id": f"T/x/test-{i:04d}", "success": ok, "completed": ok}
 
     clips = [Clip(i) for i in range(3)]
-    evaluated = []
+    evaluated, loads = [], []
 
-    def fake_evaluate(set_name, text, cl, dirs):
+    def fake_evaluate(set_name, text, cl, dirs, payload_kg=0.0):
         evaluated.append([c.source_id for c in cl])
+        loads.append(payload_kg)
         return {"wall_s": 7.0}, [row(int(c.source_id[-4:]), False) for c in cl]
 
     monkeypatch.setattr(eval_cli, "evaluate", fake_evaluate)
@@ -116,7 +117,7 @@ def test_a_longer_job_runs_only_the_clips_after_a_cached_job_on_its_first_ones(t
     prefix = tmp_path / "first2.json"
     prefix.write_text(json.dumps({"agg": {}, "rows": [row(0, True), row(1, True)]}))
     cache = tmp_path / "all3.json"
-    _, _, agg, rows = report._run_job(("T", "top", "bag", 3, {}, str(cache), str(prefix)))
+    _, _, agg, rows = report._run_job(("T", "top", "bag", 3, {}, str(cache), str(prefix), 0.0))
     assert evaluated == [["T/x/test-0002"]]
     assert [r["source_id"] for r in rows] == ["T/x/test-0000", "T/x/test-0001", "T/x/test-0002"]
     assert agg["success"] == pytest.approx(200 / 3) and agg["episodes"] == 3 and agg["wall_s"] == 7.0
@@ -126,8 +127,9 @@ def test_a_longer_job_runs_only_the_clips_after_a_cached_job_on_its_first_ones(t
     # a cached job on other clips is no prefix: everything runs
     prefix.write_text(json.dumps({"agg": {}, "rows": [row(1, True)]}))
     evaluated.clear()
-    report._run_job(("T", "top", "bag", 3, {}, str(tmp_path / "again.json"), str(prefix)))
+    report._run_job(("T", "top", "bag", 3, {}, str(tmp_path / "again.json"), str(prefix), 1.0))
     assert evaluated == [["T/x/test-0000", "T/x/test-0001", "T/x/test-0002"]]
+    assert loads == [0.0, 1.0]  # the job's payload reaches the evaluation
 
 
 def test_the_longest_cached_prefix_is_found_by_the_job_keys(tmp_path):
@@ -166,6 +168,14 @@ def test_the_job_key_follows_the_resolved_controller_settings(monkeypatch):
     assert report._job_key("T", "top", ids, dirs) != before  # a new default k is a new job
     # ... but not for the rows that blend no chunks
     assert (report._job_key("T", "fixed:0.01", ids, dirs), report._job_key("T", "no_chunk", ids, dirs)) == (fixed, no_chunk)
+
+
+def test_a_payload_is_part_of_the_job_key_and_nominal_keys_are_unchanged():
+    ids, dirs = ["T/x/test-0000"], {"top_dir": "/nonexistent/top"}
+    nominal = report._job_key("T", "fixed:0.05", ids, dirs)
+    assert report._job_key("T", "fixed:0.05", ids, dirs, 0.0) == nominal
+    loaded = {report._job_key("T", "fixed:0.05", ids, dirs, p) for p in (0.5, 1.0)}
+    assert len(loaded) == 2 and nominal not in loaded
 
 
 def test_baseline_controller_names():
@@ -265,3 +275,30 @@ def test_graph_clips_include_a_top_fall_and_successes():
     rows = [{"success": s} for s in (True, True, True, True, True, False)]
     assert report.graph_clip_indices(rows, 4, 6) == [0, 1, 2, 5]
     assert report.graph_clip_indices([], 2, 6) == [0, 1]  # no TOP row: the first clips
+
+
+def test_the_robustness_table_sets_each_payload_beside_the_nominal_rows_on_the_same_clips():
+    from dataclasses import fields
+
+    from top_policies.evaluation.metrics import EpisodeMetrics
+
+    def row(i, ok):
+        vals = {f.name: 1.0 for f in fields(EpisodeMetrics)}
+        return {**vals, "source_id": f"T/x/test-{i:04d}", "success": ok, "completed": ok}
+
+    clips = {"T": [object()] * 2}
+    per = {"T": {"fixed:0.05": [row(0, True), row(1, True), row(2, False)]}}  # nominal: 3 clips run
+    done = {("T_payload0.5", "fixed:0.05"): ({"success": 50.0}, []), ("T_payload1", "fixed:0.05"): ({"success": 0.0}, [])}
+    table = report.robustness_table(["fixed:0.05"], ("T",), clips, done, per)
+    assert "| controller | T 0 kg | T 0.5 kg | T 1 kg |" in table
+    assert "| `fixed:0.05` | 100.0 | 50.0 | 0.0 |" in table  # nominal on the first 2 clips only
+
+
+def test_the_robustness_rows_are_the_learned_stack_its_rivals_and_the_speed_limits():
+    from top_bringup.controllers import DEFAULT_CONTROLLER
+
+    rows = ["fixed:0.01", "fixed:0.05", "top", "stiff_stance+fixed:0.05", "speed_limit:0.8", DEFAULT_CONTROLLER]
+    got = report.robustness_rows(rows)
+    assert got[:3] == ["fixed:0.05", "stiff_stance+fixed:0.05", "top"]
+    assert "speed_limit:0.8" in got and DEFAULT_CONTROLLER in got and "fixed:0.01" not in got
+    assert len(got) == len(set(got))

@@ -23,20 +23,25 @@ def eval_bag(set_name: str) -> str:
 
 
 def evaluate(set_name: str, text: str, clips: list, dirs: dict, max_time: float = 200.0, graph: bool = False,
-             progress: bool = True) -> tuple[dict, list[dict]]:
-    """One controller over ``clips``: (aggregated metrics, per-episode metrics)."""
+             progress: bool = True, payload_kg: float = 0.0) -> tuple[dict, list[dict]]:
+    """One controller over ``clips``: (aggregated metrics, per-episode metrics). ``payload_kg``:
+    a mass rigidly held at each hand (fast mode only), none of which any policy was told of."""
+    from top_core.errors import ConfigError
     from top_core.robots import get_robot
     from top_policies.evaluation.runner import ControllerSpec, Evaluator
+    from top_sim_bridge.config import SimConfig
 
     robot = get_robot()
     spec = ControllerSpec.parse(text, **dirs)
+    if graph and payload_kg:
+        raise ConfigError(f"payload {payload_kg} kg: payloads are evaluated in fast mode only (drop --graph)")
     if graph:
         from top_bringup.graph_eval import run_clip_graph
 
         def episode(clip):
             return run_clip_graph(spec, clip, max_time=max_time)
     else:
-        ev = Evaluator(spec)
+        ev = Evaluator(spec, SimConfig(payload_kg=payload_kg))
 
         def episode(clip):
             return ev.run_clip(clip, max_time=max_time)
@@ -66,19 +71,21 @@ def source_minutes(clips) -> float:
 
 
 def write_results(out: str, set_name: str, bag: str, clips: list, results: dict, per_episode: dict, dirs: dict,
-                  graph: bool = False, notes: tuple[str, ...] = ()) -> dict:
+                  graph: bool = False, notes: tuple[str, ...] = (), payload_kg: float = 0.0) -> dict:
     """``<out>/metrics.json`` (written atomically) and ``<out>/table.md``."""
     os.makedirs(out, exist_ok=True)
     minutes = source_minutes(clips)
     doc = {"set": set_name, "bag": bag, "episodes": len(clips), "source_minutes": minutes,
            "controllers": list(results), "results": results, "per_episode": per_episode,
            "mode": "graph (ROS nodes, lockstep)" if graph else "fast (in-process)",
-           "sim": "sim_bridge Simulator, 2 ms physics, torque PD", "dirs": dirs, "notes": list(notes)}
+           "sim": "sim_bridge Simulator, 2 ms physics, torque PD", "payload_kg": payload_kg, "dirs": dirs,
+           "notes": list(notes)}
     tmp = os.path.join(out, "metrics.json.tmp")
     with open(tmp, "w", encoding="utf-8") as f:
         json.dump(doc, f, indent=1)
     os.replace(tmp, os.path.join(out, "metrics.json"))
-    table = markdown_table(results, f"set {set_name}: {len(clips)} clips, {minutes:.1f} min of source motion")
+    load = f", {payload_kg:g} kg at each hand" if payload_kg else ""
+    table = markdown_table(results, f"set {set_name}: {len(clips)} clips, {minutes:.1f} min of source motion{load}")
     if notes:
         table += "\n\n" + "\n".join(f"- {n}" for n in notes)
     with open(os.path.join(out, "table.md"), "w", encoding="utf-8") as f:
@@ -87,7 +94,8 @@ def write_results(out: str, set_name: str, bag: str, clips: list, results: dict,
 
 
 def run(set_name: str, controllers: list[str], episodes: int, out: str, dirs: dict | None = None,
-        max_time: float = 200.0, bag: str | None = None, progress: bool = True, graph: bool = False) -> dict:
+        max_time: float = 200.0, bag: str | None = None, progress: bool = True, graph: bool = False,
+        payload_kg: float = 0.0) -> dict:
     from top_motion.bagio import load_clips
     from top_policies.evaluation.runner import default_dirs
 
@@ -96,8 +104,8 @@ def run(set_name: str, controllers: list[str], episodes: int, out: str, dirs: di
     clips = load_clips(bag)[:episodes]
     results, per_episode = {}, {}
     for text in controllers:
-        results[text], per_episode[text] = evaluate(set_name, text, clips, dirs, max_time, graph, progress)
-    return write_results(out, set_name, bag, clips, results, per_episode, dirs, graph)
+        results[text], per_episode[text] = evaluate(set_name, text, clips, dirs, max_time, graph, progress, payload_kg)
+    return write_results(out, set_name, bag, clips, results, per_episode, dirs, graph, payload_kg=payload_kg)
 
 
 def register(subparsers) -> None:
@@ -110,6 +118,8 @@ def register(subparsers) -> None:
     p.add_argument("--bag", default=None, help="another motion bag instead of bags/eval_<set>")
     p.add_argument("--max-time", type=float, default=200.0, help="sim seconds per clip at most")
     p.add_argument("--graph", action="store_true", help="run each clip through the ROS node graph (lockstep)")
+    p.add_argument("--payload", type=float, default=0.0, metavar="KG",
+                   help="mass held at each hand (0-10 kg; fast mode), unknown to every policy")
     p.add_argument("--lower", default=None, help="lower-body policy folder (default models/lower_body)")
     p.add_argument("--top", default=None, help="TOP policy folder (default models/top)")
     p.add_argument("--encoder", default=None, help="VAE folder (default models/vae)")
@@ -129,7 +139,7 @@ def _cmd(a) -> int:
         if value:
             dirs[key] = os.path.abspath(value)
     doc = run(label, a.controller, a.episodes, a.out or f"runs/eval_{label}", dirs=dirs, max_time=a.max_time,
-              bag=a.bag, graph=a.graph)
+              bag=a.bag, graph=a.graph, payload_kg=a.payload)
     note = f" (the bag has {doc['episodes']} clip(s); --episodes {a.episodes} asked for more)" \
         if doc["episodes"] < a.episodes else ""
     print(f"[eval] {doc['episodes']} clip(s) of {doc['bag']} ran{note}; {a.out or f'runs/eval_{label}'}/table.md")
