@@ -21,9 +21,9 @@ from rclpy.executors import SingleThreadedExecutor
 from sensor_msgs.msg import Imu, JointState
 
 from top_core.robots import get_robot
-from top_core.rotations import projected_gravity
 from top_msgs.msg import JointCommand, MotionFrame, MotionTarget, SimStatus, StabilityState
 from top_policies.evaluation.metrics import EpisodeLog
+from top_policies.evaluation.recorder import SETTLE_TICKS, EpisodeRecorder
 from top_policies.evaluation.runner import ControllerSpec
 from top_ros import qos
 from top_ros.conversions import stamp_to_ns
@@ -169,7 +169,7 @@ def run_clip_graph(spec: ControllerSpec, clip, max_time: float = 200.0, timeout:
             if fallen:
                 fell_at = fallen[0].sim_time
                 break
-            if settle >= 25 or (ts and ts[-1] * 1e-9 >= max_time):
+            if settle >= SETTLE_TICKS or (ts and ts[-1] * 1e-9 >= max_time):
                 break
         else:
             newest = max(col.target, default=None)
@@ -223,10 +223,8 @@ def render_replay(col: _Collector, path: str, fps: float = 10.0) -> str:
 def _episode(spec, clip, col: _Collector, n_frames: int, complete_at, fell_at) -> EpisodeLog:
     robot = get_robot()
     kin = Simulator(SimConfig())  # free-base kinematics of the measured state
-    ref = Simulator(SimConfig(fixed_base=True))
     names = list(robot.joint_names)
-    log = EpisodeLog(clip.source_id, (n_frames - 1) * 0.01, 0.02, *[[] for _ in range(12)])
-    base0 = None
+    rec = EpisodeRecorder(robot, clip.source_id, n_frames, 0.02, kin.rm.default_qpos()[0:3])
     # one row per control tick that the sim answered: the state after the command of stamp t
     stamps = sorted(ns for ns in col.target if ns + 20_000_000 in col.js and ns in col.legs)
     for ns in stamps:
@@ -242,26 +240,15 @@ def _episode(spec, clip, col: _Collector, n_frames: int, complete_at, fell_at) -
         d.qpos[3:7] = quat
         d.qpos[kin.rm.qpos_idx] = q
         mujoco.mj_kinematics(kin.model, d)
-        if base0 is None:
-            base0 = np.array([p.x, p.y, p.z])
         tq = np.array([tg.position[list(tg.joint_names).index(n)] for n in robot.upper_joint_names])
-        ref.data.qpos[ref.rm.qpos_idx] = np.concatenate([robot.default_positions[:12], tq])
-        mujoco.mj_kinematics(ref.model, ref.data)
-        offset = kin.rm.default_qpos()[0:3] - ref.data.xpos[ref.rm.base_body]
         st = col.stab.get(nxt)
-        log.t.append(nxt * 1e-9)
-        log.q.append(q)
-        log.target_upper.append(tq)
         lc = col.legs[ns]
-        log.leg_command.append(np.array([lc.position[list(lc.joint_names).index(n)] for n in robot.leg_joint_names]))
-        log.hand_pos.append(d.site_xpos[kin.rm.hand_sites].copy())
-        log.hand_rot.append(d.site_xmat[kin.rm.hand_sites].reshape(2, 3, 3).copy())
-        log.ref_hand_pos.append(ref.data.site_xpos[ref.rm.hand_sites] + offset)
-        log.ref_hand_rot.append(ref.data.site_xmat[ref.rm.hand_sites].reshape(2, 3, 3).copy())
-        log.gravity_xy.append(projected_gravity(quat)[:2])
-        log.zml.append(st.zml_distance if st is not None and st.zmp_valid else float("nan"))
-        log.zmp_inside.append(bool(st.zmp_inside) if st is not None else False)
-        log.applied_dt.append(tg.applied_dt)
+        rec.record(nxt * 1e-9, q, tq,
+                   np.array([lc.position[list(lc.joint_names).index(n)] for n in robot.leg_joint_names]),
+                   d.site_xpos[kin.rm.hand_sites].copy(), d.site_xmat[kin.rm.hand_sites].reshape(2, 3, 3).copy(),
+                   quat, st.zml_distance if st is not None and st.zmp_valid else float("nan"),
+                   bool(st.zmp_inside) if st is not None else False, tg.applied_dt)
+    log = rec.log
     log.fell_at = fell_at
     log.complete_at = complete_at
     log.completed = complete_at is not None and fell_at is None

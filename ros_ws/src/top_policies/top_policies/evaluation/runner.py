@@ -14,7 +14,6 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass, replace
 
-import mujoco
 import numpy as np
 
 from top_core.errors import ConfigError
@@ -22,6 +21,7 @@ from top_core.retimers import RETIMER_MODES
 from top_core.retiming import WEIGHT_ORDERS
 from top_core.robots import get_robot
 from top_policies.evaluation.metrics import EpisodeLog
+from top_policies.evaluation.recorder import EpisodeRecorder
 from top_policies.time_optimizer import POLICY_MODES, TimeOptimizerCore, make_dt_source
 from top_sim_bridge.config import SimConfig
 from top_sim_bridge.simulator import Simulator
@@ -139,7 +139,6 @@ class Evaluator:
         self.sim = Simulator(SimConfig(**{**base.__dict__, "fixed_base": spec.mode == "fixed_root"}))
         # kinematic twin for the fixed-root reference hand poses
         self._ref_sim = Simulator(SimConfig(fixed_base=True))
-        self._ref_base_offset = None
         self.controller = None
         if spec.uses_lower_policy:
             from top_policies.lower_body.controller import LowerBodyController
@@ -186,13 +185,11 @@ class Evaluator:
         n = len(pos)
         for i in range(n):
             core.add_frame(clip.source_id, i, pos[i], vel[i], None, None if z is None else z[i], last=i == n - 1)
-        log = EpisodeLog(clip.source_id, (n - 1) * 0.01, sim.config.control_period,
-                         *[[] for _ in range(12)])
+        rec = EpisodeRecorder(robot, clip.source_id, n, sim.config.control_period, self._base_start, self._ref_sim)
         up, leg = robot.upper_indices, robot.leg_indices
         all_names = list(robot.joint_names)
         q_cmd = robot.default_positions.copy()
         dq_cmd = np.zeros(27)
-        settle = 0
         while sim.time < max_time:
             st = sim.state()
             target = core.tick(context={"state": st, "sim": sim})
@@ -203,50 +200,27 @@ class Evaluator:
                                                   target.velocity, target.orientation_6d, target.latent)
             sim.set_command(all_names, q_cmd, dq_cmd, **self._gains)
             sim.step_control_period()
-            self._record(log, target, q_cmd[leg].copy())
+            self._record(rec, target, q_cmd[leg].copy())
             if sim.fallen:
-                log.fell_at = sim.time
+                rec.fell(sim.time)
                 break
-            if target.complete:
-                if log.complete_at is None:
-                    log.complete_at = sim.time
-                settle += 1
-                if settle >= 25:  # 0.5 s after the last frame: the episode is over
-                    log.completed = True
-                    break
-        return log
+            if target.complete and rec.motion_complete(sim.time):
+                break
+        return rec.log
 
-    def _record(self, log: EpisodeLog, target, leg_cmd) -> None:
+    def _record(self, rec: EpisodeRecorder, target, leg_cmd) -> None:
         sim, rm = self.sim, self.sim.rm
         d = sim.data
         st = sim.state()
-        log.t.append(sim.time)
-        log.q.append(st.q)
-        log.target_upper.append(target.position.copy())
-        log.leg_command.append(leg_cmd)
-        log.hand_pos.append(d.site_xpos[rm.hand_sites].copy())
-        log.hand_rot.append(d.site_xmat[rm.hand_sites].reshape(2, 3, 3).copy())
-        # the fixed-root execution of the same target: kinematics of the target on a pinned base,
-        # placed where the robot's base started (so a perfect, balanced tracker scores zero)
-        ref = self._ref_sim
-        ref.data.qpos[ref.rm.qpos_idx] = np.concatenate([self.robot.default_positions[:12], target.position])
-        mujoco.mj_kinematics(ref.model, ref.data)
-        offset = self._base_offset()
-        log.ref_hand_pos.append(ref.data.site_xpos[ref.rm.hand_sites] + offset)
-        log.ref_hand_rot.append(ref.data.site_xmat[ref.rm.hand_sites].reshape(2, 3, 3).copy())
-        from top_core.rotations import projected_gravity
-
-        log.gravity_xy.append(projected_gravity(st.base_quat)[:2])
         m = sim.stability()
-        log.zml.append(m.zml_distance)
-        log.zmp_inside.append(m.zmp_inside)
-        log.applied_dt.append(target.applied_dt)
+        rec.record(sim.time, st.q, target.position.copy(), leg_cmd, d.site_xpos[rm.hand_sites].copy(),
+                   d.site_xmat[rm.hand_sites].reshape(2, 3, 3).copy(), st.base_quat, m.zml_distance, m.zmp_inside,
+                   target.applied_dt)
 
-    def _base_offset(self) -> np.ndarray:
-        if self._ref_base_offset is None:
-            init = self.sim.rm.default_qpos()[0:3] if self.sim.rm.free_base else self.sim.data.xpos[self.sim.rm.base_body]
-            self._ref_base_offset = np.asarray(init) - self._ref_sim.data.xpos[self._ref_sim.rm.base_body]
-        return self._ref_base_offset
+    def _base_start(self) -> np.ndarray:
+        """Where the robot's base starts: the default pose's, or a pinned base's position."""
+        rm = self.sim.rm
+        return rm.default_qpos()[0:3] if rm.free_base else self.sim.data.xpos[rm.base_body].copy()
 
 
 def default_dirs(root: str | None = None) -> dict:
