@@ -3,6 +3,7 @@ running; rate limiting; a stale source holds its last pose. Real sockets on 127.
 
 import json
 import socket
+import sys
 import time
 
 import numpy as np
@@ -106,16 +107,35 @@ def test_bad_datagrams_are_counted_and_the_bridge_keeps_running(bridge, sender):
     assert bridge.accepted == 2 and s.pose.time == 2.0 and not s.stale
 
 
-def test_rate_limit_drops_the_excess_and_recovers(sender):
+def test_rate_limit_drops_the_excess_and_recovers():
     b = UdpPoseBridge(UdpBridgeConfig(port=0, max_rate=10.0, burst=2))
     try:
-        for k in range(20):
-            send_pose(POSE.with_time(float(k)), b.address, sender)
-        pump(b, 100.0, 20)
+        data = [json.dumps(good(time=float(k))).encode() for k in range(21)]
+        for k in range(20):  # a flood: 20 datagrams arriving within 20 ms
+            b.handle(data[k], now=100.0, arrival=50.0 + 0.001 * k)
         assert b.accepted == 2 and b.rejected["rate_limited"] == 18
-        send_pose(POSE.with_time(30.0), b.address, sender)
-        s = pump(b, 100.5, 21)                                                # 0.5 s later: tokens again
-        assert b.accepted == 3 and s.pose.time == 30.0
+        assert b.handle(data[20], now=100.0, arrival=50.5) is not None  # 0.5 s later: tokens again
+        assert b.accepted == 3
+    finally:
+        b.close()
+
+
+def test_a_steady_stream_read_late_is_not_a_burst(sender):
+    # 100 Hz for 0.3 s, read in one go afterwards (the node's tick came late): the kernel's
+    # arrival stamps show the datagrams' own spacing, which the rate limit counts by
+    b = UdpPoseBridge(UdpBridgeConfig(port=0, max_rate=120.0, burst=3))
+    try:
+        t0 = time.monotonic()
+        for k in range(30):
+            while time.monotonic() < t0 + 0.01 * k:  # the sender's own pacing (the stimulus)
+                pass
+            send_pose(POSE.with_time(0.01 * k), b.address, sender)
+        pump(b, 0.0, 30)  # every datagram handled at one and the same reader time
+        assert b._stamped == sys.platform.startswith("linux")  # Linux (CI) stamps every datagram
+        if b._stamped:
+            assert b.rejected["rate_limited"] == 0 and b.accepted == 30, b.counters()
+        else:  # no kernel stamps on this platform: the reader's clock, as before
+            assert b.accepted == 3
     finally:
         b.close()
 

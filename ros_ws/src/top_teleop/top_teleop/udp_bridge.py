@@ -14,7 +14,8 @@ rejected (a typo should not silently drop data).
 
 Safety: bound to 127.0.0.1 unless told otherwise. Every datagram is checked in this order and
 rejected with a counted reason, never an exception: ``rate_limited`` (token bucket of
-``max_rate`` datagrams/s), ``oversized`` (more than ``max_datagram`` bytes), ``not_utf8``,
+``max_rate`` datagrams/s, refilled by the datagrams' own arrival times as the kernel stamped them,
+so a reader that polls late never turns a steady stream into a burst), ``oversized`` (more than ``max_datagram`` bytes), ``not_utf8``,
 ``malformed_json``, ``schema`` (not the layout above), keypoint errors from
 ``make_pose`` (``unknown_keypoint``, ``missing_keypoint``, ``non_finite``, ``out_of_range``,
 ...), and ``out_of_order`` (a ``time`` older than the last accepted one). A source with no
@@ -26,6 +27,8 @@ from __future__ import annotations
 import json
 import math
 import socket
+import struct
+import sys
 import time
 from collections import Counter
 from dataclasses import dataclass
@@ -35,6 +38,9 @@ from top_core.errors import ConfigError
 from top_teleop.keypoints import REQUIRED, KeypointError, Pose, make_pose
 from top_teleop.sources import LatestPose, PoseSample
 
+# Linux's SO_TIMESTAMPNS (asm-generic/socket.h; Python's socket module does not name it): the
+# kernel stamps each datagram's arrival, delivered as a struct timespec in ancillary data
+SO_TIMESTAMPNS = 35 if sys.platform.startswith("linux") else None
 SCHEMA_KEYS = ("names", "positions", "orientations", "confidence", "time", "frame")
 DEFAULT_PORT = 9870
 UDP_MAX = 65507
@@ -124,6 +130,14 @@ class UdpPoseBridge:
             raise ConfigError(f"UDP bridge cannot bind {cfg.host}:{cfg.port}: {e.strerror}; "
                               "choose another port (udp_port) or stop the other listener") from None
         self.sock.setblocking(False)
+        # the kernel's receive time of each datagram (Linux: SO_TIMESTAMPNS), for the rate limit
+        self._stamped = False
+        if SO_TIMESTAMPNS is not None:
+            try:
+                self.sock.setsockopt(socket.SOL_SOCKET, SO_TIMESTAMPNS, 1)
+                self._stamped = True
+            except OSError:  # a kernel without it: the rate limit counts by the reader's clock
+                pass
         self.latest = LatestPose(cfg.stale_timeout)
         self.accepted = 0
         self.rejected: Counter[str] = Counter()
@@ -138,9 +152,10 @@ class UdpPoseBridge:
         return self.sock.getsockname()
 
     def _take_token(self, now: float) -> bool:
-        if self._refill_at is not None:
-            self._tokens = min(float(self.config.burst), self._tokens + (now - self._refill_at) * self.config.max_rate)
-        self._refill_at = now
+        if self._refill_at is not None:  # a clock stepping back refills nothing
+            refill = max(now - self._refill_at, 0.0) * self.config.max_rate
+            self._tokens = min(float(self.config.burst), self._tokens + refill)
+        self._refill_at = now if self._refill_at is None else max(now, self._refill_at)
         if self._tokens >= 1.0:
             self._tokens -= 1.0
             return True
@@ -152,10 +167,11 @@ class UdpPoseBridge:
         if len(self.errors) < 1000:
             self.errors.append((reason, detail))
 
-    def handle(self, data: bytes, now: float) -> Pose | None:
-        """Check one datagram (rate, size, schema) and keep it when valid."""
+    def handle(self, data: bytes, now: float, arrival: float | None = None) -> Pose | None:
+        """Check one datagram (rate, size, schema) and keep it when valid. ``arrival``: when it
+        reached the host (s, any clock; default ``now``), what the rate limit counts by."""
         cfg = self.config
-        if not self._take_token(now):
+        if not self._take_token(now if arrival is None else arrival):
             self._reject("rate_limited", f"more than {cfg.max_rate:g} datagrams/s (burst {cfg.burst})")
             return None
         try:
@@ -178,14 +194,25 @@ class UdpPoseBridge:
             try:
                 # NOTE: read one byte more than allowed: UDP truncates silently to the buffer
                 # size, so an oversized datagram is only recognisable that way.
-                data = self.sock.recv(self.config.max_datagram + 1)
+                data, arrival = self._receive(self.config.max_datagram + 1)
             except (BlockingIOError, InterruptedError):
                 break
             except OSError as e:  # e.g. ICMP errors surfacing on some platforms: never fatal
                 self._reject("socket_error", str(e))
                 break
-            self.handle(data, now)
+            self.handle(data, now, arrival)
         return self.latest.sample(now)
+
+    def _receive(self, size: int) -> tuple[bytes, float | None]:
+        """One datagram and the kernel's receive time (s, CLOCK_REALTIME; None when not stamped)."""
+        if not self._stamped:
+            return self.sock.recv(size), None
+        data, anc, _, _ = self.sock.recvmsg(size, socket.CMSG_SPACE(16))
+        for level, kind, payload in anc:
+            if level == socket.SOL_SOCKET and kind == SO_TIMESTAMPNS and len(payload) >= 16:
+                sec, nsec = struct.unpack("qq", payload[:16])
+                return data, sec + nsec * 1e-9
+        return data, None
 
     def take_errors(self) -> list[tuple[str, str]]:
         errors, self.errors = self.errors, []
