@@ -93,3 +93,29 @@ def test_file_session_samples_each_frame_and_flags_the_last(kin):
     assert [f.index for f in frames] == list(range(51)) and frames[-1].last and s.ended
     assert not any(f.last for f in frames[:-1]) and len(out.poses) == 1
     assert s.tick(1.0).frames == [] and "end_of_file" in s.status(1.0)
+
+
+def test_calibration_refuses_a_raised_or_moving_arm_and_names_the_side(kin):
+    from top_core.errors import InvalidInputError
+
+    neutral = OperatorSkeleton().neutral()
+    names = list(neutral.names)
+    rt = Retargeter(kinematics=kin)
+
+    def moved(pose, name, delta):
+        pos = pose.positions.copy()
+        pos[names.index(name)] += delta
+        return make_pose(names, pos)
+
+    # the left forearm raised forward (wrist 0.2 m ahead of and up to the elbow): not hanging
+    elbow = neutral.position("left_elbow")
+    raised = moved(neutral, "left_wrist", (elbow + [0.2, 0.0, 0.05]) - neutral.position("left_wrist"))
+    with pytest.raises(InvalidInputError, match="the left forearm is .* deg from hanging straight down"):
+        rt.calibrate([raised] * 3)
+    # the right wrist swinging 0.15 m between calibration poses: not still
+    swing = [neutral, moved(neutral, "right_wrist", [0.15, 0.0, 0.0]), neutral]
+    with pytest.raises(InvalidInputError, match="the right wrist moved 0.1.. m during calibration"):
+        rt.calibrate(swing)
+    assert not rt.calibrated
+    rt.calibrate([neutral] * 3)  # the neutral pose itself is accepted
+    assert rt.calibrated

@@ -87,6 +87,35 @@ class RetargetConfig:
         check_range("start_ramp_time", self.start_ramp_time, 0.0, 10.0)
 
 
+# the neutral pose, as calibration accepts it: each arm hanging (upper arm and forearm within
+# these angles of straight down) and still (its wrist within NEUTRAL_SPREAD of its median over the
+# calibration poses). Scales measured on a raised or moving arm would be wrong for the session.
+NEUTRAL_UPPER_ARM_MAX = np.radians(35.0)
+NEUTRAL_FOREARM_MAX = np.radians(45.0)
+NEUTRAL_SPREAD = 0.08  # m
+
+
+def _angle_from_down(v: np.ndarray) -> np.ndarray:
+    n = np.linalg.norm(v, axis=1)
+    return np.arccos(np.clip(-v[:, 2] / np.maximum(n, 1e-9), -1.0, 1.0))
+
+
+def _check_neutral(side: str, shoulder: np.ndarray, elbow: np.ndarray, wrist: np.ndarray) -> None:
+    """Raise InvalidInputError unless every pose has the ``side`` arm hanging and still."""
+    for name, a, b, limit in (("upper arm", shoulder, elbow, NEUTRAL_UPPER_ARM_MAX),
+                              ("forearm", elbow, wrist, NEUTRAL_FOREARM_MAX)):
+        worst = float(np.max(_angle_from_down(b - a)))
+        if worst > limit:
+            raise InvalidInputError(
+                f"calibration: the {side} {name} is {np.degrees(worst):.0f} deg from hanging straight down "
+                f"(at most {np.degrees(limit):.0f}): not the neutral pose; stand with the arms hanging and "
+                "calibrate again")
+    spread = float(np.max(np.linalg.norm(wrist - np.median(wrist, axis=0), axis=1)))
+    if spread > NEUTRAL_SPREAD:
+        raise InvalidInputError(f"calibration: the {side} wrist moved {spread:.3f} m during calibration (at most "
+                                f"{NEUTRAL_SPREAD} m): hold the neutral pose still and calibrate again")
+
+
 @dataclass(frozen=True)
 class Calibration:
     """Operator-to-robot scales per side (left, right) and optional hand orientation offsets."""
@@ -301,7 +330,8 @@ class Retargeter:
     def calibrate(self, poses: Pose | Sequence[Pose]) -> Calibration:
         """Calibrate from one or more neutral-pose frames (median segment lengths).
 
-        Raises InvalidInputError naming the segment when an operator length is implausible.
+        Raises InvalidInputError naming the segment when an operator length is implausible, and
+        naming the side when the poses are not the neutral pose (an arm not hanging, or moving).
         """
         poses = [poses] if isinstance(poses, Pose) else list(poses)
         if not poses:
@@ -317,6 +347,7 @@ class Retargeter:
                 if not (SEGMENT_RANGE[0] <= v <= SEGMENT_RANGE[1]):
                     raise InvalidInputError(f"calibration: operator {name} is {v:.3f} m, outside {SEGMENT_RANGE} m; "
                                             "are the keypoints in metres and the operator in view?")
+            _check_neutral(side, s, e, w)
             r_hand = _hand_orientation(poses[0], side)
             if r_hand is None:
                 offsets.append(None)
