@@ -96,3 +96,18 @@ def test_top_graphs_says_what_each_graph_is_for():
     for name in builtin_graphs():
         assert graph_summary(name) != "(no description)", name
     assert "simulator alone" in graph_summary("sim_hold")
+
+
+def test_every_relative_link_of_the_readme_and_docs_resolves():
+    import re
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    broken = []
+    for doc in [root / "README.md", *sorted((root / "docs").glob("*.md"))]:
+        for target in re.findall(r"\]\(([^)\s]+)\)", doc.read_text(encoding="utf-8")):
+            if re.match(r"^(https?:|mailto:|#)", target):
+                continue
+            if not (doc.parent / target.split("#")[0]).exists():
+                broken.append(f"{doc.relative_to(root)}: {target}")
+    assert not broken, "links to nothing:\n" + "\n".join(broken)

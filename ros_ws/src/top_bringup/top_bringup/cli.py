@@ -265,7 +265,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--source", default="file:bags/teleop/fast_wave.npz")
     s.add_argument("--max-lag", type=float, default=1.0)
     s.add_argument("--out", default="docs/results/teleop")
-    s.add_argument("--readme", default="README.md", help="README whose teleop table is rewritten ('' for none)")
+    s.add_argument("--readme", default="docs/teleoperation.md",
+                   help="markdown file whose generated teleop table is rewritten ('' for none)")
     s.add_argument("--pacing", default="lockstep,realtime",
                    help="comma-separated: lockstep (sim waits, operator on /clock), realtime (wall clock)")
     s.set_defaults(func=cmd_teleop_session)

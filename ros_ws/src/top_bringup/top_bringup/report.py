@@ -1,7 +1,7 @@
 """`top report`: every evaluation table and figure of the README, from the committed evaluation
 bags and models, in one command.
 
-    top report                      # all clips of M and T, every row, k study, figures, README
+    top report                      # all clips of M and T, every row, k study, figures, docs/results.md
     top report --episodes 10 --k-episodes 5 --graph-clips 1 --out /tmp/r --readme ""   # a quick look
 
 Rows (the paper's comparison/ablation table): Fixed Root, fixed dt 0.01 / 0.03 / 0.05, w/o motion
@@ -530,7 +530,8 @@ def register(subparsers) -> None:
                    help="set of the k study (T: where TOP has something to slow; on M every k stands)")
     p.add_argument("--graph-clips", type=int, default=2, help="clips of T re-run through the ROS graph (0: skip)")
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="worker processes")
-    p.add_argument("--readme", default="README.md", help="README whose results section is rewritten ('' for none)")
+    p.add_argument("--readme", default="docs/results.md",
+                   help="markdown file whose generated results section is rewritten ('' for none)")
     p.add_argument("--rows", nargs="*", default=[], help=f"only these rows (default: all of {list(ROWS)})")
     p.add_argument("--jobs-only", action="store_true", help="run and cache the jobs, write nothing else")
     p.add_argument("--sweep-episodes", type=int, default=16,
