@@ -137,8 +137,7 @@ def run_clip_graph(spec: ControllerSpec, clip, max_time: float = 200.0, timeout:
     lines: collections.deque[str] = collections.deque(maxlen=30)  # node output, for the error messages
     # NOTE: the video is rendered after the run from the recorded states (a kinematic replay), not
     # by the sim during it, so software-Mesa rendering (~0.1 s a frame) stays out of the lockstep
-    # loop. (The demo failures first blamed on in-sim rendering were two graphs sharing a ROS
-    # domain; concurrent jobs need their own ROS_DOMAIN_ID.)
+    # loop. Concurrent graph evaluations need their own ROS_DOMAIN_ID.
     launcher = Launcher(control_graph(spec, bag, record), log=lines.append)
     n_frames = clip.positions.shape[0]
     settle, complete_at, fell_at = 0, None, None

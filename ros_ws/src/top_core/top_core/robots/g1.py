@@ -9,8 +9,11 @@ waist yaw link at 0) so that the controlled set matches the paper.
 Sources of the numbers
 - Position limits and torque limits: the Menagerie MJCF (``range`` and ``actuatorfrcrange``),
   which follow Unitree's URDF. A test checks them against the loaded model.
-- Velocity limits: Unitree's g1_29dof URDF joint ``velocity`` attributes (as recalled; the
-  Menagerie model does not carry them). Motion datasets stay far below them.
+- Velocity limits: the joint ``velocity`` attributes of Unitree's g1_29dof_rev_1_0 URDF
+  (unitree_ros/robots/g1_description; the Menagerie model does not carry them): hip pitch and
+  yaw 32, hip roll and knee 20 (the rev 1.0 hip-roll motor), ankles and arm joints 37, wrist
+  pitch and yaw 22 rad/s (hip pitch, knee and wrist pitch checked against a public copy of that
+  file). Motion datasets stay far below them.
 - Leg PD gains: unitree_rl_gym's G1 config (hip 100, knee 150, ankle 40 N m/rad; kd 2, 4, 2).
 - Hold gains (the simulator's built-in stand controller only): hip 600, knee 900, ankle 500
   N m/rad. Measured in this simulator (2 ms step): a PD hold at the unitree_rl_gym gains falls

@@ -44,9 +44,9 @@ LEGACY_TOP_REWARDS = TopRewardWeights(
 @dataclass(frozen=True)
 class TopEnvConfig:
     # NOTE: no pushes and no torque disturbances while TOP learns. They are unpredictable from
-    # the reference, so slowing cannot prevent the falls they cause; with them on (our first run,
-    # models/top_no_prior before this change) half the episodes fell whatever dt was chosen and
-    # TOP learned to play everything at dt ~0.011. The physical randomisation stays on.
+    # the reference, so slowing cannot prevent the falls they cause: with them on, half the
+    # episodes fall whatever dt is chosen and nothing rewards slowing (docs/top_recipes.md). The
+    # physical randomisation stays on.
     lower: LowerBodyEnvConfig = field(default_factory=lambda: LowerBodyEnvConfig(
         randomization=DomainRandomization(push_interval=0.0, disturbance_interval=0.0), episode_length=15.0))
     horizon: int = 10            # N, dt predictions per chunk
@@ -62,14 +62,10 @@ class TopTrainConfig:
     ppo: PPOConfig = field(default_factory=lambda: PPOConfig(iterations=600, init_std=0.3, hidden_dims=(256, 256, 128)))
     supervised_coef: float = 0.1     # L_total = supervised_coef * L_sup + rl_coef * L_RL
     rl_coef: float = 0.5
-    # L_sup over the chunk: "sum" (the joint NLL of its N entries: the committed TOP models) or
-    # "mean" (per predicted dt, joint / N). A third run with "mean" (after run two drifted to dt
-    # ~0.012 while its training fall rate rose from 0.23 at iteration 175 to 0.44 at 450) showed
-    # the same curve over its first 150 iterations (dt mean 0.016 vs 0.015, fall rate 0.33-0.43)
-    # and was stopped there for lack of CPU time; "mean" is kept as an option, not a result.
+    # L_sup over the chunk: "sum" (the joint NLL of its N entries) or "mean" (per predicted dt,
+    # joint / N); what each did in training is in docs/top_recipes.md.
     supervised_reduction: str = "sum"
     # Fall masking of L_sup and its gradient into the std: see top_policy/ppo.py's docstring.
-    # The models before the third TOP run: "rollout" and True.
     supervised_masking: str = "episode"
     supervised_std_grad: bool = False
     supervised_replay: int = 30_000   # rows of standing-episode observations kept for L_sup

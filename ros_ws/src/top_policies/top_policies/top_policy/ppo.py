@@ -12,11 +12,11 @@ We plug the supervised term into that seam rather than fork PPO.update; the term
 from the same forward pass PPO just ran on the minibatch.
 
 Fall masking ("dropped on episodes where the robot falls"), two ways (``supervised_masking``):
-- "rollout" (the TOP models before the third run): transitions are masked retroactively once
+- "rollout": transitions are masked retroactively once
   their episode's end is seen in the same rollout; the mask travels with the observations
   ("sup_mask" group) so minibatch shuffling keeps it aligned. A rollout is 24 ticks (0.48 s) and
-  an episode up to 750, so most steps of a falling episode were never masked (the mask share
-  stayed ~0.98 while a third of the episodes fell).
+  an episode up to 750, so most steps of a falling episode are never masked (the mask share
+  stays ~0.98 while a third of the episodes fall).
 - "episode": every tick's observation is kept per environment until its episode ends; episodes
   that end in a fall are discarded, the others go into a replay of finished non-falling
   episodes (:class:`StandingEpisodeReplay`), and L_sup is the NLL of the initial guess on a
