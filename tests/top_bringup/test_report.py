@@ -294,11 +294,10 @@ def test_the_robustness_table_sets_each_payload_beside_the_nominal_rows_on_the_s
     assert "| `fixed:0.05` | 100.0 | 50.0 | 0.0 |" in table  # nominal on the first 2 clips only
 
 
-def test_the_robustness_rows_are_the_learned_stack_its_rivals_and_the_speed_limits():
+def test_the_robustness_rows_are_the_learned_stack_its_rivals_and_the_baseline_picks():
     from top_bringup.controllers import DEFAULT_CONTROLLER
 
-    rows = ["fixed:0.01", "fixed:0.05", "top", "stiff_stance+fixed:0.05", "speed_limit:0.8", DEFAULT_CONTROLLER]
-    got = report.robustness_rows(rows)
-    assert got[:3] == ["fixed:0.05", "stiff_stance+fixed:0.05", "top"]
-    assert "speed_limit:0.8" in got and DEFAULT_CONTROLLER in got and "fixed:0.01" not in got
-    assert len(got) == len(set(got))
+    rows = ["fixed:0.01", "fixed:0.05", "top", "stiff_stance+fixed:0.05", "speed_limit:0.8", "speed_limit:0.65",
+            DEFAULT_CONTROLLER]
+    got = report.robustness_rows(rows, ["speed_limit:0.65", DEFAULT_CONTROLLER, "zmp_preview:0.06"])
+    assert got == ["fixed:0.05", "stiff_stance+fixed:0.05", "top", DEFAULT_CONTROLLER, "speed_limit:0.65"]

@@ -277,10 +277,11 @@ def _jobs_for(out: str, tag: str, set_name: str, texts, bag: str, clips: list, a
     return jobs
 
 
-def sweep_baselines(out: str, episodes: int, workers: int, dirs: dict) -> tuple[list[str], str]:
+def sweep_baselines(out: str, episodes: int, workers: int, dirs: dict) -> tuple[list[str], list[str], str]:
     """Run every re-timer family's grid on the first ``episodes`` training clips of T and M
     (cached like the evaluation jobs, tags sweepT / sweepM); returns the settings to evaluate
-    (each family's pick and its neighbours) and a markdown section with the sweep and the picks."""
+    (each family's pick and its neighbours), the picks alone, and a markdown section with the sweep
+    and the picks."""
     from top_bringup import baselines
     from top_motion.bagio import load_clips
     from top_policies.evaluation.metrics import markdown_table
@@ -295,11 +296,12 @@ def sweep_baselines(out: str, episodes: int, workers: int, dirs: dict) -> tuple[
         jobs += _jobs_for(out, f"sweep{s}", f"{s}_train", texts, bag, clips, all_clips, dirs)
     done = _run_all(jobs, workers)
     agg = {s: {t: done[(f"sweep{s}", t)][0] for t in texts} for s in ("T", "M")}
-    picked, lines = [], []
+    picked, choices, lines = [], [], []
     for family in baselines.FAMILIES:
         choice = baselines.pick(family, agg)
         settings = baselines.evaluated_settings(family, choice)
         picked += settings
+        choices.append(choice)
         lines.append(f"- `{family}`: picked `{choice}` (T_train {agg['T'][choice]['success']:.1f} % in "
                      f"{agg['T'][choice]['time_cost']:.1f} s, M_train {agg['M'][choice]['success']:.1f} % in "
                      f"{agg['M'][choice]['time_cost']:.1f} s); evaluated: {', '.join(f'`{t}`' for t in settings)}")
@@ -308,7 +310,7 @@ def sweep_baselines(out: str, episodes: int, workers: int, dirs: dict) -> tuple[
             f"T_train and on every M_train clip, else the one that stands most often on T_train.\n\n"
             + markdown_table(agg["T"], f"T_train, first {len(train['T'])} clips") + "\n\n"
             + markdown_table(agg["M"], f"M_train, first {len(train['M'])} clips") + "\n\n" + "\n".join(lines))
-    return picked, body
+    return picked, choices, body
 
 
 def oracle_fixed(out: str, set_name: str, clips: list, done: dict, dirs: dict) -> tuple[dict, list[dict]]:
@@ -337,13 +339,13 @@ def oracle_fixed(out: str, set_name: str, clips: list, done: dict, dirs: dict) -
     return agg, rows
 
 
-def robustness_rows(rows: list[str]) -> list[str]:
+def robustness_rows(rows: list[str], picks: list[str]) -> list[str]:
     """The rows of the payload study: the learned stack, its no-learning rival, the default
-    controller and every speed-limit setting evaluated, at their nominal operating points."""
+    controller and each baseline family's pick, at their nominal operating points."""
     from top_bringup.controllers import DEFAULT_CONTROLLER
 
     fixed = ("fixed:0.05", "stiff_stance+fixed:0.05", "top", "stiff_stance+top", DEFAULT_CONTROLLER)
-    return list(dict.fromkeys([t for t in fixed if t in rows] + [t for t in rows if "speed_limit:" in t]))
+    return list(dict.fromkeys([t for t in (*fixed, *picks) if t in rows]))
 
 
 def robustness_table(texts: list[str], sets, clips: dict, done: dict, per_by_set: dict) -> str:
@@ -368,7 +370,7 @@ def robustness_table(texts: list[str], sets, clips: dict, done: dict, per_by_set
 
 def report(out: str, episodes: int, k_episodes: int, graph_clips: int, workers: int, readme: str,
            sets: tuple[str, ...] = ("M", "T"), k_set: str = "M", only: tuple[str, ...] = (),
-           jobs_only: bool = False, sweep_episodes: int = 16, oracle: bool = True, robust_episodes: int = 20) -> dict:
+           jobs_only: bool = False, sweep_episodes: int = 16, oracle: bool = True, robust_episodes: int = 16) -> dict:
     from top_bringup import baselines
     from top_bringup.controllers import DEFAULT_CONTROLLER
     from top_bringup.eval_cli import eval_bag, source_minutes, write_results
@@ -384,8 +386,10 @@ def report(out: str, episodes: int, k_episodes: int, graph_clips: int, workers: 
     rows, notes, summary = [], [], []
     candidates = list(ROWS) + list(STIFF_ROWS)
     if sweep_episodes:
-        picked, sweep_md = sweep_baselines(out, sweep_episodes, workers, dirs)
+        picked, choices, sweep_md = sweep_baselines(out, sweep_episodes, workers, dirs)
         candidates += [t for t in picked if t not in candidates]
+    else:
+        choices = []
     for text in candidates:
         if only and text not in only:
             continue
@@ -399,7 +403,7 @@ def report(out: str, episodes: int, k_episodes: int, graph_clips: int, workers: 
     jobs = []
     for s in sets:
         jobs += _jobs_for(out, s, s, rows, eval_bag(s), clips[s], all_clips[s], dirs)
-    robust_rows = [t for t in robustness_rows(rows) if t in rows] if robust_episodes else []
+    robust_rows = [t for t in robustness_rows(rows, choices) if t in rows] if robust_episodes else []
     for s in sets:
         for kg in PAYLOADS if robust_rows else ():
             jobs += _jobs_for(out, f"{s}_payload{kg:g}", s, robust_rows, eval_bag(s), clips[s][:robust_episodes],
@@ -537,7 +541,7 @@ def register(subparsers) -> None:
     p.add_argument("--sweep-episodes", type=int, default=16,
                    help="training clips of T and of M for the baseline re-timer sweeps (0: no sweep rows)")
     p.add_argument("--no-oracle", action="store_true", help="leave out the oracle_fixed row")
-    p.add_argument("--robust-episodes", type=int, default=20,
+    p.add_argument("--robust-episodes", type=int, default=16,
                    help=f"clips per set of the payload study ({', '.join(f'{kg:g}' for kg in PAYLOADS)} kg at each "
                         "hand; 0: skip)")
     p.set_defaults(func=lambda a: report(a.out, a.episodes, a.k_episodes, a.graph_clips, a.jobs, a.readme,
