@@ -53,3 +53,26 @@ def test_requirements_pin_versions_not_local_files():
             if text and ("://" in text or " @ " in text):
                 bad.append(f"{path.name}:{n}: {text}")
     assert not bad, "requirements must pin versions (name==x.y), not URLs or files:\n" + "\n".join(bad)
+
+
+def _is_ros_dependency(module: str, workspace: set[str]) -> bool:
+    """Imports a package.xml must declare: workspace packages and ROS packages (rclpy, rosidl
+    interfaces); PyPI libraries come from requirements/."""
+    return module in workspace or module in ("rclpy", "rosgraph_msgs", "builtin_interfaces") or \
+        module.endswith(("_msgs", "_srvs", "_interfaces"))
+
+
+def test_every_cross_package_import_is_declared_in_package_xml():
+    import xml.etree.ElementTree as ET
+
+    packages = {p.parent.name: p for p in SRC.glob("*/package.xml")}
+    missing = []
+    for name, xml in sorted(packages.items()):
+        root = ET.parse(xml).getroot()
+        declared = {e.text.strip() for tag in ("depend", "exec_depend", "build_depend") for e in root.iter(tag)}
+        used = set()
+        for path in (xml.parent / name).rglob("*.py") if (xml.parent / name).is_dir() else ():
+            used |= {m for m in _imports(path) if _is_ros_dependency(m, set(packages))}
+        for m in sorted(used - declared - {name}):
+            missing.append(f"{name}/package.xml: <exec_depend>{m}</exec_depend>")
+    assert not missing, "imports not declared in package.xml:\n" + "\n".join(missing)

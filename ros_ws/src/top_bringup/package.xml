@@ -10,6 +10,12 @@
   <exec_depend>rclpy</exec_depend>
   <exec_depend>top_msgs</exec_depend>
   <exec_depend>top_core</exec_depend>
+  <exec_depend>top_ros</exec_depend>
+  <exec_depend>top_motion</exec_depend>
+  <exec_depend>top_policies</exec_depend>
+  <exec_depend>top_sim_bridge</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>nav_msgs</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

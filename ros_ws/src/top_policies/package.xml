@@ -12,6 +12,9 @@
   <exec_depend>top_core</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_msgs</exec_depend>
+  <exec_depend>top_ros</exec_depend>
+  <exec_depend>top_motion</exec_depend>
+  <exec_depend>top_sim_bridge</exec_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>
