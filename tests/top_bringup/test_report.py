@@ -299,5 +299,6 @@ def test_the_robustness_rows_are_the_learned_stack_its_rivals_and_the_baseline_p
 
     rows = ["fixed:0.01", "fixed:0.05", "top", "stiff_stance+fixed:0.05", "speed_limit:0.8", "speed_limit:0.65",
             DEFAULT_CONTROLLER]
-    got = report.robustness_rows(rows, ["speed_limit:0.65", DEFAULT_CONTROLLER, "zmp_preview:0.06"])
+    got = report.robustness_rows(rows + ["stiff_stance+speed_limit:1.2"],
+                                 ["speed_limit:0.65", "stiff_stance+speed_limit:1.2", "zmp_preview:0.06"])
     assert got == ["fixed:0.05", "stiff_stance+fixed:0.05", "top", DEFAULT_CONTROLLER, "speed_limit:0.65"]

@@ -341,11 +341,13 @@ def oracle_fixed(out: str, set_name: str, clips: list, done: dict, dirs: dict) -
 
 def robustness_rows(rows: list[str], picks: list[str]) -> list[str]:
     """The rows of the payload study: the learned stack, its no-learning rival, the default
-    controller and each baseline family's pick, at their nominal operating points."""
+    controller (the stiff stance's speed limit) and the speed-limit pick on the learned lower
+    body, at their nominal operating points (the other picks add hours of CPU and no lower body)."""
     from top_bringup.controllers import DEFAULT_CONTROLLER
 
     fixed = ("fixed:0.05", "stiff_stance+fixed:0.05", "top", "stiff_stance+top", DEFAULT_CONTROLLER)
-    return list(dict.fromkeys([t for t in (*fixed, *picks) if t in rows]))
+    learned_speed_limit = [t for t in picks if t.startswith("speed_limit:")]
+    return list(dict.fromkeys([t for t in (*fixed, *learned_speed_limit) if t in rows]))
 
 
 def robustness_table(texts: list[str], sets, clips: dict, done: dict, per_by_set: dict) -> str:
