@@ -320,3 +320,13 @@ def test_player_gives_up_naming_the_topic_when_its_subscribers_never_match(ctx, 
     assert "/reference/motion has 0 of the 2 subscribers" in play.state
     ex.shutdown()
     play.destroy_node()
+
+
+def test_an_out_of_range_or_mistyped_parameter_is_one_clear_line(tmp_path):
+    exe = os.path.join(os.path.dirname(sys.executable), "bag_player")
+    for value, words in (("-5.0", "out of range"), ("fast", "expecting type 'DOUBLE'")):
+        r = subprocess.run([exe, "--ros-args", "-p", f"rate:={value}", "-p", f"bag:={tmp_path}"], capture_output=True,
+                           text=True, timeout=60, env={**os.environ, "ROS_DOMAIN_ID": str(DOMAIN)})
+        lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+        assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+        assert len(lines) == 1 and words in lines[0] and "rate" in lines[0], r.stderr

@@ -8,6 +8,7 @@ import time
 from collections.abc import Callable
 
 import rclpy
+import rclpy.exceptions
 from rclpy.node import Node
 
 from top_msgs.msg import NodeStatus
@@ -89,7 +90,8 @@ def run(factory: Callable[[], Node], args=None) -> int:
             # running then fails on its next publish ("publisher's context is invalid"). That
             # is the requested stop, not a crash.
             pass
-        elif isinstance(e, TopError):
+        elif isinstance(e, (TopError, rclpy.exceptions.ParameterException)):
+            # a refused parameter (out of range, wrong type) is one line, like our own refusals
             print(f"[{getattr(factory, '__name__', 'node')}] error: {e}", file=sys.stderr, flush=True)
             code = 2
         else:
