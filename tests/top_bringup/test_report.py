@@ -288,10 +288,11 @@ def test_the_robustness_table_sets_each_payload_beside_the_nominal_rows_on_the_s
 
     clips = {"T": [object()] * 2}
     per = {"T": {"fixed:0.05": [row(0, True), row(1, True), row(2, False)]}}  # nominal: 3 clips run
-    done = {("T_payload0.5", "fixed:0.05"): ({"success": 50.0}, []), ("T_payload1", "fixed:0.05"): ({"success": 0.0}, [])}
+    done = {("T_payload0.5", "fixed:0.05"): ({"success": 50.0, "time_cost": 75.0}, []),
+            ("T_payload1", "fixed:0.05"): ({"success": 0.0, "time_cost": 20.0}, [])}
     table = report.robustness_table(["fixed:0.05"], ("T",), clips, done, per)
     assert "| controller | T 0 kg | T 0.5 kg | T 1 kg |" in table
-    assert "| `fixed:0.05` | 100.0 | 50.0 | 0.0 |" in table  # nominal on the first 2 clips only
+    assert "| `fixed:0.05` | 100.0 / 1.0 | 50.0 / 75.0 | 0.0 / 20.0 |" in table  # nominal: the first 2 clips only
 
 
 def test_the_robustness_rows_are_the_learned_stack_its_rivals_and_the_baseline_picks():

@@ -3,11 +3,11 @@
 import numpy as np
 import pytest
 
-from top_bringup.teleop_session import analyze
+from top_bringup.teleop_session import analyze, session_summary
 from top_motion.bagio import AtomicBagWriter, ensure_type
 
 
-def write_session(path, dts, lags, fallen_at=None):
+def write_session(path, dts, lags, fallen_at=None, repeated=()):
     with AtomicBagWriter(path) as w:
         store = w.store
         for t in ("top_msgs/msg/MotionTarget", "top_msgs/msg/SimStatus"):
@@ -28,6 +28,8 @@ def write_session(path, dts, lags, fallen_at=None):
                   applied_dt=dt, dt_chunk=np.zeros(0), slow_factor=dt / 0.01, lag=lag, holding=False,
                   hold_reason="", motion_complete=False)
             w.write(tgt, ns, store.serialize_cdr(m, T.__msgtype__))
+            if i in repeated:  # the same answer again, for a state the sim repeated
+                w.write(tgt, ns + 1000, store.serialize_cdr(m, T.__msgtype__))
             vals = {}
             for name, f in S.__dataclass_fields__.items():  # every SimStatus field, zero-valued
                 typ = str(f.type)
@@ -72,3 +74,13 @@ def test_tables_go_to_session_md_and_between_the_readme_markers(tmp_path):
     update_readme(str(readme), table, ts.README_BEGIN, ts.README_END)
     text = readme.read_text()
     assert "old" not in text and "| top | 50 |" in text and text.startswith("intro") and text.endswith("rest\n")
+
+
+def test_a_target_repeated_for_a_repeated_state_is_one_tick(tmp_path):
+    # how often the sim repeats a state depends on the machine's load: the summary must not
+    dts, lags = [0.01, 0.02, 0.03, 0.01], [0.0] * 4
+    write_session(tmp_path / "once", dts, lags)
+    write_session(tmp_path / "twice", dts, lags, repeated=(1, 2))
+    once, twice = session_summary(str(tmp_path / "once"), 1.0), session_summary(str(tmp_path / "twice"), 1.0)
+    assert twice["ticks"] == once["ticks"] == 4 and twice["dt_mean"] == once["dt_mean"] == pytest.approx(0.0175)
+    assert analyze(str(tmp_path / "twice"), 1.0)["ticks"] == 4

@@ -10,11 +10,13 @@ from __future__ import annotations
 import json
 import os
 
-# The best controller of the committed results (README, Results), by this rule: the most clips
-# of T standing among the controllers that play M within 10 % of its original duration, then the
-# lower time cost on T. Today that is the no-learning stack: the legs held stiff at the stance and
-# the joint speed limit at 1.0 rad/s (T: 96.4 % in 57.8 s per 15 s of source; M: 100 % in 16.3 s).
-# TOP stays one flag away (--controller top, or stiff_stance+top for TOP on the stiff stance).
+# The best controller of the committed results on the nominal model (docs/results.md), by this
+# rule: the most clips of T standing among the controllers that play M within 10 % of its
+# original duration, then the lower time cost on T. Today that is the no-learning stack: the legs
+# held stiff at the stance and the joint speed limit at 1.0 rad/s (T: 96.4 % in 57.8 s per 15 s
+# of source; M: 100 % in 16.3 s). It needs the model to be right: with an unmodelled 0.5 kg in
+# each hand it stands on 18.8 % of T where TOP on the learned lower body stands on 62.5 % (the
+# payload study), so --controller top is the choice for a robot whose masses are uncertain.
 DEFAULT_CONTROLLER = "stiff_stance+speed_limit:1.0"
 
 

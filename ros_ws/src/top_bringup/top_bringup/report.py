@@ -351,7 +351,8 @@ def robustness_rows(rows: list[str], picks: list[str]) -> list[str]:
 
 
 def robustness_table(texts: list[str], sets, clips: dict, done: dict, per_by_set: dict) -> str:
-    """Success % per row at each payload beside the nominal model, on the same first clips."""
+    """Success % / time cost s per row at each payload beside the nominal model, on the same first
+    clips."""
     from top_policies.evaluation.metrics import EpisodeMetrics, aggregate
 
     head = ["controller"] + [f"{s} {kg:g} kg" for s in sets for kg in (0.0, *PAYLOADS)]
@@ -360,12 +361,13 @@ def robustness_table(texts: list[str], sets, clips: dict, done: dict, per_by_set
         cells = []
         for s in sets:
             n = len(clips[s])
-            nominal = aggregate([EpisodeMetrics(**r) for r in per_by_set[s][t][:n]])
-            cells.append(f"{nominal['success']:.1f}")
-            cells += [f"{done[(f'{s}_payload{kg:g}', t)][0]['success']:.1f}" for kg in PAYLOADS]
+            aggs = [aggregate([EpisodeMetrics(**r) for r in per_by_set[s][t][:n]])]
+            aggs += [done[(f"{s}_payload{kg:g}", t)][0] for kg in PAYLOADS]
+            cells += [f"{a['success']:.1f} / {a['time_cost']:.1f}" for a in aggs]
         lines.append(f"| `{t}` | " + " | ".join(cells) + " |")
     n_txt = ", ".join(f"the first {len(clips[s])} clips of {s}" for s in sets)
-    return (f"**Robustness to an unmodelled payload** (success %, {n_txt}; a mass rigidly held at each hand, "
+    return (f"**Robustness to an unmodelled payload** (success % / time cost s, {n_txt}; a mass rigidly held at "
+            "each hand, "
             f"{', '.join(f'{kg:g}' for kg in PAYLOADS)} kg, that no policy and no re-timer was told of; 0 kg: the "
             "nominal rows above on the same clips)\n\n" + "\n".join(lines))
 

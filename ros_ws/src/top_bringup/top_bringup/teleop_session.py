@@ -57,11 +57,24 @@ def read_topic(bag: str, topic: str) -> list:
         return [store.deserialize_cdr(raw, c.msgtype) for c, _, raw in reader.messages(connections=conns)]
 
 
+def live_ticks(targets: list) -> list:
+    """The targets that followed the operator, one per tick: a target repeated for a repeated
+    state (the lockstep tick protocol, when an answer reached the sim late) is the same tick, and
+    how often that happens depends on the machine's load, not on the session."""
+    seen, out = set(), []
+    for m in targets:
+        ns = stamp_to_ns(m.header.stamp)
+        if m.source_id and ns not in seen:
+            seen.add(ns)
+            out.append(m)
+    return out
+
+
 def analyze(bag: str, max_lag: float, fast_part: tuple[float, float] = FAST_PART) -> dict:
     """Figures of one recorded session (see the module docstring)."""
     targets = read_topic(bag, "/top/target")
     status = read_topic(bag, "/sim/status")
-    live = [m for m in targets if m.source_id]
+    live = live_ticks(targets)
     if not live:
         raise ValueError(f"bag {bag}: no /top/target that follows the operator (the session never started)")
     # operator (source) time of each target: the playhead; the robot's own clock: its stamp
@@ -92,7 +105,7 @@ def session_summary(bag: str, max_lag: float) -> dict:
     """The figures of any recorded session (no assumption about the operator's motion)."""
     targets = read_topic(bag, "/top/target")
     status = read_topic(bag, "/sim/status")
-    live = [m for m in targets if m.source_id]
+    live = live_ticks(targets)
     if not live:
         raise ValueError(f"bag {bag}: no /top/target followed the operator: the reference never reached the robot")
     # the session ends when the motion has been executed (or at the fall): a point every rerun of
