@@ -218,3 +218,36 @@ def test_topic_source_retargets_published_poses_and_rejects_bad_ones(ctx):
         n = len(listen.frames)
         assert publish_until(lambda: len(listen.frames) >= n + 5)
         assert listen.frames[0].frame_index == 0 and all(f.live for f in listen.frames)
+
+
+def test_the_console_tells_the_operator_to_stand_neutral_and_when_calibration_is_done(ctx):
+    node = teleop(ctx, source="udp", udp_port=0, calibration_frames=3)
+    said = []
+
+    class Console:
+        def info(self, msg):
+            said.append(("info", msg))
+
+        def warning(self, msg):
+            said.append(("warning", msg))
+
+    node.get_logger = lambda: Console()
+    try:
+        node._announce_calibration()
+        node._announce_calibration()  # once per change, not once per status tick
+        assert said == [("info", "calibrating from the next 3 poses: stand in the neutral pose (arms hanging beside "
+                                 "the body, still)")]
+        neutral = OperatorSkeleton().neutral()
+        names = list(neutral.names)
+        pos = neutral.positions.copy()
+        pos[names.index("left_wrist")] += [0.3, 0.0, 0.25]  # the left forearm raised
+        from top_teleop.keypoints import make_pose
+
+        assert not node.session._calibrate([make_pose(names, pos)] * 3)
+        node._announce_calibration()
+        assert said[-1][0] == "warning" and "calibration failed" in said[-1][1] and "left" in said[-1][1]
+        assert node.session._calibrate([neutral] * 3)
+        node._announce_calibration()
+        assert said[-1][0] == "info" and said[-1][1].startswith("calibrated (") and "follows the operator" in said[-1][1]
+    finally:
+        node.destroy_node()

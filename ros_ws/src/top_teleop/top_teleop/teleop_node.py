@@ -126,6 +126,7 @@ class Teleop(TopNode):
                 stale_timeout=p.stale_timeout, ignore_unknown=p.ignore_unknown_keypoints))
             host, port = self.bridge.address
             label = f"udp {host}:{port}"
+            self.get_logger().info(f"listening for operator datagrams on udp {host}:{port}")
             if host not in ("127.0.0.1", "localhost"):
                 self.get_logger().warning(f"UDP bridge listens on {host}:{port}: reachable from the network")
         elif self.kind == "keyboard":
@@ -261,6 +262,23 @@ class Teleop(TopNode):
         elif self.messages_rejected:
             extra = f" | rejected {self.messages_rejected}"
         self.set_state(self.session.status(self._now(), extra))
+        self._announce_calibration()
+
+    def _announce_calibration(self) -> None:
+        """Tell the operator on the console what calibration needs and when it is done (the same
+        text as /teleop/status, once per change)."""
+        s = self.session
+        state = ("calibrated", s.calibration_note) if s.calibrated else ("waiting", s.calibration_note)
+        if state == getattr(self, "_announced", None):
+            return
+        self._announced = state
+        if s.calibrated:
+            self.get_logger().info(f"calibrated ({s.calibration_note}): the robot follows the operator")
+        elif s.calibration_note:
+            self.get_logger().warning(f"{s.calibration_note}; stand in the neutral pose (arms hanging, still)")
+        else:
+            self.get_logger().info(f"calibrating from the next {s.calibration_frames} poses: stand in the neutral "
+                                   "pose (arms hanging beside the body, still)")
 
     def destroy_node(self):
         if self.keys is not None:
