@@ -12,8 +12,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from top_core.errors import InvalidInputError
+from top_core.retiming import FRAME_PERIOD
 
-DT = 0.01            # s between frames (100 Hz, the dataset's source rate)
+DT = FRAME_PERIOD    # s between frames (100 Hz, the dataset's source rate)
 MAX_FRAMES = 1500    # 15 s
 
 

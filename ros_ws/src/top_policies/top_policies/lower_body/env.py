@@ -20,13 +20,12 @@ from mujoco import rollout
 
 from top_core.model import RobotModel, build_spec
 from top_core.pd import servo_ctrl
+from top_core.retiming import FRAME_PERIOD
 from top_core.robots import get_robot
 from top_core.rotations import IDENTITY_6D
 from top_policies.lower_body import rewards as R
 from top_policies.lower_body.config import LowerBodyEnvConfig
 from top_policies.lower_body.observation import ObservationBuilder, leg_targets, projected_gravity_batch
-
-FRAME_PERIOD = 0.01
 
 
 @dataclass

@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 
 from top_core.config import check_range
 from top_core.errors import ConfigError
+from top_core.retiming import FRAME_PERIOD
 
 
 @dataclass(frozen=True)
@@ -94,7 +95,7 @@ class DataConfig:
     train: str = "cache/datasets/M_train"     # bag(s) of the training split (``top dataset generate``)
     val: str = ""                             # validation clips; empty: hold out train.val_fraction of train
     test: dict = field(default_factory=lambda: {"M": "bags/eval_M", "T": "bags/eval_T"})
-    source_period: float = 0.01               # s between source frames
+    source_period: float = FRAME_PERIOD       # s between source frames
     control_period: float = 0.02              # s between window frames
     max_clips: int = 0                        # use only the first N training clips (0: all)
 

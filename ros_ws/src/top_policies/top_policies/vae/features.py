@@ -29,9 +29,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from top_core.errors import ConfigError, InvalidInputError
+from top_core.retiming import FRAME_PERIOD
 from top_core.rotations import IDENTITY_6D
 
-SOURCE_PERIOD = 0.01    # s between dataset frames (100 Hz)
+SOURCE_PERIOD = FRAME_PERIOD    # s between dataset frames (100 Hz)
 CONTROL_PERIOD = 0.02   # s between window frames (the 50 Hz control loop)
 
 
