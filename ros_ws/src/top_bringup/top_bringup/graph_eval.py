@@ -44,6 +44,7 @@ class _Collector:
         rclpy.init(context=self.ctx)
         self.node = rclpy.create_node("graph_eval", context=self.ctx)
         self.js, self.target, self.stab, self.legs, self.gt, self.status, self.imu = {}, {}, {}, {}, {}, [], {}
+        self._leg_names = set(get_robot().leg_joint_names)
         n, c = self.node, qos.OBSERVE
         n.create_subscription(JointState, "/joint_states", lambda m: self.js.__setitem__(stamp_to_ns(m.header.stamp), m), c)
         n.create_subscription(Imu, "/imu", lambda m: self.imu.__setitem__(stamp_to_ns(m.header.stamp), m), c)
@@ -68,7 +69,8 @@ class _Collector:
         self.node.create_subscription(MotionFrame, "/reference/motion", lambda _: None, qos.REFERENCE)
 
     def _cmd(self, m: JointCommand) -> None:
-        if m.joint_names and "knee" in " ".join(m.joint_names):
+        # /joint_command carries both commanders' messages: the lower body's names the legs
+        if m.joint_names and set(m.joint_names) <= self._leg_names:
             self.legs[stamp_to_ns(m.header.stamp)] = m
 
     def _spin(self):
