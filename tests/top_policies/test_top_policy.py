@@ -232,10 +232,8 @@ def test_unknown_supervised_masking_is_refused():
         TopTrainConfig(supervised_masking="sometimes")
     with pytest.raises(UnknownNameError, match="supervised_reduction"):
         TopTrainConfig(supervised_reduction="max")
-    ppo = TopPPO.__new__(TopPPO)
-    ppo.supervised_masking = "sometimes"
     with pytest.raises(UnknownNameError, match="supervised_masking"):
-        TopPPO.__init__(ppo, actor=None, critic=None, storage=None)
+        TopPPO(actor=None, critic=None, storage=None, supervised={"masking": "sometimes"})
 
 
 @pytest.fixture(scope="module")
@@ -326,3 +324,18 @@ def test_the_legacy_rewards_config_is_the_named_alternative():
     with open(root / "configs" / "top_legacy_rewards.yaml", encoding="utf-8") as f:
         cfg = from_dict(TopTrainConfig, yaml.safe_load(f))
     assert cfg.env.rewards == LEGACY_TOP_REWARDS
+
+
+def test_the_supervised_settings_travel_in_the_runner_config_not_in_class_attributes():
+    from top_policies.top_policy.config import TopTrainConfig
+    from top_policies.top_policy.ppo import SupervisedSettings
+    from top_policies.top_policy.train import rsl_rl_config
+
+    cfg = TopTrainConfig(supervised_coef=0.3, supervised_masking="episode")
+    sup = rsl_rl_config(cfg)["algorithm"]["supervised"]
+    assert SupervisedSettings(**sup) == SupervisedSettings(
+        coef=0.3, rl_coef=cfg.rl_coef, reduction=cfg.supervised_reduction, masking="episode",
+        std_grad=cfg.supervised_std_grad, replay_capacity=cfg.supervised_replay,
+        max_episode_ticks=int(round(cfg.env.lower.episode_length / cfg.env.lower.control_period)) + 1,
+        guess_action=sup["guess_action"])
+    assert not hasattr(TopPPO, "supervised_coef")  # nothing configured through globals

@@ -32,6 +32,8 @@ bonus own the std.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import torch
 from rsl_rl.algorithms import PPO
 
@@ -173,30 +175,37 @@ class SupervisedTimingTerm:
         return (nll * mask).sum() / mask.sum().clamp(min=1.0)
 
 
+@dataclass(frozen=True)
+class SupervisedSettings:
+    """How TopPPO adds the supervised term (TopTrainConfig's supervised_* keys, resolved)."""
+
+    coef: float = 0.1                  # L_total = coef * L_sup + rl_coef * L_RL
+    rl_coef: float = 0.5
+    reduction: str = "sum"
+    masking: str = "rollout"
+    std_grad: bool = True
+    replay_capacity: int = 30_000
+    max_episode_ticks: int = 751
+    guess_action: float = INITIAL_GUESS_ACTION
+
+
 class TopPPO(PPO):
-    """rsl_rl PPO + the supervised term, weighted supervised_coef / rl_coef."""
+    """rsl_rl PPO + the supervised term, weighted coef / rl_coef. rsl_rl builds it from the
+    runner config's "algorithm" section, whose "supervised" entry (a :class:`SupervisedSettings`
+    as a dict) configures the term."""
 
-    supervised_coef = 0.1
-    rl_coef = 0.5
-    supervised_reduction = "sum"
-    supervised_masking = "rollout"
-    supervised_std_grad = True
-    replay_capacity = 30_000
-    max_episode_ticks = 751
-    guess_action = INITIAL_GUESS_ACTION
-
-    def __init__(self, actor, critic, storage, **kwargs):
-        if self.supervised_masking not in SUPERVISED_MASKINGS:
+    def __init__(self, actor, critic, storage, supervised: dict | None = None, **kwargs):
+        cfg = self.settings = SupervisedSettings(**(supervised or {}))
+        if cfg.masking not in SUPERVISED_MASKINGS:
             from top_core.errors import UnknownNameError
 
-            raise UnknownNameError("supervised_masking", self.supervised_masking, SUPERVISED_MASKINGS)
+            raise UnknownNameError("supervised_masking", cfg.masking, SUPERVISED_MASKINGS)
         super().__init__(actor, critic, storage, **kwargs)
-        replay = (StandingEpisodeReplay(self.replay_capacity, self.max_episode_ticks)
-                  if self.supervised_masking == "episode" else None)
-        self.symmetry = SupervisedTimingTerm(self.supervised_coef / self.rl_coef, actor.output_dim
+        replay = StandingEpisodeReplay(cfg.replay_capacity, cfg.max_episode_ticks) if cfg.masking == "episode" else None
+        self.symmetry = SupervisedTimingTerm(cfg.coef / cfg.rl_coef, actor.output_dim
                                              if hasattr(actor, "output_dim") else storage.actions.shape[-1],
-                                             self.supervised_reduction, self.supervised_std_grad, replay,
-                                             tuple(getattr(actor, "obs_groups", ("policy",))), self.guess_action)
+                                             cfg.reduction, cfg.std_grad, replay,
+                                             tuple(getattr(actor, "obs_groups", ("policy",))), cfg.guess_action)
         self._fell: list[torch.Tensor] = []
 
     def process_env_step(self, obs, rewards, dones, extras) -> None:

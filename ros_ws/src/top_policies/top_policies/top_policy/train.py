@@ -25,10 +25,19 @@ from top_policies.top_policy.config import TopTrainConfig
 
 
 def rsl_rl_config(cfg: TopTrainConfig) -> dict:
+    from dataclasses import asdict
+
     from top_policies.lower_body.train import rsl_rl_config as lower_cfg
+    from top_policies.top_policy.guide import guess_action
+    from top_policies.top_policy.ppo import SupervisedSettings
 
     c = lower_cfg(cfg)  # same PPO settings layout
     c["algorithm"]["class_name"] = "top_policies.top_policy.ppo:TopPPO"
+    c["algorithm"]["supervised"] = asdict(SupervisedSettings(
+        coef=cfg.supervised_coef, rl_coef=cfg.rl_coef, reduction=cfg.supervised_reduction,
+        masking=cfg.supervised_masking, std_grad=cfg.supervised_std_grad, replay_capacity=cfg.supervised_replay,
+        max_episode_ticks=int(round(cfg.env.lower.episode_length / cfg.env.lower.control_period)) + 1,
+        guess_action=float(guess_action(cfg.env.guide))))
     return c
 
 
@@ -73,9 +82,7 @@ def train(cfg: TopTrainConfig, out: str, motions, lower_policy, resume: bool = F
     import torch
     from rsl_rl.runners import OnPolicyRunner
 
-    from top_policies.top_policy import ppo
     from top_policies.top_policy.env import TopEnv
-    from top_policies.top_policy.guide import guess_action
     from top_policies.top_policy.vecenv import TopVecEnv
 
     os.makedirs(out, exist_ok=True)
@@ -84,14 +91,6 @@ def train(cfg: TopTrainConfig, out: str, motions, lower_policy, resume: bool = F
     if command:
         with open(os.path.join(out, "command.txt"), "a", encoding="utf-8") as f:
             f.write(command + "\n")
-    ppo.TopPPO.supervised_coef = cfg.supervised_coef
-    ppo.TopPPO.rl_coef = cfg.rl_coef
-    ppo.TopPPO.supervised_reduction = cfg.supervised_reduction
-    ppo.TopPPO.supervised_masking = cfg.supervised_masking
-    ppo.TopPPO.supervised_std_grad = cfg.supervised_std_grad
-    ppo.TopPPO.replay_capacity = cfg.supervised_replay
-    ppo.TopPPO.max_episode_ticks = int(round(cfg.env.lower.episode_length / cfg.env.lower.control_period)) + 1
-    ppo.TopPPO.guess_action = guess_action(cfg.env.guide)
     torch.manual_seed(cfg.env.lower.seed)
     np.random.seed(cfg.env.lower.seed)
     torch.set_num_threads(1)
