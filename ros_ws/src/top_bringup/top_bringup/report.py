@@ -407,7 +407,7 @@ def report(out: str, episodes: int, k_episodes: int, graph_clips: int, workers: 
     jobs = []
     for s in sets:
         jobs += _jobs_for(out, s, s, rows, eval_bag(s), clips[s], all_clips[s], dirs)
-    robust_rows = [t for t in robustness_rows(rows, choices) if t in rows] if robust_episodes else []
+    robust_rows = robustness_rows(rows, choices) if robust_episodes else []
     for s in sets:
         for kg in PAYLOADS if robust_rows else ():
             jobs += _jobs_for(out, f"{s}_payload{kg:g}", s, robust_rows, eval_bag(s), clips[s][:robust_episodes],

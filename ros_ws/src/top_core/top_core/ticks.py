@@ -3,7 +3,7 @@
 A tick is a new state stamp (sim time, ns). A node answers each tick exactly once; when the
 simulator repeats a state (it has no complete answer for it yet, e.g. an answer went out before the
 simulator had matched the answering publisher), the node publishes the identical answer again, so a
-repeated state never becomes a second, different answer. Stamps never go backwards within a run.
+repeated state never becomes a second, different answer.
 """
 
 from __future__ import annotations

@@ -169,6 +169,7 @@ class Teleop(TopNode):
             self.create_subscription(ClockMsg, "/clock", self.on_clock, qos.CLOCK)
         else:
             self.create_timer(1.0 / p.rate, self.on_tick, clock=steady)
+        self._announced: tuple[str, str] | None = None  # the calibration state last told on the console
         self.create_timer(1.0, self.on_status, clock=steady)
         self.set_state(self.session.status(self._now()), ready=True)
 
@@ -269,7 +270,7 @@ class Teleop(TopNode):
         text as /teleop/status, once per change)."""
         s = self.session
         state = ("calibrated", s.calibration_note) if s.calibrated else ("waiting", s.calibration_note)
-        if state == getattr(self, "_announced", None):
+        if state == self._announced:
             return
         self._announced = state
         if s.calibrated:

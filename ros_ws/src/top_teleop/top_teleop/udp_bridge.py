@@ -15,8 +15,8 @@ rejected (a typo should not silently drop data).
 Safety: bound to 127.0.0.1 unless told otherwise. Every datagram is checked in this order and
 rejected with a counted reason, never an exception: ``rate_limited`` (token bucket of
 ``max_rate`` datagrams/s, refilled by the datagrams' own arrival times as the kernel stamped them,
-so a reader that polls late never turns a steady stream into a burst), ``oversized`` (more than ``max_datagram`` bytes), ``not_utf8``,
-``malformed_json``, ``schema`` (not the layout above), keypoint errors from
+so a reader that polls late never turns a steady stream into a burst), ``oversized`` (more than
+``max_datagram`` bytes), ``not_utf8``, ``malformed_json``, ``schema`` (not the layout above), keypoint errors from
 ``make_pose`` (``unknown_keypoint``, ``missing_keypoint``, ``non_finite``, ``out_of_range``,
 ...), and ``out_of_order`` (a ``time`` older than the last accepted one). A source with no
 accepted pose for ``stale_timeout`` s is stale and holds its last pose.
@@ -155,7 +155,7 @@ class UdpPoseBridge:
         if self._refill_at is not None:  # a clock stepping back refills nothing
             refill = max(now - self._refill_at, 0.0) * self.config.max_rate
             self._tokens = min(float(self.config.burst), self._tokens + refill)
-        self._refill_at = now if self._refill_at is None else max(now, self._refill_at)
+        self._refill_at = now
         if self._tokens >= 1.0:
             self._tokens -= 1.0
             return True
@@ -204,7 +204,8 @@ class UdpPoseBridge:
         return self.latest.sample(now)
 
     def _receive(self, size: int) -> tuple[bytes, float | None]:
-        """One datagram and the kernel's receive time (s, CLOCK_REALTIME; None when not stamped)."""
+        """One datagram and its receive time: the kernel's stamp (s, CLOCK_REALTIME), the same clock
+        read now for a datagram that came without one; None when the socket is not stamped."""
         if not self._stamped:
             return self.sock.recv(size), None
         data, anc, _, _ = self.sock.recvmsg(size, socket.CMSG_SPACE(16))
@@ -212,7 +213,7 @@ class UdpPoseBridge:
             if level == socket.SOL_SOCKET and kind == SO_TIMESTAMPNS and len(payload) >= 16:
                 sec, nsec = struct.unpack("qq", payload[:16])
                 return data, sec + nsec * 1e-9
-        return data, None
+        return data, time.time()
 
     def take_errors(self) -> list[tuple[str, str]]:
         errors, self.errors = self.errors, []
