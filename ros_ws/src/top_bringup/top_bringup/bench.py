@@ -53,8 +53,6 @@ def bench_sim_alone(seconds: float = 10.0, repeats: int = 3) -> dict:
 
 
 def bench_lockstep_graph(seconds: float = 10.0, repeats: int = 3) -> tuple[dict, dict]:
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
     from sensor_msgs.msg import JointState
 
     from top_bringup.graph import GraphSpec, NodeSpec
@@ -62,13 +60,13 @@ def bench_lockstep_graph(seconds: float = 10.0, repeats: int = 3) -> tuple[dict,
     from top_core.robots import get_robot
     from top_msgs.msg import JointCommand
     from top_ros import qos
+    from top_ros.probe import Probe
 
     robot = get_robot()
     rtf, lat = [], []
     for _ in range(repeats):
-        ctx = rclpy.Context()
-        rclpy.init(context=ctx)
-        node = rclpy.create_node("bench_commander", context=ctx)
+        probe = Probe("bench_commander", background=False)
+        node = probe.node
         pub = node.create_publisher(JointCommand, "/joint_command", qos.CONTROL)
         names = list(robot.joint_names)
         q = robot.default_positions.tolist()
@@ -88,8 +86,6 @@ def bench_lockstep_graph(seconds: float = 10.0, repeats: int = 3) -> tuple[dict,
                 state["t0"] = state["t"]
 
         node.create_subscription(JointState, "/joint_states", answer, qos.CONTROL)
-        ex = SingleThreadedExecutor(context=ctx)
-        ex.add_node(node)
         spec = GraphSpec(name="bench_lockstep", nodes=(NodeSpec(
             name="sim_bridge", executable="sim_bridge", use_sim_time=False,
             parameters={"mode": "lockstep", "controller": "external", "duration": seconds + 1.0}),))
@@ -99,14 +95,13 @@ def bench_lockstep_graph(seconds: float = 10.0, repeats: int = 3) -> tuple[dict,
             launcher.wait_ready()
             deadline = time.monotonic() + 10 * seconds + 60
             while state["t"] < seconds and time.monotonic() < deadline:
-                ex.spin_once(timeout_sec=0.01)
+                probe.spin_once(timeout_sec=0.01)
             wall = time.perf_counter() - state["first_wall"]
             rtf.append((state["t"] - state["t0"]) / wall)
             lat.extend(state["lat"])
         finally:
             launcher.stop()
-            node.destroy_node()
-            rclpy.shutdown(context=ctx)
+            probe.close()
     lat_ms = np.array(lat) * 1e3
     return _stats(rtf), {"p50_ms": float(np.percentile(lat_ms, 50)), "p99_ms": float(np.percentile(lat_ms, 99)),
                          "note": "commander-side compute only (receive state -> publish command)"}
@@ -117,17 +112,17 @@ def bench_graph_latency(mode: str, seconds: float = 10.0) -> dict:
     upper_body_tracker, lower_body_policy) on the demo bag: wall time from the arrival of a
     /joint_states message to the arrival of the leg /joint_command that answers it (same stamp),
     both seen by one probe node, p50/p99; in lockstep also the graph's real-time factor."""
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
     from sensor_msgs.msg import JointState
 
     from top_bringup.graph import GraphSpec, NodeSpec
     from top_bringup.graph_eval import control_graph
     from top_bringup.launcher import Launcher
+    from top_core.robots import get_robot
     from top_msgs.msg import JointCommand
     from top_policies.evaluation.runner import ControllerSpec, default_dirs
     from top_ros import qos
     from top_ros.conversions import stamp_to_ns
+    from top_ros.probe import Probe
 
     root = os.environ.get("TOP_ROOT", ".")
     dirs = default_dirs()
@@ -145,9 +140,9 @@ def bench_graph_latency(mode: str, seconds: float = 10.0) -> dict:
             n = NodeSpec(**{**n.__dict__, "parameters": {**n.parameters, "wait_for_reference": False}})
         nodes.append(n)
     graph = GraphSpec(name=f"bench_{mode}", nodes=tuple(nodes), ready_timeout=120.0, grace_period=3.0)
-    ctx = rclpy.Context()
-    rclpy.init(context=ctx)
-    node = rclpy.create_node("bench_probe", context=ctx)
+    probe = Probe("bench_probe", background=False)
+    node = probe.node
+    legs = set(get_robot().leg_joint_names)
     seen_js: dict[int, float] = {}
     lat: list[float] = []
     sim_t = {"first": None, "last": 0.0, "wall0": None, "wall1": None}
@@ -162,7 +157,7 @@ def bench_graph_latency(mode: str, seconds: float = 10.0) -> dict:
             sim_t["last"], sim_t["wall1"] = t, time.perf_counter()
 
     def on_cmd(m):
-        if "left_knee_joint" not in m.joint_names:
+        if not m.joint_names or not set(m.joint_names) <= legs:  # the lower body's command names the legs
             return
         ns = stamp_to_ns(m.header.stamp)
         if ns in seen_js:
@@ -170,19 +165,16 @@ def bench_graph_latency(mode: str, seconds: float = 10.0) -> dict:
 
     node.create_subscription(JointState, "/joint_states", on_js, qos.OBSERVE)
     node.create_subscription(JointCommand, "/joint_command", on_cmd, qos.OBSERVE)
-    ex = SingleThreadedExecutor(context=ctx)
-    ex.add_node(node)
     launcher = Launcher(graph, log=lambda _: None)
     launcher.start()
     try:
         launcher.wait_ready()
         t_end = time.monotonic() + 20 * seconds + 60
         while (sim_t["first"] is None or sim_t["last"] - sim_t["first"] < seconds) and time.monotonic() < t_end:
-            ex.spin_once(timeout_sec=0.01)
+            probe.spin_once(timeout_sec=0.01)
     finally:
         launcher.stop()
-        node.destroy_node()
-        rclpy.shutdown(context=ctx)
+        probe.close()
     ms = np.array(lat) * 1e3
     out = {"controller": text, "samples": int(ms.size),
            "p50_ms": float(np.percentile(ms, 50)) if ms.size else float("nan"),
@@ -292,7 +284,7 @@ def _torch_latency(onnx_path: str, repeats: int) -> dict:
 def bench_training_env(ticks: int = 200, repeats: int = 3) -> dict:
     """Lower-body training environment: policy steps per second (64 envs, 2 rollout threads, zero
     actions, clips of bags/eval_M), without the PPO update."""
-    from top_motion.bagio import load_clips
+    from top_motion.bag import load_clips
     from top_policies.lower_body.config import LowerBodyEnvConfig
     from top_policies.lower_body.env import LowerBodyEnv, MotionLibrary
 

@@ -10,14 +10,11 @@ import collections
 import os
 import shutil
 import tempfile
-import threading
 import time
 
 import mujoco
 import numpy as np
-import rclpy
 from nav_msgs.msg import Odometry
-from rclpy.executors import SingleThreadedExecutor
 from sensor_msgs.msg import Imu, JointState
 
 from top_core.robots import get_robot
@@ -27,6 +24,7 @@ from top_policies.evaluation.recorder import SETTLE_TICKS, EpisodeRecorder
 from top_policies.evaluation.runner import ControllerSpec
 from top_ros import qos
 from top_ros.conversions import stamp_to_ns
+from top_ros.probe import Probe
 from top_sim_bridge.config import SimConfig
 from top_sim_bridge.simulator import Simulator
 
@@ -40,9 +38,12 @@ class _Collector:
     """
 
     def __init__(self):
-        self.ctx = rclpy.Context()
-        rclpy.init(context=self.ctx)
-        self.node = rclpy.create_node("graph_eval", context=self.ctx)
+        self._probe = Probe("graph_eval")
+        self.node = self._probe.node
+        with self._probe.lock:  # no callback runs while the subscriptions are made
+            self._subscribe()
+
+    def _subscribe(self) -> None:
         self.js, self.target, self.stab, self.legs, self.gt, self.status, self.imu = {}, {}, {}, {}, {}, [], {}
         self._leg_names = set(get_robot().leg_joint_names)
         n, c = self.node, qos.OBSERVE
@@ -54,11 +55,6 @@ class _Collector:
         n.create_subscription(Odometry, "/sim/ground_truth", lambda m: self.gt.__setitem__(stamp_to_ns(m.header.stamp), m), c)
         n.create_subscription(SimStatus, "/sim/status", self.status.append, c)
         self.cmd_sub = n.create_subscription(JointCommand, "/joint_command", self._cmd, c)
-        self.ex = SingleThreadedExecutor(context=self.ctx)
-        self.ex.add_node(self.node)
-        self._stop = False
-        self.thread = threading.Thread(target=self._spin, daemon=True)
-        self.thread.start()
 
     def heard_everything(self) -> bool:
         return (bool(self.js) and bool(self.imu) and bool(self.gt) and bool(self.stab) and bool(self.status)
@@ -66,22 +62,16 @@ class _Collector:
 
     def join_reference(self) -> None:
         """Count as a subscriber of /reference/motion (the bag player starts on it)."""
-        self.node.create_subscription(MotionFrame, "/reference/motion", lambda _: None, qos.REFERENCE)
+        with self._probe.lock:
+            self.node.create_subscription(MotionFrame, "/reference/motion", lambda _: None, qos.REFERENCE)
 
     def _cmd(self, m: JointCommand) -> None:
         # /joint_command carries both commanders' messages: the lower body's names the legs
         if m.joint_names and set(m.joint_names) <= self._leg_names:
             self.legs[stamp_to_ns(m.header.stamp)] = m
 
-    def _spin(self):
-        while not self._stop:
-            self.ex.spin_once(timeout_sec=0.02)
-
     def close(self):
-        self._stop = True
-        self.thread.join(timeout=2)
-        self.node.destroy_node()
-        rclpy.shutdown(context=self.ctx)
+        self._probe.close()
 
 
 def control_graph(spec: ControllerSpec, bag: str, record: str | None = None):
@@ -130,7 +120,7 @@ def _check_progress(launcher, clip, lines, newest_ns: int, since: float, what: s
 def run_clip_graph(spec: ControllerSpec, clip, max_time: float = 200.0, timeout: float = 900.0,
                    record: str | None = None, video: str | None = None) -> EpisodeLog:
     from top_bringup.launcher import Launcher
-    from top_motion.bagio import write_clips
+    from top_motion.bag import write_clips
 
     tmp = tempfile.mkdtemp(prefix="top_graph_eval_")
     bag = os.path.join(tmp, "clip")

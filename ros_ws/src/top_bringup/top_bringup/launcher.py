@@ -158,29 +158,23 @@ class Launcher:
     # ----------------------------------------------------------- readiness
     def wait_ready(self) -> None:
         """Block until every node published NodeStatus.ready, or raise GraphError naming the node."""
-        import rclpy
-        from rclpy.executors import SingleThreadedExecutor
-
         from top_msgs.msg import NodeStatus
         from top_ros import qos
+        from top_ros.probe import Probe
 
-        ctx = rclpy.Context()
-        rclpy.init(context=ctx)
-        node = rclpy.create_node("top_launcher", context=ctx)
+        probe = Probe("top_launcher", background=False)
         ready: set[str] = set()
         try:
             for name in self.procs:
-                node.create_subscription(
+                probe.node.create_subscription(
                     NodeStatus, f"/{name}/status",
                     lambda m, n=name: ready.add(n) if m.ready else None, qos.STATUS,
                 )
-            ex = SingleThreadedExecutor(context=ctx)
-            ex.add_node(node)
             deadline = time.monotonic() + self.graph.ready_timeout
             required = {n for n, p in self.procs.items() if p.spec.required}
             optional_deadline = None
             while len(ready) < len(self.procs):
-                ex.spin_once(timeout_sec=0.05)
+                probe.spin_once(timeout_sec=0.05)
                 if required <= ready:
                     # optional nodes (a recorder) get a grace period but never hold the graph back
                     now = time.monotonic()
@@ -207,8 +201,7 @@ class Launcher:
             self._log(f"[launch] {len(ready)} of {len(self.procs)} node(s) ready" if len(ready) < len(self.procs)
                       else f"[launch] all {len(ready)} node(s) ready")
         finally:
-            node.destroy_node()
-            rclpy.shutdown(context=ctx)
+            probe.close()
 
     # ----------------------------------------------------------- supervision
     def exited(self, required_only: bool = True) -> dict[str, int]:

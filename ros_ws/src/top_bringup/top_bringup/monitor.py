@@ -2,51 +2,29 @@
 
 from __future__ import annotations
 
-import threading
-import time
-
 import numpy as np
-import rclpy
-from rclpy.executors import SingleThreadedExecutor
 
 from top_msgs.msg import SimStatus, StabilityState
 from top_ros import qos
+from top_ros.probe import Probe
 
 
 class GraphMonitor:
     """Collects /sim/status and /sim/stability in a background executor."""
 
     def __init__(self, name: str = "top_monitor"):
-        self.ctx = rclpy.Context()
-        rclpy.init(context=self.ctx)
-        self.node = rclpy.create_node(name, context=self.ctx)
         self.status: list[SimStatus] = []
         self.stability: list[StabilityState] = []
-        self.node.create_subscription(SimStatus, "/sim/status", self.status.append, qos.CONTROL)
-        self.node.create_subscription(StabilityState, "/sim/stability", self.stability.append, qos.CONTROL)
-        self._ex = SingleThreadedExecutor(context=self.ctx)
-        self._ex.add_node(self.node)
-        self._stop = False
-        self._thread = threading.Thread(target=self._spin, daemon=True)
-        self._thread.start()
-
-    def _spin(self) -> None:
-        while not self._stop:
-            self._ex.spin_once(timeout_sec=0.05)
+        self._probe = Probe(name, spin_timeout=0.05)
+        node = self._probe.node
+        node.create_subscription(SimStatus, "/sim/status", self.status.append, qos.CONTROL)
+        node.create_subscription(StabilityState, "/sim/stability", self.stability.append, qos.CONTROL)
 
     def close(self) -> None:
-        self._stop = True
-        self._thread.join(timeout=2.0)
-        self.node.destroy_node()
-        rclpy.shutdown(context=self.ctx)
+        self._probe.close()
 
     def wait_for(self, predicate, timeout: float) -> bool:
-        deadline = time.monotonic() + timeout
-        while time.monotonic() < deadline:
-            if predicate(self):
-                return True
-            time.sleep(0.02)
-        return False
+        return self._probe.wait_until(lambda: predicate(self), timeout, poll=0.02)
 
     def summary(self) -> dict:
         st = self.status[-1] if self.status else None
