@@ -135,3 +135,12 @@ def test_warmup_after_each_restart():
     assert seen[0] == pytest.approx(1e-3 / 5) and seen[4] == pytest.approx(1e-3 * (1 + math.cos(math.pi * 4 / 20)) / 2)
     assert seen[20] == pytest.approx(1e-3 / 5) and seen[24] == pytest.approx(seen[4])  # 0.25 * 20 = 5 steps
     assert seen[40] == pytest.approx(1e-3 / 5)
+
+
+def test_comma_joined_sources_concatenate_in_order():
+    a, b = source_for("synthetic:2/40/0")(), source_for("synthetic:3/40/1")()
+    both = source_for("synthetic:2/40/0, synthetic:3/40/1")()
+    assert len(both) == 5
+    assert [c["source_id"] for c in both] == [c["source_id"] for c in a + b]
+    with pytest.raises(Exception, match="empty entry"):
+        source_for("synthetic:2/40/0,")

@@ -4,7 +4,7 @@ A *clip source* is any callable returning a list of clips; a clip is any object 
 with ``positions`` (T, J) rad, ``velocities`` (T, J) rad/s and ``joint_names``, like
 ``top_motion.clip.Clip`` (``source_id`` and ``dt`` are optional). Training code takes the
 source as an argument, so tests run on :func:`synthetic_clips` and the real run on
-:func:`bag_source` (rosbag2 bags through ``top_motion.bagio.load_clips``).
+:func:`bag_source` (rosbag2 bags through ``top_motion.bag.load_clips``).
 """
 
 from __future__ import annotations
@@ -84,7 +84,7 @@ def bag_source(path: str) -> ClipSource:
     def load() -> list[object]:
         if not os.path.exists(path):
             raise BagError(f"dataset {path} does not exist (generate it with `top dataset generate`)")
-        from top_motion.bagio import load_clips  # late: only the training/eval side needs bags
+        from top_motion.bag import load_clips  # late: only the training/eval side needs bags
 
         if os.path.isfile(os.path.join(path, "metadata.yaml")):
             return list(load_clips(path))
@@ -154,11 +154,25 @@ def synthetic_source(spec: str) -> ClipSource:
 
 def source_available(spec: str) -> bool:
     """Whether :func:`source_for` can load ``spec`` (generated sources always can)."""
-    return spec.startswith(("generator:", "synthetic:")) or os.path.exists(spec)
+    return all(part.startswith(("generator:", "synthetic:")) or os.path.exists(part)
+               for part in _parts(spec))
+
+
+def _parts(spec: str) -> list[str]:
+    parts = [p.strip() for p in spec.split(",")]
+    if not spec.strip() or any(not p for p in parts):
+        raise InvalidInputError(f"data source {spec!r} has an empty entry; give one source or several "
+                                "joined by commas")
+    return parts
 
 
 def source_for(spec: str) -> ClipSource:
-    """A clip source from a config string: ``generator:...``, ``synthetic:...`` or a bag path."""
+    """A clip source from a config string: ``generator:...``, ``synthetic:...``, a bag path, or
+    several of these joined by commas (their clips in that order)."""
+    parts = _parts(spec)
+    if len(parts) > 1:
+        sources = [source_for(p) for p in parts]
+        return lambda: [c for src in sources for c in src()]
     if spec.startswith("generator:"):
         return generator_source(spec)
     if spec.startswith("synthetic:"):
