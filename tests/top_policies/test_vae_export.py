@@ -88,9 +88,9 @@ def test_metadata_in_json_and_in_the_onnx_file(exported):
     assert (meta["window_half"], meta["window_frames"], meta["latent_dim"]) == (W, 2 * W + 1, 16)
     assert meta["control_period"] == 0.02 and meta["training_command"] == "top train vae --test"
     assert len(meta["normalization"]["mean"]) == 39 and meta["normalization"]["folded_into_graph"]
-    from top_policies.vae.runtime import sha256_of
+    from top_policies.model_metadata import sha256_file
 
-    assert meta["sha256"] == sha256_of(os.path.join(d, "encoder.onnx"))
+    assert meta["sha256"] == sha256_file(os.path.join(d, "encoder.onnx"))
     props = EncoderRuntime(d).session.get_modelmeta().custom_metadata_map
     assert json.loads(props["joint_names"]) == meta["joint_names"]
     assert json.loads(props["window_half"]) == W and json.loads(props["control_period"]) == 0.02

@@ -7,9 +7,6 @@ Controller texts are the evaluation's (:class:`top_policies.evaluation.runner.Co
 
 from __future__ import annotations
 
-import json
-import os
-
 # The best controller of the committed results on the nominal model (docs/results.md), by this
 # rule: the most clips of T standing among the controllers that play M within 10 % of its
 # original duration, then the lower time cost on T. Today that is the no-learning stack: the legs
@@ -30,8 +27,10 @@ def parse(text: str, root: str | None = None):
 
 
 def _policy_uses_latent(lower_dir: str) -> bool:
-    with open(os.path.join(lower_dir, "policy.json"), encoding="utf-8") as f:
-        return bool(json.load(f)["use_latent"])
+    """Whether the lower-body policy in ``lower_dir`` takes the latent (its verified policy.json)."""
+    from top_policies.model_metadata import load_policy_metadata
+
+    return bool(load_policy_metadata(lower_dir, {"kind": "lower_body_policy"})["use_latent"])
 
 
 def node_parameters(spec) -> dict[str, dict]:

@@ -29,6 +29,11 @@ class ModelFileError(TopError):
     """A model file is missing, unreadable or not what its name says."""
 
 
+class ModelIntegrityError(ModelFileError, ModelMetadataError):
+    """A model file does not hash to its metadata, or a metadata file is not a JSON object: the
+    file and its metadata no longer belong together (both a file and a metadata error)."""
+
+
 class BagError(TopError):
     """A rosbag2 file is missing, truncated, corrupted or holds the wrong content."""
 

@@ -7,9 +7,7 @@ import os
 import onnx
 
 from top_core.config import to_dict
-from top_policies.onnx_meta import sha256_file, write_metadata
-
-POLICY_FILE = "policy.onnx"
+from top_policies.model_metadata import POLICY_FILE, prop_value, sha256_file, write_metadata
 
 
 def export(runner, env, cfg, out_dir: str) -> dict:
@@ -44,7 +42,7 @@ def export(runner, env, cfg, out_dir: str) -> dict:
     model = onnx.load(path)
     for k in ("kind", "robot", "obs_dim", "control_period"):
         p = model.metadata_props.add()
-        p.key, p.value = k, str(meta[k])
+        p.key, p.value = k, prop_value(meta[k], "str")
     onnx.save(model, path)  # weights embedded: one file, one hash
     data = path + ".data"
     if os.path.exists(data):

@@ -1,4 +1,4 @@
-"""onnxruntime inference of the lower-body policy (no torch), with metadata checks."""
+"""onnxruntime inference of the lower-body policy (no torch), with verified metadata (policy.json)."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import numpy as np
 import onnxruntime as ort
 
 from top_core.robots.description import RobotDescription
-from top_policies.onnx_meta import load_verified
+from top_policies.model_metadata import POLICY_FILE, check_session_props, load_policy_metadata
 
 
 def session(path: str) -> ort.InferenceSession:
@@ -21,13 +21,14 @@ def session(path: str) -> ort.InferenceSession:
 
 class LowerBodyRuntime:
     def __init__(self, model_dir: str, robot: RobotDescription, control_period: float):
-        self.path = os.path.join(model_dir, "policy.onnx")
-        self.meta = load_verified(self.path, {
+        self.path = os.path.join(model_dir, POLICY_FILE)
+        self.meta = load_policy_metadata(model_dir, {
             "kind": "lower_body_policy", "robot": robot.name, "joint_names": list(robot.joint_names),
             "leg_joint_names": list(robot.leg_joint_names), "upper_joint_names": list(robot.upper_joint_names),
             "default_positions": [float(x) for x in robot.default_positions], "control_period": control_period,
-        })
+        }, required=("action_scale", "history"))
         self.sess = session(self.path)
+        check_session_props(self.sess, self.meta, self.path, encoding="str")
         self._in = self.sess.get_inputs()[0].name
         self.obs_dim = int(self.meta["obs_dim"])
         self.action_scale = float(self.meta["action_scale"])

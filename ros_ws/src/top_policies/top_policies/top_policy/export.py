@@ -7,17 +7,15 @@ import os
 import onnx
 
 from top_core.config import to_dict
-from top_policies.onnx_meta import sha256_file, write_metadata
+from top_policies.model_metadata import POLICY_FILE, prop_value, sha256_file, write_metadata
 from top_policies.top_policy.guide import GUIDE_LOOKAHEAD
-
-POLICY_FILE = "policy.onnx"
 
 
 def export(runner, env, cfg, out_dir: str) -> dict:
     runner.export_policy_to_onnx(out_dir, POLICY_FILE)
     path = os.path.join(out_dir, POLICY_FILE)
     robot = env.lower.robot
-    lower_onnx = os.path.join(cfg.lower_policy, "policy.onnx")
+    lower_onnx = os.path.join(cfg.lower_policy, POLICY_FILE)
     meta = {
         "kind": "top_policy",
         "robot": robot.name,
@@ -45,7 +43,7 @@ def export(runner, env, cfg, out_dir: str) -> dict:
     model = onnx.load(path)
     for k in ("kind", "robot", "obs_dim", "horizon"):
         p = model.metadata_props.add()
-        p.key, p.value = k, str(meta[k])
+        p.key, p.value = k, prop_value(meta[k], "str")
     onnx.save(model, path)
     if os.path.exists(path + ".data"):
         os.remove(path + ".data")

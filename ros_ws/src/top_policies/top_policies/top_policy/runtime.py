@@ -11,19 +11,19 @@ from top_core.errors import InvalidInputError
 from top_core.robots.description import RobotDescription
 from top_policies.lower_body.observation import ObservationBuilder, projected_gravity_batch
 from top_policies.lower_body.runtime import session
-from top_policies.onnx_meta import load_verified
+from top_policies.model_metadata import POLICY_FILE, check_session_props, load_policy_metadata
 from top_policies.top_policy.env import action_to_dt, dt_to_action
 from top_policies.top_policy.guide import GUIDE_LOOKAHEAD, parse_guide, residual_to_dt
 
 
 class TopPolicyRuntime:
     def __init__(self, model_dir: str, robot: RobotDescription, control_period: float, horizon: int | None = None):
-        self.path = os.path.join(model_dir, "policy.onnx")
+        self.path = os.path.join(model_dir, POLICY_FILE)
         expected = {"kind": "top_policy", "robot": robot.name, "upper_joint_names": list(robot.upper_joint_names),
                     "control_period": control_period}
         if horizon is not None:
             expected["horizon"] = horizon
-        self.meta = load_verified(self.path, expected)
+        self.meta = load_policy_metadata(model_dir, expected, required=("horizon",))
         self.robot = robot
         self.horizon = int(self.meta["horizon"])
         self.latent_dim = int(self.meta["latent_dim"])
@@ -37,6 +37,7 @@ class TopPolicyRuntime:
             self.guide = SpeedLimit(v, self.horizon, control_period, float(self.meta.get("guide_lookahead",
                                                                                      GUIDE_LOOKAHEAD)))
         self.sess = session(self.path)
+        check_session_props(self.sess, self.meta, self.path, encoding="str")
         self._in = self.sess.get_inputs()[0].name
         self._proprio = ObservationBuilder(robot, batch=1, history=0, latent_dim=0)
         self.reset()

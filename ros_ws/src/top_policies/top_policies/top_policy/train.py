@@ -143,10 +143,9 @@ def train(cfg: TopTrainConfig, out: str, motions, lower_policy, resume: bool = F
             meta = export(runner, e, cfg, out)
             _plot(os.path.join(out, "train_log.csv"), os.path.join(out, "curves.png"), keys=("fall_rate", "dt_mean"))
     if not meta:  # nothing left to train: the newest export stands
-        import json
+        from top_policies.model_metadata import load_policy_metadata
 
-        with open(os.path.join(out, "policy.json"), encoding="utf-8") as f:
-            meta = json.load(f)
+        meta = load_policy_metadata(out, {"kind": "top_policy"})
     return meta
 
 

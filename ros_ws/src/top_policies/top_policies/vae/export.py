@@ -16,12 +16,11 @@ even when separated from metadata.json.
 
 NOTE: a file cannot carry its own sha256 (writing the hash changes the file), so the hashes
 live in metadata.json only; the runtime checks the file against them and checks that the
-file's metadata_props agree with metadata.json.
+file's metadata_props agree with metadata.json (``top_policies.model_metadata``).
 """
 
 from __future__ import annotations
 
-import json
 import os
 import warnings
 
@@ -31,9 +30,10 @@ from torch import nn
 
 from top_core.config import to_dict
 from top_core.robots import RobotDescription
+from top_policies.model_metadata import prop_value, sha256_file, write_json
 from top_policies.vae.config import VaeConfig
 from top_policies.vae.model import MotionVAE, count_parameters
-from top_policies.vae.runtime import FORMAT, METADATA_FILE, sha256_of
+from top_policies.vae.runtime import FORMAT, METADATA_FILE
 
 OPSET = 17
 ENCODER_FILE = "encoder.onnx"
@@ -112,7 +112,7 @@ def export_model(vae: MotionVAE, cfg: VaeConfig, robot: RobotDescription, model_
     os.makedirs(model_dir, exist_ok=True)
     vae = vae.eval()
     meta = build_metadata(vae, cfg, robot, command)
-    props = {k: json.dumps(v, sort_keys=True) for k, v in meta.items()}
+    props = {k: prop_value(v, "json") for k, v in meta.items()}
     window = torch.zeros(1, vae.frames, vae.layout.dim)
     window[..., vae.layout.orientation] = torch.tensor([1.0, 0, 0, 0, 1.0, 0])
     z = torch.zeros(1, vae.latent_dim)
@@ -128,11 +128,9 @@ def export_model(vae: MotionVAE, cfg: VaeConfig, robot: RobotDescription, model_
         model.producer_name = "top_policies.vae"
         onnx.checker.check_model(model)
         onnx.save(model, path)
-    meta["sha256"] = sha256_of(os.path.join(model_dir, ENCODER_FILE))
-    meta["decoder_sha256"] = sha256_of(os.path.join(model_dir, DECODER_FILE))
-    with open(os.path.join(model_dir, METADATA_FILE), "w", encoding="utf-8") as f:
-        json.dump(meta, f, indent=1)
-        f.write("\n")
+    meta["sha256"] = sha256_file(os.path.join(model_dir, ENCODER_FILE))
+    meta["decoder_sha256"] = sha256_file(os.path.join(model_dir, DECODER_FILE))
+    write_json(os.path.join(model_dir, METADATA_FILE), meta, indent=1, final_newline=True)
     return meta
 
 

@@ -3,12 +3,15 @@
     rt = EncoderRuntime("models/vae")       # verifies metadata, robot and file hash
     z = rt.encode(window)                   # (2W+1, D) -> (latent,), or (N, 2W+1, D) -> (N, latent)
 
-Checks at construction, each failing with the file and the mismatch named:
+Checks at construction (the shared scheme of ``top_policies.model_metadata``), each failing with
+the file and the mismatch named:
 
-- metadata.json exists, parses, has every required key and the known format (ModelMetadataError);
-- encoder.onnx exists and its sha256 equals metadata.json's (ModelFileError);
-- the file's metadata_props agree with metadata.json (ModelMetadataError);
+- encoder.onnx and metadata.json exist (ModelFileError);
+- metadata.json is a JSON object with every required key and the known format (ModelMetadataError);
+- encoder.onnx hashes to metadata.json's ``sha256`` (decoder.onnx: ``decoder_sha256``)
+  (ModelIntegrityError, a ModelFileError);
 - robot name, joint names *and order*, and control period match the robot module (ModelMetadataError);
+- the file's metadata_props agree with metadata.json (ModelMetadataError);
 - the graph's input/output shapes match window and latent size (ModelMetadataError).
 
 NOTE: the robot description has no control period of its own yet; the expected period is
@@ -17,46 +20,21 @@ NOTE: the robot description has no control period of its own yet; the expected p
 
 from __future__ import annotations
 
-import json
 import os
 
 import numpy as np
 
 from top_core.errors import InvalidInputError, ModelFileError, ModelMetadataError
 from top_core.robots import RobotDescription, get_robot
+from top_policies.model_metadata import check_session_props, load_verified
 from top_policies.vae.features import CONTROL_PERIOD, FrameLayout
 
 FORMAT = "top_motion_prior/1"
 METADATA_FILE = "metadata.json"
 REQUIRED = ("format", "robot", "joint_names", "window_half", "window_frames", "control_period", "latent_dim",
             "normalization", "training_command", "sha256")
-
-
-def sha256_of(path: str) -> str:
-    import hashlib
-
-    h = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
-
-
-def load_metadata(model_dir: str) -> dict:
-    path = os.path.join(model_dir, METADATA_FILE)
-    try:
-        with open(path, encoding="utf-8") as f:
-            meta = json.load(f)
-    except FileNotFoundError:
-        raise ModelFileError(f"{path} does not exist (train and export with `top train vae`)") from None
-    except (OSError, json.JSONDecodeError) as e:
-        raise ModelMetadataError(f"{path} is not readable JSON: {e}") from None
-    missing = [k for k in REQUIRED if k not in meta]
-    if missing:
-        raise ModelMetadataError(f"{path}: missing key(s) {missing}; required: {list(REQUIRED)}")
-    if meta["format"] != FORMAT:
-        raise ModelMetadataError(f"{path}: format {meta['format']!r} is not {FORMAT!r}")
-    return meta
+# metadata_props every model file carries (JSON-encoded, one per key)
+REQUIRED_PROPS = ("joint_names", "window_half", "latent_dim", "control_period")
 
 
 def expected_control_period(robot: RobotDescription) -> float:
@@ -81,7 +59,7 @@ def check_robot(meta: dict, robot: RobotDescription, control_period: float, wher
 
 
 class _OnnxModel:
-    """Shared loading: metadata, hash, metadata_props, single-threaded session."""
+    """Shared loading: verified metadata, robot checks, single-threaded session, metadata_props."""
 
     file_key = ""
     hash_key = ""
@@ -91,17 +69,10 @@ class _OnnxModel:
 
         self.model_dir = model_dir
         self.robot = robot or get_robot()
-        self.meta = load_metadata(model_dir)
         meta_path = os.path.join(model_dir, METADATA_FILE)
         self.path = os.path.join(model_dir, self.file_key)
-        if not os.path.isfile(self.path):
-            raise ModelFileError(f"{self.path} does not exist")
-        if self.hash_key not in self.meta:
-            raise ModelMetadataError(f"{meta_path}: missing key {self.hash_key!r}")
-        digest = sha256_of(self.path)
-        if digest != self.meta[self.hash_key]:
-            raise ModelFileError(f"{self.path}: sha256 {digest} does not match {meta_path} "
-                                 f"({self.meta[self.hash_key]}); the file was changed or replaced after export")
+        self.meta = load_verified(self.path, meta_path=meta_path, hash_key=self.hash_key, required=REQUIRED,
+                                  format=FORMAT)
         cp = expected_control_period(self.robot) if control_period is None else float(control_period)
         check_robot(self.meta, self.robot, cp, meta_path)
         self.layout = FrameLayout(len(self.robot.upper_joint_names))
@@ -119,16 +90,7 @@ class _OnnxModel:
             self.session = ort.InferenceSession(self.path, sess_options=opts, providers=["CPUExecutionProvider"])
         except Exception as e:  # onnxruntime raises its own exception types
             raise ModelFileError(f"{self.path}: onnxruntime cannot load it: {e}") from None
-        props = self.session.get_modelmeta().custom_metadata_map
-        for key, value in props.items():
-            if key not in self.meta:
-                continue
-            if json.loads(value) != self.meta[key]:
-                raise ModelMetadataError(f"{self.path}: metadata_props[{key!r}] = {value[:80]} disagrees with "
-                                         f"{meta_path} ({json.dumps(self.meta[key])[:80]})")
-        for key in ("joint_names", "window_half", "latent_dim", "control_period"):
-            if key not in props:
-                raise ModelMetadataError(f"{self.path}: metadata_props lacks {key!r}")
+        check_session_props(self.session, self.meta, self.path, meta_path, required=REQUIRED_PROPS, encoding="json")
         self.input_name = self.session.get_inputs()[0].name
         self.output_name = self.session.get_outputs()[0].name
 

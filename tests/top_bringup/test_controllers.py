@@ -1,0 +1,37 @@
+"""The graph parameters of a controller read the lower-body policy's metadata through the verified load."""
+
+import json
+import os
+import shutil
+
+import pytest
+
+from top_bringup.controllers import node_parameters
+from top_core.errors import ModelIntegrityError, ModelMetadataError
+from top_policies.evaluation.runner import ControllerSpec
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+def spec(lower_dir: str) -> ControllerSpec:
+    return ControllerSpec("top", "top", lower_dir=lower_dir)
+
+
+def test_use_latent_follows_the_committed_lower_policies():
+    assert node_parameters(spec(os.path.join(ROOT, "models", "lower_body")))["time_optimizer"]["use_latent"] is True
+    assert node_parameters(spec(os.path.join(ROOT, "models", "lower_body_no_prior")))["time_optimizer"][
+        "use_latent"] is False
+
+
+def test_a_tampered_lower_policy_is_refused(tmp_path):
+    d = tmp_path / "lower"
+    shutil.copytree(os.path.join(ROOT, "models", "lower_body_no_prior"), d,
+                    ignore=shutil.ignore_patterns("*.pt", "*.png", "*.log", "*.csv"))
+    meta = json.loads((d / "policy.json").read_text())
+    (d / "policy.json").write_text(json.dumps(meta | {"kind": "top_policy"}))
+    with pytest.raises(ModelMetadataError, match="policy.json: metadata 'kind' is 'top_policy'"):
+        node_parameters(spec(str(d)))
+    (d / "policy.json").write_text(json.dumps(meta))
+    (d / "policy.onnx").write_bytes((d / "policy.onnx").read_bytes() + b"x")
+    with pytest.raises(ModelIntegrityError, match="policy.onnx: sha256 .* does not match"):
+        node_parameters(spec(str(d)))
