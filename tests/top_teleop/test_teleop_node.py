@@ -40,6 +40,14 @@ def spin_until(ex, cond, timeout=30.0) -> bool:
     return cond()
 
 
+def wait_until(cond, timeout: float) -> bool:
+    """Poll without spinning (discovery runs in the middleware's own threads)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and not cond():
+        time.sleep(0.01)
+    return cond()
+
+
 class Listener:
     def __init__(self, ctx):
         self.node = rclpy.create_node("teleop_test_listener", context=ctx)
@@ -74,6 +82,8 @@ def test_file_source_streams_live_frames_to_the_end(ctx, tmp_path):
     fast_wave(duration=1.0).save_npz(str(path))
     node = teleop(ctx, source=f"file:{path}", file_rate=2.0, wait_for_subscribers=1, session_id="op/7")
     listen = Listener(ctx)
+    # the node waits for a subscriber of its frames, not of its poses: match the pose topic first
+    assert wait_until(lambda: node.pub_pose.get_subscription_count() >= 1, 20.0), "pose topic never matched"
     with spinning(ctx, node, listen.node) as ex:
         assert spin_until(ex, lambda: any(f.last_frame for f in listen.frames)), len(listen.frames)
         assert spin_until(ex, lambda: any("end_of_file" in s for s in listen.states), 10.0), listen.states
@@ -84,7 +94,7 @@ def test_file_source_streams_live_frames_to_the_end(ctx, tmp_path):
         assert [f.source_time for f in frames[:3]] == pytest.approx([0.0, 0.01, 0.02])
         assert frames[-1].last_frame and not any(f.last_frame for f in frames[:-1])
         assert list(frames[0].base_orientation_6d) == [1, 0, 0, 0, 1, 0] and len(frames[0].position) == 15
-        assert spin_until(ex, lambda: len(listen.poses) >= 51, 5.0)
+        assert spin_until(ex, lambda: len(listen.poses) >= 51, 5.0), len(listen.poses)
         assert listen.poses[0].header.frame_id == "operator" and "left_wrist" in listen.poses[0].keypoint_names
 
 

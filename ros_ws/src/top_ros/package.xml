@@ -11,6 +11,7 @@
   <exec_depend>top_msgs</exec_depend>
   <exec_depend>top_core</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
+  <exec_depend>geometry_msgs</exec_depend>
   <exec_depend>rcl_interfaces</exec_depend>
   <test_depend>python3-pytest</test_depend>
 

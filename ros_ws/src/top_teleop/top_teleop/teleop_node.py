@@ -22,16 +22,14 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 
-from geometry_msgs.msg import Point, Quaternion
 from rclpy.clock import Clock, ClockType
 from rclpy.qos import HistoryPolicy, QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
 
-from top_core.errors import ConfigError
-from top_core.rotations import IDENTITY_6D
+from top_core.errors import ConfigError, InvalidInputError
 from top_msgs.msg import HumanPose, MotionFrame, MotionTarget
 from top_ros import qos
-from top_ros.conversions import stamp_to_seconds
+from top_ros.conversions import human_pose_fields, human_pose_msg, motion_frame_msg, stamp_to_seconds
 from top_ros.node import TopNode, run
 from top_ros.params import declare, param
 from top_teleop.keypoints import KeypointError, Pose, make_pose
@@ -74,27 +72,16 @@ class TeleopParams:
 
 
 def pose_to_msg(pose: Pose, stamp) -> HumanPose:
-    msg = HumanPose()
-    msg.header.stamp = stamp
-    msg.header.frame_id = "operator"
-    msg.keypoint_names = list(pose.names)
-    msg.positions = [Point(x=float(p[0]), y=float(p[1]), z=float(p[2])) for p in pose.positions]
-    if pose.orientations is not None:
-        msg.orientations = [Quaternion(x=float(q[0]), y=float(q[1]), z=float(q[2]), w=float(q[3]))
-                            for q in pose.orientations]
-    if pose.confidence is not None:
-        msg.confidence = [float(c) for c in pose.confidence]
-    return msg
+    return human_pose_msg(stamp, pose.names, pose.positions, pose.orientations, pose.confidence)
 
 
 def msg_to_pose(msg: HumanPose, ignore_unknown: bool = False) -> Pose:
     """HumanPose -> validated Pose (KeypointError on bad input). Zero quaternions: unknown."""
-    pos = [(p.x, p.y, p.z) for p in msg.positions]
-    if len(pos) != len(msg.keypoint_names):
-        raise KeypointError("schema", f"{len(pos)} positions for {len(msg.keypoint_names)} keypoint names")
-    ori = [(q.x, q.y, q.z, q.w) for q in msg.orientations] or None
-    return make_pose(msg.keypoint_names, pos, ori, list(msg.confidence) or None, stamp_to_seconds(msg.header.stamp),
-                     ignore_unknown=ignore_unknown)
+    try:
+        names, pos, ori, conf, t = human_pose_fields(msg)
+    except InvalidInputError as e:
+        raise KeypointError("schema", str(e)) from None
+    return make_pose(names, pos, ori, conf, t, ignore_unknown=ignore_unknown)
 
 
 class Teleop(TopNode):
@@ -239,20 +226,9 @@ class Teleop(TopNode):
                 self.done = True
 
     def _frame_msg(self, f, stamp) -> MotionFrame:
-        msg = MotionFrame()
-        msg.header.stamp = stamp
-        msg.header.frame_id = "pelvis"
-        msg.source_id = self.session_id
-        msg.frame_index = f.index
-        msg.source_time = f.source_time
-        msg.live = True
-        msg.last_frame = f.last
-        msg.joint_names = self.joint_names
-        msg.position = f.position.tolist()
-        msg.velocity = f.velocity.tolist()
-        msg.base_orientation_6d = IDENTITY_6D.tolist()
-        msg.root_position = [0.0, 0.0, 0.0]
-        return msg
+        return motion_frame_msg(stamp, source_id=self.session_id, frame_index=f.index, source_time=f.source_time,
+                                live=True, last_frame=f.last, joint_names=self.joint_names, position=f.position,
+                                velocity=f.velocity)
 
     def on_status(self) -> None:
         extra = ""
