@@ -91,11 +91,11 @@ def test_centroidal_model_matches_mujoco_com_and_support_polygon(centroidal):
     upper = ROBOT.default_positions[UP] + rng.uniform(-0.4, 0.4, 15)
     sim = Simulator(SimConfig(fixed_base=True))
     d = sim.data
-    d.qpos[sim.rm.qpos_idx] = np.concatenate([ROBOT.default_positions[ROBOT.leg_indices], upper])
+    d.qpos[sim.robot_model.qpos_idx] = np.concatenate([ROBOT.default_positions[ROBOT.leg_indices], upper])
     mujoco.mj_kinematics(sim.model, d)
     mujoco.mj_comPos(sim.model, d)
     # the fixed-base twin floats 0.05 m higher than the standing base
-    base_shift = d.xpos[sim.rm.base_body] - np.array([0.0, 0.0, ROBOT.default_base_height])
+    base_shift = d.xpos[sim.robot_model.base_body] - np.array([0.0, 0.0, ROBOT.default_base_height])
     assert centroidal.com(upper) == pytest.approx(d.subtree_com[0] - base_shift, abs=1e-6)
     assert centroidal.mass == pytest.approx(float(sim.model.body_mass.sum()), rel=1e-9)
     poly = centroidal.support_polygon

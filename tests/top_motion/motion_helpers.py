@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from top_core.robots import get_robot
-from top_motion.bagio import write_clips
+from top_motion.bag import write_clips
 from top_motion.clip import DT, Clip, finite_difference
 
 ROBOT = get_robot()

@@ -11,7 +11,7 @@ import pytest
 
 from top_core.errors import UnknownNameError
 from top_motion import dataset_cli
-from top_motion.bagio import MotionBag, bag_info, bag_size, load_clips
+from top_motion.bag import MotionBag, bag_info, bag_size, load_clips
 from top_motion.clip import DT
 from top_motion.generator import CATEGORIES
 from top_motion.kinematics import UpperBodyKinematics

@@ -23,7 +23,7 @@ from rosgraph_msgs.msg import Clock
 from std_msgs.msg import String
 
 from top_core.errors import BagError, ConfigError
-from top_motion.bagio import MotionBag, load_clips, write_clips
+from top_motion.bag import MotionBag, load_clips, write_clips
 from top_msgs.msg import MotionFrame, NodeStatus
 from top_ros import qos
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from top_core.errors import ConfigError
-from top_motion.bagio import Frame
+from top_motion.bag import Frame
 from top_motion.playback import Playback, PlaybackConfig
 
 T0 = 5_000_000_000

@@ -31,7 +31,7 @@ def _models(root: str) -> tuple[list[str], str, str]:
 
 def run(out_root: str = "runs/demo", clip_index: int = 0, video: bool = False) -> dict:
     from top_bringup.graph_eval import run_clip_graph
-    from top_motion.bagio import load_clips
+    from top_motion.bag import load_clips
     from top_policies.evaluation.metrics import COLUMNS, episode_metrics
     from top_policies.evaluation.runner import ControllerSpec
 

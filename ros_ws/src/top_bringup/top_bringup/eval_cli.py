@@ -96,7 +96,7 @@ def write_results(out: str, set_name: str, bag: str, clips: list, results: dict,
 def run(set_name: str, controllers: list[str], episodes: int, out: str, dirs: dict | None = None,
         max_time: float = 200.0, bag: str | None = None, progress: bool = True, graph: bool = False,
         payload_kg: float = 0.0) -> dict:
-    from top_motion.bagio import load_clips
+    from top_motion.bag import load_clips
     from top_policies.evaluation.runner import default_dirs
 
     dirs = dirs or default_dirs()

@@ -5,7 +5,7 @@ Frames go out ``lead_time`` clock seconds ahead of the playhead, at most
 ``max_frames_per_tick`` per 10 ms tick, so that the downstream buffer stays fed and never
 receives the whole bag at once. ``last_frame`` flags each clip's end; after the last frame of
 the bag the node's state becomes ``end_of_bag`` (NodeStatus), then it idles, loops, or exits.
-The schedule is top_motion.playback; bag reading is top_motion.bagio.
+The schedule is top_motion.playback; bag reading is top_motion.bag.
 """
 
 from __future__ import annotations
@@ -20,11 +20,11 @@ from std_msgs.msg import String
 
 from top_core.errors import BagError, ConfigError
 from top_core.robots import get_robot
-from top_motion.bagio import MOTION_TOPIC, Frame, MotionBag
+from top_motion.bag import MOTION_TOPIC, Frame, MotionBag
 from top_motion.playback import Playback, PlaybackConfig
 from top_msgs.msg import MotionFrame
 from top_ros import qos
-from top_ros.conversions import ns_to_stamp
+from top_ros.conversions import motion_frame_msg, ns_to_stamp
 from top_ros.node import TopNode, run
 from top_ros.params import declare, param
 
@@ -129,20 +129,10 @@ class BagPlayer(TopNode):
 
     @staticmethod
     def _message(f: Frame, stamp) -> MotionFrame:
-        msg = MotionFrame()
-        msg.header.stamp = stamp
-        msg.header.frame_id = "pelvis"
-        msg.source_id = f.source_id
-        msg.frame_index = f.frame_index
-        msg.source_time = f.source_time
-        msg.live = f.live
-        msg.last_frame = f.last_frame
-        msg.joint_names = list(f.joint_names)
-        msg.position = f.position.tolist()
-        msg.velocity = f.velocity.tolist()
-        msg.base_orientation_6d = f.base_orientation_6d.tolist()
-        msg.root_position = f.root_position.tolist()
-        return msg
+        return motion_frame_msg(stamp, source_id=f.source_id, frame_index=f.frame_index, source_time=f.source_time,
+                                live=f.live, last_frame=f.last_frame, joint_names=f.joint_names, position=f.position,
+                                velocity=f.velocity, base_orientation_6d=f.base_orientation_6d,
+                                root_position=f.root_position)
 
     def destroy_node(self):
         self.bag.close()

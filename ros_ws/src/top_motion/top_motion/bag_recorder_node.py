@@ -5,7 +5,7 @@ as received, never decoded; the bag is built in a hidden folder beside ``output`
 when recording stops (on shutdown, or after ``max_messages``). Types come from the ``types``
 parameter or from the live graph; message definitions from the ``.msg`` files, so that they
 travel in the bag. Received, written and failed counts are in the NodeStatus state and in the
-final log line. Bag writing is top_motion.bagio.
+final log line. Bag writing is top_motion.bag.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from rclpy.clock import Clock, ClockType
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from top_core.errors import BagError, ConfigError
-from top_motion.bagio import AtomicBagWriter
+from top_motion.bag import AtomicBagWriter
 from top_ros.node import TopNode, run
 from top_ros.params import declare, param
 

@@ -18,7 +18,7 @@ from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 
 from top_core.errors import ConfigError, UnknownNameError
-from top_motion.bagio import BagSummary, bag_info, write_clips
+from top_motion.bag import BagSummary, bag_info, write_clips
 from top_motion.clip import DT, Clip
 from top_motion.generator import GENERATOR_VERSION, SPLITS, GeneratorConfig, MotionGenerator
 

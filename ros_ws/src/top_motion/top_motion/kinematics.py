@@ -47,7 +47,7 @@ class UpperBodyKinematics:
             raise InvalidInputError(f"limit_margin={limit_margin} rad is outside [0, 0.3]")
         self.robot = robot or get_robot()
         rm = RobotModel.build(self.robot)
-        self.rm = rm
+        self.robot_model = rm
         self.model = rm.model
         self.data = mujoco.MjData(self.model)
         self.qpos0 = rm.default_qpos()

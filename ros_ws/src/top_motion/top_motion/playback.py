@@ -14,7 +14,7 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 
 from top_core.errors import ConfigError
-from top_motion.bagio import Frame
+from top_motion.bag import Frame
 from top_motion.clip import DT
 
 

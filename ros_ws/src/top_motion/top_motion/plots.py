@@ -15,7 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
-from top_motion.bagio import MotionBag, bag_info, load_clips
+from top_motion.bag import MotionBag, bag_info, load_clips
 from top_motion.clip import DT, Clip
 
 COLORS = {"M": "#1f77b4", "T": "#d62728"}
@@ -99,7 +99,7 @@ rosbag2 bags (MCAP storage, zstd chunk compression) of upper-body motion for the
 joints of the G1 at 100 Hz, written by `top dataset generate` (see `top_motion.generator`).
 Topics: `/reference/motion` (`top_msgs/msg/MotionFrame`, every frame, clips back to back) and
 `/reference/clip_info` (`std_msgs/msg/String`, one JSON object per clip: category, duration,
-peak joint speed, amplitude, crc32). Load with `top_motion.bagio.load_clips(path)`, inspect with
+peak joint speed, amplitude, crc32). Load with `top_motion.bag.load_clips(path)`, inspect with
 `top dataset info BAG`, play with `bag_player --ros-args -p bag:=bags/eval_M` (add
 `-p use_sim_time:=true` in a sim graph), record with `bag_recorder --ros-args -p topics:=[/reference/motion]`.
 

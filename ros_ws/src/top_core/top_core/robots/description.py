@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
 
-from top_core.errors import UnknownNameError
+from top_core.errors import ConfigError, UnknownNameError
 
 LEG_GAINS = ("policy", "hold")  # the legs' PD gains: the policy gains (kp/kd) or the hold gains
 
@@ -41,6 +41,10 @@ class RobotDescription:
 
     Joint order: ``joints`` is the control order used on every array that crosses a
     process boundary (legs first, then upper body). Messages still carry names.
+
+    Mirroring: ``mirror`` maps every joint to ``(image, sign)``, the joint that mirrors it across
+    the sagittal plane (itself for a joint on that plane) and the factor between their angles:
+    the mirror image of pose q has ``q[image] = sign * q[joint]``. The map is symmetric.
     """
 
     name: str
@@ -58,7 +62,25 @@ class RobotDescription:
     default_base_height: float               # m, pelvis height in the default stance
     fall_min_base_height: float              # m, below this the robot has fallen
     fall_max_tilt: float                     # rad, base tilt (from upright) above this is a fall
+    mirror: Mapping[str, tuple[str, float]]  # joint -> (mirror-image joint, sign), see above
+    plot_joints: tuple[str, ...]             # upper joints a figure shows when it cannot show all of them
     extra: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        names = self.joint_names
+        if set(self.mirror) != set(names):
+            raise ConfigError(f"robot {self.name}: mirror map must cover exactly the joints; missing "
+                              f"{[n for n in names if n not in self.mirror]}, unknown "
+                              f"{[n for n in self.mirror if n not in names]}")
+        for joint, (image, sign) in self.mirror.items():
+            if image not in self.mirror:
+                raise UnknownNameError(f"mirror image of joint {joint!r}", image, names)
+            if sign not in (1.0, -1.0) or self.mirror[image] != (joint, sign):
+                raise ConfigError(f"robot {self.name}: mirror of {joint!r} is {(image, sign)}, of {image!r} "
+                                  f"{self.mirror[image]}; need a sign of +-1 and a symmetric map")
+        for joint in self.plot_joints:
+            if joint not in self.upper_joint_names:
+                raise UnknownNameError("plot joint (an upper joint)", joint, self.upper_joint_names)
 
     # ----- derived views (never written out by hand elsewhere) -----
     @cached_property
@@ -150,3 +172,10 @@ class RobotDescription:
 
     def indices_of(self, names: Sequence[str]) -> np.ndarray:
         return np.array([self.joint_index(n) for n in names], dtype=np.int64)
+
+    def mirror_of(self, name: str) -> tuple[str, float]:
+        """(image, sign) of joint ``name`` under left/right mirroring (see the class docstring)."""
+        try:
+            return self.mirror[name]
+        except KeyError:
+            raise UnknownNameError("joint", name, self.joint_names) from None

@@ -85,6 +85,30 @@ def _arm(side: str, sign: float) -> list[JointSpec]:
     ]
 
 
+# Sign of a joint's angle under left/right (sagittal) mirroring, by joint role: the joint axes
+# are the same on both sides, so angles about x (roll) and z (yaw) change sign, about y (pitch)
+# do not. A test checks the mirror map against the model's forward kinematics.
+_MIRROR_SIGN = {
+    "hip_pitch": 1.0, "hip_roll": -1.0, "hip_yaw": -1.0, "knee": 1.0, "ankle_pitch": 1.0, "ankle_roll": -1.0,
+    "waist_yaw": -1.0,
+    "shoulder_pitch": 1.0, "shoulder_roll": -1.0, "shoulder_yaw": -1.0, "elbow": 1.0,
+    "wrist_roll": -1.0, "wrist_pitch": 1.0, "wrist_yaw": -1.0,
+}
+
+
+def _mirror(joints: tuple[JointSpec, ...]) -> dict[str, tuple[str, float]]:
+    """left_<role>_joint <-> right_<role>_joint; a joint without a side mirrors onto itself."""
+    out = {}
+    for j in joints:
+        side, _, rest = j.name.partition("_")
+        if side in ("left", "right"):
+            image, role = ("right" if side == "left" else "left") + "_" + rest, rest
+        else:
+            image, role = j.name, j.name
+        out[j.name] = (image, _MIRROR_SIGN[role.removesuffix("_joint")])
+    return out
+
+
 JOINTS = tuple(
     _leg("left", (-0.5236, 2.9671))
     + _leg("right", (-2.9671, 0.5236))
@@ -110,4 +134,7 @@ ROBOT = RobotDescription(
     default_base_height=0.785,
     fall_min_base_height=0.55,
     fall_max_tilt=0.7,
+    mirror=_mirror(JOINTS),
+    # waist yaw, one arm's shoulder pitch and elbow, the other arm's shoulder roll
+    plot_joints=("waist_yaw_joint", "left_shoulder_pitch_joint", "left_elbow_joint", "right_shoulder_roll_joint"),
 )

@@ -63,7 +63,7 @@ def load_motions(dataset: str, encoder: str, use_latent: bool, latent_cache: str
     """Training clips (one or several dataset bags, see :func:`dataset_paths`), with VAE latents
     per source frame when the policy uses them, cached per bag (:func:`cached_clip_latents`).
     Shared by `top train lower` and `top train top`."""
-    from top_motion.bagio import load_clips
+    from top_motion.bag import load_clips
     from top_policies.lower_body.env import MotionLibrary
 
     bags = [load_clips(path) for path in dataset_paths(dataset)]
@@ -223,10 +223,9 @@ def train(cfg: LowerBodyTrainConfig, out: str, motions, resume: bool = False, co
             meta = export(runner, env.env, cfg, out)
             _plot(os.path.join(out, "train_log.csv"), os.path.join(out, "curves.png"))
     if not meta:  # nothing left to train: the newest export stands
-        import json
+        from top_policies.model_metadata import load_policy_metadata
 
-        with open(os.path.join(out, "policy.json"), encoding="utf-8") as f:
-            meta = json.load(f)
+        meta = load_policy_metadata(out, {"kind": "lower_body_policy"})
     return meta
 
 

@@ -83,16 +83,14 @@ def plot_latent_interpolation(encoder, decoder, window_a: np.ndarray, window_b: 
     return {"z_a": za, "z_b": zb, "z_mid": zm, "mid": mid}
 
 
-INTERPOLATION_JOINTS = ("waist_yaw_joint", "left_shoulder_pitch_joint", "left_elbow_joint", "right_shoulder_roll_joint")
-
-
 def interpolation_figure(model_dir: str = "models/vae", sets: dict[str, str] | None = None,
                          png: str = "docs/figures/vae_latent_interpolation.png",
-                         joints: Sequence[str] = INTERPOLATION_JOINTS) -> dict:
+                         joints: Sequence[str] | None = None) -> dict:
     """The latent interpolation figure from the first clip of each of two sets (default: eval_M, eval_T).
 
     The window of each clip is centred on its fastest frame (largest joint speed), where the two
     sets differ most. Sources are config strings (bag path, ``generator:...``, ``synthetic:...``).
+    ``joints``: the joints plotted (default: the robot's ``plot_joints``).
     """
     from top_core.robots import get_robot
     from top_policies.vae.data import as_clip_arrays, source_for
@@ -101,7 +99,9 @@ def interpolation_figure(model_dir: str = "models/vae", sets: dict[str, str] | N
 
     sets = sets or {"M": "bags/eval_M", "T": "bags/eval_T"}
     enc, dec = EncoderRuntime(model_dir), DecoderRuntime(model_dir)
-    names = get_robot().upper_joint_names
+    robot = get_robot()
+    names = robot.upper_joint_names
+    joints = robot.plot_joints if joints is None else joints
     stride = window_stride(enc.control_period, float(enc.meta.get("source_period", 0.01)))
     wins, labels, ids = [], [], []
     for label, spec in sets.items():

@@ -11,8 +11,8 @@ import pytest
 from motion_helpers import UPPER, sine_clip, small_bag
 
 from top_core.errors import BagError
-from top_motion import bagio
-from top_motion.bagio import (
+from top_motion import bag as motion_bag
+from top_motion.bag import (
     CLIP_INFO_TOPIC,
     MOTION_TOPIC,
     MOTION_TYPE,
@@ -89,7 +89,7 @@ def test_writing_is_reproducible_and_compressed(tmp_path):
     write_clips(tmp_path / "b" / "bag", clips)
     assert mcap_file(tmp_path / "a" / "bag").read_bytes() == mcap_file(tmp_path / "b" / "bag").read_bytes()
     write_clips(tmp_path / "raw", clips, compress=False)
-    assert bagio.bag_size(tmp_path / "a" / "bag") < 0.5 * bagio.bag_size(tmp_path / "raw")
+    assert motion_bag.bag_size(tmp_path / "a" / "bag") < 0.5 * motion_bag.bag_size(tmp_path / "raw")
 
 
 def test_an_interrupted_write_leaves_no_bag(tmp_path):
@@ -234,11 +234,11 @@ def test_a_changed_value_fails_the_clip_checksum(tmp_path):
 
 
 def test_fast_frame_decoder_agrees_with_rosbags(tmp_path):
-    from top_motion.bagio import _FastFrameParser
+    from top_motion.bag.cdr import FastFrameParser
 
     clips = [sine_clip("X/wave/00", 30), sine_clip("Y/other/01", 20, names=UPPER[::-1])]
     write_clips(tmp_path / "bag", clips)
-    store, fast = typestore(), _FastFrameParser()
+    store, fast = typestore(), FastFrameParser()
     with MotionBag(tmp_path / "bag") as bag:
         for f in bag.frames(keep_raw=True):
             m = store.deserialize_cdr(f.raw, MOTION_TYPE)

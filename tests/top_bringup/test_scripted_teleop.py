@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from top_bringup.teleop_session import analyze, session_summary
-from top_motion.bagio import AtomicBagWriter, ensure_type
+from top_bringup.scripted_teleop import analyze, session_summary
+from top_motion.bag import AtomicBagWriter, ensure_type
 
 
 def write_session(path, dts, lags, fallen_at=None, repeated=()):
@@ -62,7 +62,7 @@ def test_a_fall_and_a_lag_over_the_bound_are_reported(tmp_path):
 
 
 def test_tables_go_to_session_md_and_between_the_readme_markers(tmp_path):
-    from top_bringup import teleop_session as ts
+    from top_bringup import scripted_teleop as ts
     from top_bringup.report import update_readme
 
     write_session(tmp_path / "bag", [0.01] * 50, [0.2] * 50)

@@ -43,7 +43,7 @@ def read_topic(bag: str, topic: str) -> list:
     from rosbags.rosbag2 import Reader
 
     from top_core.errors import BagError
-    from top_motion.bagio import ensure_type, typestore
+    from top_motion.bag import ensure_type, typestore
 
     store = typestore()
     path = Path(bag)
