@@ -102,7 +102,7 @@ fi
 #    loopback by default. Written only when it changes.
 PTH="$("$VENV/bin/python" -c 'import sysconfig; print(sysconfig.get_paths()["purelib"])')/aa_top_workspace.pth"
 PTH_BODY="$ROOT/ros_ws/install/top_msgs/lib/python3.11/site-packages
-import os; _l = '$ROOT/ros_ws/install/top_msgs/lib'; _p = os.environ.get('LD_LIBRARY_PATH', ''); os.environ['LD_LIBRARY_PATH'] = _p if _l in _p.split(':') else (_l + (':' + _p if _p else '')); os.environ.setdefault('FASTRTPS_DEFAULT_PROFILES_FILE', '$ROOT/config/fastdds_localhost.xml'); os.environ.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp'); os.environ.setdefault('TOP_ROOT', '$ROOT')"
+import os; _l = '$ROOT/ros_ws/install/top_msgs/lib'; _p = os.environ.get('LD_LIBRARY_PATH', ''); os.environ['LD_LIBRARY_PATH'] = _p if _l in _p.split(':') else (_l + (':' + _p if _p else '')); os.environ.setdefault('FASTRTPS_DEFAULT_PROFILES_FILE', '$ROOT/dds/fastdds_localhost.xml'); os.environ.setdefault('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp'); os.environ.setdefault('TOP_ROOT', '$ROOT')"
 if [ -f "$PTH" ] && [ "$(cat "$PTH")" = "$PTH_BODY" ]; then
   say "workspace path hook up to date"
 else

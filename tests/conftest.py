@@ -1,5 +1,5 @@
 """Shared fixtures. Every test run gets its own ROS_DOMAIN_ID so that concurrent runs on one
-machine never see each other's topics; DDS stays on loopback (config/fastdds_localhost.xml)."""
+machine never see each other's topics; DDS stays on loopback (dds/fastdds_localhost.xml)."""
 
 from __future__ import annotations
 
@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-os.environ.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", os.path.join(ROOT, "config", "fastdds_localhost.xml"))
+os.environ.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", os.path.join(ROOT, "dds", "fastdds_localhost.xml"))
 os.environ.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
 # NOTE: MuJoCo picks its GL backend at import: set it before anything imports mujoco.
 os.environ.setdefault("MUJOCO_GL", "egl")

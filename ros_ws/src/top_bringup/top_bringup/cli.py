@@ -53,7 +53,7 @@ def _demo_sim_only(args) -> int:
     from top_bringup.launcher import Launcher
     from top_bringup.monitor import GraphMonitor
 
-    graph = load_graph("sim_hold", {"sim_bridge": {"duration": args.duration}})
+    graph = load_graph("sim_hold", {"sim_bridge": {"mode": "lockstep", "duration": args.duration}})
     launcher = Launcher(graph, quiet_nodes=not args.verbose)
     monitor = GraphMonitor()
     t0 = time.monotonic()
@@ -128,7 +128,7 @@ def cmd_teleop(args) -> int:
 def _teleop_summary(bag: str, max_lag: float, code: int) -> int:
     """Print what the session did (final sim state hash included); a session whose reference
     never reached the robot is an error, whatever the graph's exit code."""
-    from top_bringup.teleop_session import session_summary
+    from top_bringup.scripted_teleop import session_summary
 
     if not os.path.exists(os.path.join(bag, "metadata.yaml")):
         print(f"[teleop] error: no finished bag at {bag}", file=sys.stderr)
@@ -149,10 +149,10 @@ def _teleop_summary(bag: str, max_lag: float, code: int) -> int:
 
 
 def cmd_teleop_session(args) -> int:
-    from top_bringup import teleop_session
+    from top_bringup import scripted_teleop
 
     pacings = tuple(p.strip() for p in args.pacing.split(","))
-    r = teleop_session.run(args.out, args.source, args.max_lag, pacings, args.readme)
+    r = scripted_teleop.run(args.out, args.source, args.max_lag, pacings, args.readme)
     # the exit code judges the algorithm (lockstep rows when run); realtime rows also judge this machine
     judged = [x for x in r.values() if x["pacing"] == "lockstep"] or list(r.values())
     return 0 if all(x["stood_throughout"] and x["lag_within_bound"] for x in judged) else 1

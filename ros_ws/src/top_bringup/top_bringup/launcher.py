@@ -30,7 +30,7 @@ def repo_root() -> str:
 def node_environment() -> dict[str, str]:
     env = dict(os.environ)
     root = repo_root()
-    env.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", os.path.join(root, "config", "fastdds_localhost.xml"))
+    env.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", os.path.join(root, "dds", "fastdds_localhost.xml"))
     env.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
     env.setdefault("TOP_ROOT", root)
     env.setdefault("MUJOCO_GL", "egl")  # headless offscreen rendering (sim_bridge video_path)

@@ -1,4 +1,4 @@
-# The simulator alone, standing on its built-in hold controller: the first thing to run.
+# The simulator alone, in real time, standing on its built-in hold controller until Ctrl-C: the first thing to run.
 name: sim_hold
 nodes:
   - name: sim_bridge
@@ -6,6 +6,6 @@ nodes:
     use_sim_time: false
     ends_graph: true
     parameters:
-      mode: lockstep
+      mode: realtime
       controller: hold
-      duration: 10.0
+      duration: 0.0     # run until stopped; `top demo --sim-only` runs it in lockstep for a set duration
