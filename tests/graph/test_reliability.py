@@ -24,7 +24,7 @@ ROBOT = get_robot()
 UPPER = list(ROBOT.upper_joint_names)
 
 
-def control_graph(policy_dir, mode="realtime", required=True):
+def control_graph(model_dir, mode="realtime", required=True):
     return graph(
         {"name": "sim_bridge", "executable": "sim_bridge", "use_sim_time": False,
          "parameters": {"mode": mode, "controller": "external", "realtime_factor": 1.0}},
@@ -32,7 +32,7 @@ def control_graph(policy_dir, mode="realtime", required=True):
          "parameters": {"use_latent": False}},
         {"name": "upper_body_tracker", "executable": "upper_body_tracker", "required": required},
         {"name": "lower_body_policy", "executable": "lower_body_policy", "required": required,
-         "parameters": {"policy_dir": policy_dir}},
+         "parameters": {"model_dir": model_dir}},
         grace_period=3.0,
     )
 

@@ -145,7 +145,7 @@ def imu(t):
 def test_lower_body_policy_commands_legs_and_holds_on_bad_input(ctx, tiny_lower_policy):
     from top_policies.lower_body_policy_node import LowerBodyPolicy
 
-    node = LowerBodyPolicy(context=ctx, parameter_overrides=[Parameter("policy_dir", value=tiny_lower_policy)])
+    node = LowerBodyPolicy(context=ctx, parameter_overrides=[Parameter("model_dir", value=tiny_lower_policy)])
     h = Harness(ctx, node)
     try:
         cmds = []
@@ -191,7 +191,7 @@ def test_lower_body_policy_refuses_a_policy_for_another_robot(ctx, tiny_lower_po
     meta["robot"] = "unitree_h1"
     (bad / "policy.json").write_text(json.dumps(meta))
     with pytest.raises(ModelMetadataError, match="'robot' is 'unitree_h1'"):
-        LowerBodyPolicy(context=ctx, parameter_overrides=[Parameter("policy_dir", value=str(bad))])
+        LowerBodyPolicy(context=ctx, parameter_overrides=[Parameter("model_dir", value=str(bad))])
 
 
 
@@ -200,7 +200,7 @@ def test_lower_body_stiff_stance_answers_every_tick_with_the_stance_at_hold_gain
     from top_policies.lower_body_policy_node import LowerBodyPolicy
 
     node = LowerBodyPolicy(context=ctx, parameter_overrides=[Parameter("controller", value="stiff_stance"),
-                                                             Parameter("policy_dir", value="/nonexistent")])
+                                                             Parameter("model_dir", value="/nonexistent")])
     h = Harness(ctx, node)
     try:
         cmds = []

@@ -11,7 +11,7 @@ ROBOT = get_robot()
 
 
 def _tick(rec, sim, t, target):
-    d, rm = sim.data, sim.rm
+    d, rm = sim.data, sim.robot_model
     st = sim.state()
     rec.record(t, st.q, target, np.zeros(12), d.site_xpos[rm.hand_sites].copy(),
                d.site_xmat[rm.hand_sites].reshape(2, 3, 3).copy(), st.base_quat, 0.05, True, 0.01)
@@ -20,7 +20,7 @@ def _tick(rec, sim, t, target):
 def test_a_standing_robot_at_its_target_has_its_reference_hands_where_its_own_are():
     sim = Simulator(SimConfig())
     sim.reset()
-    rec = EpisodeRecorder(ROBOT, "M/x/test-0000", 101, 0.02, lambda: sim.rm.default_qpos()[0:3])
+    rec = EpisodeRecorder(ROBOT, "M/x/test-0000", 101, 0.02, lambda: sim.robot_model.default_qpos()[0:3])
     target = ROBOT.default_positions[ROBOT.upper_indices].copy()
     _tick(rec, sim, 0.02, target)
     log = rec.log

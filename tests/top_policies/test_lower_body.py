@@ -109,8 +109,8 @@ def test_observation_parity_env_against_node_path():
     ctrl = LowerBodyController(FakeRuntime(), ROBOT)
     # the current proprio frame, goal and latent must agree (history differs: the controller is fresh)
     s = env.state[0]
-    q = s[1 + env.rm.qpos_idx]
-    dq = s[1 + env.model.nq + env.rm.dof_idx]
+    q = s[1 + env.robot_model.qpos_idx]
+    dq = s[1 + env.model.nq + env.robot_model.dof_idx]
     quat = s[4:8]
     gyro = s[1 + env.model.nq + 3:1 + env.model.nq + 6]
     q_up, dq_up, z = env._reference()

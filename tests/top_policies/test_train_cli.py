@@ -8,7 +8,7 @@ import pytest
 
 from tests.conftest import SynthClip
 from top_core.errors import ModelMetadataError
-from top_motion.bagio import write_clips
+from top_motion.bag import write_clips
 from top_motion.clip import Clip
 
 

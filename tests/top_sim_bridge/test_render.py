@@ -40,10 +40,10 @@ def test_replay_in_a_child_process_writes_the_video_and_refuses_bad_poses(tmp_pa
     from top_sim_bridge.render import render_poses_in_subprocess
 
     sim = Simulator(SimConfig(controller="hold"))
-    q0 = sim.rm.default_qpos()
+    q0 = sim.robot_model.default_qpos()
     times = np.arange(0, 0.5, 0.02)  # 25 poses over 0.5 s of sim time at 10 frames per sim second
     qpos = np.repeat(q0[None], len(times), axis=0)
-    qpos[:, sim.rm.qpos_idx[13]] = np.linspace(0.0, -1.5, len(times))  # an arm moves
+    qpos[:, sim.robot_model.qpos_idx[13]] = np.linspace(0.0, -1.5, len(times))  # an arm moves
     path = tmp_path / "replay.mp4"
     assert render_poses_in_subprocess(times, qpos, str(path), fps=10) == str(path)
     frames = list(imageio_ffmpeg.read_frames(str(path)))[1:]

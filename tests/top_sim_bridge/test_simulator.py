@@ -122,7 +122,7 @@ def test_watchdog_entry_and_recovery(stale_mode, expected):
         # kp = 0: the torque only opposes velocity
         sim._update_fall()
         tau = sim._torques()
-        dq = sim.data.qvel[sim.rm.dof_idx]
+        dq = sim.data.qvel[sim.robot_model.dof_idx]
         np.testing.assert_allclose(tau, np.clip(-sim.config.damping_kd * dq, -sim.robot.torque_limits, sim.robot.torque_limits))
     sim.set_command(names, sim.robot.default_positions)
     assert sim.watchdog_state() == WATCHDOG_RECOVERING

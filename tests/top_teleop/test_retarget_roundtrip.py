@@ -55,7 +55,7 @@ class FixedBaseFK:
     fixed-base model (an independent model from the retargeter's)."""
 
     def __init__(self):
-        rm = self.rm = RobotModel.build(ROBOT, fixed_base=True)
+        rm = self.robot_model = RobotModel.build(ROBOT, fixed_base=True)
         self.m, self.d = rm.model, mujoco.MjData(rm.model)
         self.qadr = rm.qpos_idx[ROBOT.upper_indices]
 
@@ -68,7 +68,7 @@ class FixedBaseFK:
                       for s in ("left", "right")]
 
     def __call__(self, q):
-        m, d, rm = self.m, self.d, self.rm
+        m, d, rm = self.m, self.d, self.robot_model
         d.qpos[:] = m.qpos0
         d.qpos[rm.qpos_idx] = ROBOT.default_positions
         d.qpos[self.qadr] = q

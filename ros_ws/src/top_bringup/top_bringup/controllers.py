@@ -39,7 +39,7 @@ def node_parameters(spec) -> dict[str, dict]:
     return {
         "time_optimizer": {
             "mode": spec.time_optimizer_mode, "fixed_dt": spec.fixed_dt, "use_latent": latent,
-            "policy_dir": spec.top_dir, "k": spec.k, "weight_order": spec.weight_order, "horizon": spec.horizon,
+            "model_dir": spec.top_dir, "k": spec.k, "weight_order": spec.weight_order, "horizon": spec.horizon,
             "speed_limit": spec.speed_limit, "lookahead": spec.lookahead, "zmp_margin": spec.zmp_margin},
-        "lower_body_policy": {"policy_dir": spec.lower_dir, "controller": spec.lower},
+        "lower_body_policy": {"model_dir": spec.lower_dir, "controller": spec.lower},
     }

@@ -190,7 +190,7 @@ def render_replay(col: _Collector, path: str, fps: float = 10.0) -> str:
     (``top_sim_bridge.render.render_poses_in_subprocess``)."""
     from top_sim_bridge.render import render_poses_in_subprocess
 
-    rm = Simulator(SimConfig()).rm
+    rm = Simulator(SimConfig()).robot_model
     names = list(get_robot().joint_names)
     base = rm.default_qpos()
     times, rows = [], []
@@ -215,7 +215,7 @@ def _episode(spec, clip, col: _Collector, n_frames: int, complete_at, fell_at) -
     robot = get_robot()
     kin = Simulator(SimConfig())  # free-base kinematics of the measured state
     names = list(robot.joint_names)
-    rec = EpisodeRecorder(robot, clip.source_id, n_frames, 0.02, kin.rm.default_qpos()[0:3])
+    rec = EpisodeRecorder(robot, clip.source_id, n_frames, 0.02, kin.robot_model.default_qpos()[0:3])
     # one row per control tick that the sim answered: the state after the command of stamp t
     stamps = sorted(ns for ns in col.target if ns + 20_000_000 in col.js and ns in col.legs)
     for ns in stamps:
@@ -229,14 +229,14 @@ def _episode(spec, clip, col: _Collector, n_frames: int, complete_at, fell_at) -
         d = kin.data
         d.qpos[0:3] = (p.x, p.y, p.z)
         d.qpos[3:7] = quat
-        d.qpos[kin.rm.qpos_idx] = q
+        d.qpos[kin.robot_model.qpos_idx] = q
         mujoco.mj_kinematics(kin.model, d)
         tq = np.array([tg.position[list(tg.joint_names).index(n)] for n in robot.upper_joint_names])
         st = col.stab.get(nxt)
         lc = col.legs[ns]
         rec.record(nxt * 1e-9, q, tq,
                    np.array([lc.position[list(lc.joint_names).index(n)] for n in robot.leg_joint_names]),
-                   d.site_xpos[kin.rm.hand_sites].copy(), d.site_xmat[kin.rm.hand_sites].reshape(2, 3, 3).copy(),
+                   d.site_xpos[kin.robot_model.hand_sites].copy(), d.site_xmat[kin.robot_model.hand_sites].reshape(2, 3, 3).copy(),
                    quat, st.zml_distance if st is not None and st.zmp_valid else float("nan"),
                    bool(st.zmp_inside) if st is not None else False, tg.applied_dt)
     log = rec.log

@@ -34,7 +34,7 @@ CONTROLLERS = ("policy", "stiff_stance")
 class LowerBodyParams:
     controller: str = param("policy", "policy: the learned balance policy; stiff_stance: no learning, the legs held "
                                       "at the stance with the robot module's hold gains", choices=CONTROLLERS)
-    policy_dir: str = param("models/lower_body", "folder with policy.onnx and policy.json (controller policy)")
+    model_dir: str = param("models/lower_body", "folder with policy.onnx and policy.json (controller policy)")
     control_period: float = param(0.02, "control tick (s); must match the policy", 0.002, 0.1)
     stale_timeout: float = param(0.1, "sim s after which /imu or /top/target is stale: hold", 0.0, 10.0)
 
@@ -46,7 +46,7 @@ class LowerBodyPolicy(TopNode):
         self.robot = get_robot()
         self.controller = None
         if p.controller == "policy":
-            self.controller = LowerBodyController(LowerBodyRuntime(p.policy_dir, self.robot, p.control_period),
+            self.controller = LowerBodyController(LowerBodyRuntime(p.model_dir, self.robot, p.control_period),
                                                   self.robot)
         self.names = list(self.robot.joint_names)
         self.legs = list(self.robot.leg_joint_names)

@@ -29,7 +29,7 @@ POLICY_MODES = ("top", "no_chunk", "no_prior")
 MODES = ("fixed", *POLICY_MODES, *RETIMER_MODES)
 
 
-def make_dt_source(mode: str, robot, control_period: float, horizon: int, *, policy_dir: str = "",
+def make_dt_source(mode: str, robot, control_period: float, horizon: int, *, model_dir: str = "",
                    speed_limit: float = 1.0, lookahead: float = 0.3, zmp_margin: float = 0.02):
     """(dt source, TOP runtime) of a time-optimizer ``mode``, as the node and the fast evaluator
     run it: the ONNX TOP policy (its runtime returned too, for resets), a baseline re-timer, or
@@ -37,7 +37,7 @@ def make_dt_source(mode: str, robot, control_period: float, horizon: int, *, pol
     if mode in POLICY_MODES:
         from top_policies.top_policy.runtime import TopPolicyRuntime
 
-        runtime = TopPolicyRuntime(policy_dir, robot, control_period, horizon=horizon)
+        runtime = TopPolicyRuntime(model_dir, robot, control_period, horizon=horizon)
         return runtime.predict, runtime
     if mode in RETIMER_MODES:
         return make_retimer(mode, robot, horizon=horizon, control_period=control_period, speed_limit=speed_limit,

@@ -33,7 +33,7 @@ class TimeOptimizerParams:
     k: float = param(0.5, "chunk weight decay w_i = exp(-k i)", 0.0, 10.0)
     weight_order: str = param("oldest_first", "which prediction w_0 weights", choices=("oldest_first", "newest_first"))
     use_latent: bool = param(True, "read /reference/clip (with z); false: /reference/motion")
-    policy_dir: str = param("models/top", "TOP policy folder (modes top, no_chunk, no_prior)")
+    model_dir: str = param("models/top", "TOP policy folder (modes top, no_chunk, no_prior)")
     speed_limit: float = param(1.0, "speed_limit mode: fastest upper-body joint speed allowed (rad/s)", 0.001, 100.0)
     lookahead: float = param(0.3, "speed_limit / zmp_preview: look-ahead window (s of source time)", 0.0, 5.0)
     zmp_margin: float = param(0.02, "zmp_preview mode: margin of the predicted ZMP to the support polygon (m)",
@@ -58,7 +58,7 @@ class TimeOptimizer(TopNode):
         self.robot = get_robot()
         self.upper = list(self.robot.upper_joint_names)
         dt_source, self.policy = make_dt_source(p.mode, self.robot, p.control_period, p.horizon,
-                                                policy_dir=p.policy_dir, speed_limit=p.speed_limit,
+                                                model_dir=p.model_dir, speed_limit=p.speed_limit,
                                                 lookahead=p.lookahead, zmp_margin=p.zmp_margin)
         self.core = TimeOptimizerCore(p.mode, p.fixed_dt, p.control_period, p.horizon, p.k, p.weight_order, dt_source,
                                       max_lag=p.max_lag)

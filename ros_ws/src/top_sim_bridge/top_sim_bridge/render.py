@@ -29,7 +29,7 @@ class VideoRecorder:
         self.renderer = mujoco.Renderer(sim.model, height, width)
         self.camera = mujoco.MjvCamera()
         self.camera.type = mujoco.mjtCamera.mjCAMERA_TRACKING
-        self.camera.trackbodyid = sim.rm.base_body
+        self.camera.trackbodyid = sim.robot_model.base_body
         self.camera.distance = 2.8
         self.camera.azimuth = 140.0
         self.camera.elevation = -15.0

@@ -62,9 +62,9 @@ class Simulator:
     def __init__(self, config: SimConfig | None = None):
         self.config = config or SimConfig()
         self.robot = get_robot(self.config.robot)
-        self.rm = RobotModel.build(self.robot, timestep=self.config.timestep, payload_kg=self.config.payload_kg,
+        self.robot_model = RobotModel.build(self.robot, timestep=self.config.timestep, payload_kg=self.config.payload_kg,
                                    fixed_base=self.config.fixed_base)
-        self.model = self.rm.model
+        self.model = self.robot_model.model
         self._nominal = {
             "friction": self.model.geom_friction.copy(),
             "mass": self.model.body_mass.copy(),
@@ -91,7 +91,7 @@ class Simulator:
         if self.episode_id > 0 or self.config.randomization != type(self.config.randomization)():
             self._randomize()
         mujoco.mj_resetData(self.model, self.data)
-        self.data.qpos[:] = self.rm.default_qpos()
+        self.data.qpos[:] = self.robot_model.default_qpos()
         mujoco.mj_forward(self.model, self.data)
         self._bad_seen = self.data.warning.number[_BAD_STATE_WARNINGS].copy()
         n = self._n
@@ -129,8 +129,8 @@ class Simulator:
         m.body_mass[:] = nom["mass"] * u(r.link_mass_scale)
         m.body_inertia[:] = nom["inertia"]
         m.body_ipos[:] = nom["ipos"]
-        m.body_mass[self.rm.base_body] += u(r.base_mass_delta)
-        m.body_ipos[self.rm.torso_body] += rng.uniform(*r.com_displacement, size=3)
+        m.body_mass[self.robot_model.base_body] += u(r.base_mass_delta)
+        m.body_ipos[self.robot_model.torso_body] += rng.uniform(*r.com_displacement, size=3)
         self._strength = u(r.motor_strength_scale)
         self._kp_scale = u(r.kp_scale)
         self._kd_scale = u(r.kd_scale)
@@ -198,7 +198,7 @@ class Simulator:
 
     # ------------------------------------------------------------------ control law
     def _torques(self) -> np.ndarray:
-        d, rm, robot, cfg = self.data, self.rm, self.robot, self.config
+        d, rm, robot, cfg = self.data, self.robot_model, self.robot, self.config
         q = d.qpos[rm.qpos_idx]
         dq = d.qvel[rm.dof_idx]
         if cfg.controller == "hold":
@@ -270,9 +270,9 @@ class Simulator:
 
     def _apply_disturbances(self) -> None:
         d = self.data
-        b = self.rm.base_body
+        b = self.robot_model.base_body
         d.xfrc_applied[b, :3] = self._force if d.time < self._force_until else 0.0
-        if d.time >= self._next_push and self.rm.free_base:
+        if d.time >= self._next_push and self.robot_model.free_base:
             v = self.config.randomization.push_velocity
             d.qvel[0:2] += self._rng.uniform(-v, v, size=2)
             self._next_push += self.config.randomization.push_interval
@@ -282,7 +282,7 @@ class Simulator:
         f = np.asarray(force, dtype=np.float64)
         if dv.shape != (3,) or f.shape != (3,) or not (np.all(np.isfinite(dv)) and np.all(np.isfinite(f))):
             raise InvalidInputError(f"push needs finite 3-vectors, got delta_velocity={dv.tolist()} force={f.tolist()}")
-        if not self.rm.free_base:
+        if not self.robot_model.free_base:
             raise InvalidInputError("push: the base is fixed (fixed_base=True)")
         if not (0.0 <= duration <= 10.0):
             raise InvalidInputError(f"push duration={duration} s is outside [0, 10]")
@@ -291,9 +291,9 @@ class Simulator:
         self._force_until = self.time + duration
 
     def _update_fall(self) -> None:
-        if self.fallen or not self.rm.free_base:
+        if self.fallen or not self.robot_model.free_base:
             return
-        d, rm, robot = self.data, self.rm, self.robot
+        d, rm, robot = self.data, self.robot_model, self.robot
         if d.qpos[2] < robot.fall_min_base_height:
             self.fallen, self.fall_reason = True, "base_height"
         elif tilt_angle(d.qpos[3:7]) > robot.fall_max_tilt:
@@ -303,7 +303,7 @@ class Simulator:
 
     # ------------------------------------------------------------------ outputs
     def state(self) -> RobotState:
-        d, rm = self.data, self.rm
+        d, rm = self.data, self.robot_model
         gyro = d.sensordata[rm.imu_gyro_adr:rm.imu_gyro_adr + 3].copy()
         acc = d.sensordata[rm.imu_acc_adr:rm.imu_acc_adr + 3].copy()
         return RobotState(
@@ -320,7 +320,7 @@ class Simulator:
         )
 
     def stability(self) -> StabilityMetrics:
-        return stability_from_data(self.rm, self.data)
+        return stability_from_data(self.robot_model, self.data)
 
     def mujoco_warnings(self) -> int:
         return int(self.data.warning.number.sum())

@@ -256,7 +256,7 @@ class Retargeter:
             raise ConfigError(f"retargeting expects one torso (waist yaw) joint, the robot has "
                               f"{[self.joint_names[i] for i in kin.torso_joints]}")
         self.waist = int(kin.torso_joints[0])
-        self.torso_body = int(kin.rm.torso_body)
+        self.torso_body = int(kin.robot_model.torso_body)
         self.arm = [np.array(list(kin.role[s].values())) for s in SIDES]   # chain order, shoulder first
         self.arm_cols = [kin.dof_adr[a] for a in self.arm]
         self.wrist_joints = [np.isin(a, kin.wrist[s]) for a, s in zip(self.arm, SIDES, strict=True)]

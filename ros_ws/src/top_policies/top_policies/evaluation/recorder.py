@@ -45,19 +45,19 @@ class EpisodeRecorder:
         """One tick: the measured state after the command for ``target_upper`` (hand poses (2, 3)
         and (2, 3, 3) in the world; ``base_quat`` w, x, y, z)."""
         ref, log = self._ref, self.log
-        ref.data.qpos[ref.rm.qpos_idx] = np.concatenate([self.robot.default_positions[:12], target_upper])
+        ref.data.qpos[ref.robot_model.qpos_idx] = np.concatenate([self.robot.default_positions[:12], target_upper])
         mujoco.mj_kinematics(ref.model, ref.data)
         if self._offset is None:
             start = self._base_start() if callable(self._base_start) else self._base_start
-            self._offset = np.asarray(start, dtype=np.float64) - ref.data.xpos[ref.rm.base_body]
+            self._offset = np.asarray(start, dtype=np.float64) - ref.data.xpos[ref.robot_model.base_body]
         log.t.append(t)
         log.q.append(q)
         log.target_upper.append(target_upper)
         log.leg_command.append(leg_command)
         log.hand_pos.append(hand_pos)
         log.hand_rot.append(hand_rot)
-        log.ref_hand_pos.append(ref.data.site_xpos[ref.rm.hand_sites] + self._offset)
-        log.ref_hand_rot.append(ref.data.site_xmat[ref.rm.hand_sites].reshape(2, 3, 3).copy())
+        log.ref_hand_pos.append(ref.data.site_xpos[ref.robot_model.hand_sites] + self._offset)
+        log.ref_hand_rot.append(ref.data.site_xmat[ref.robot_model.hand_sites].reshape(2, 3, 3).copy())
         log.gravity_xy.append(projected_gravity(base_quat)[:2])
         log.zml.append(zml)
         log.zmp_inside.append(zmp_inside)

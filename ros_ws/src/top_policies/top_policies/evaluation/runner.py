@@ -152,7 +152,7 @@ class Evaluator:
 
             self.encoder = EncoderRuntime(spec.encoder_dir, self.robot)
         self.dt_source, self.top = make_dt_source(
-            spec.time_optimizer_mode, self.robot, base.control_period, spec.horizon, policy_dir=spec.top_dir,
+            spec.time_optimizer_mode, self.robot, base.control_period, spec.horizon, model_dir=spec.top_dir,
             speed_limit=spec.speed_limit, lookahead=spec.lookahead, zmp_margin=spec.zmp_margin)
         # the legs' gains: the hold gains for the stiff stance (legs commanded to the default pose),
         # or those the lower-body policy was trained with; none given: the robot's defaults
@@ -209,7 +209,7 @@ class Evaluator:
         return rec.log
 
     def _record(self, rec: EpisodeRecorder, target, leg_cmd) -> None:
-        sim, rm = self.sim, self.sim.rm
+        sim, rm = self.sim, self.sim.robot_model
         d = sim.data
         st = sim.state()
         m = sim.stability()
@@ -219,7 +219,7 @@ class Evaluator:
 
     def _base_start(self) -> np.ndarray:
         """Where the robot's base starts: the default pose's, or a pinned base's position."""
-        rm = self.sim.rm
+        rm = self.sim.robot_model
         return rm.default_qpos()[0:3] if rm.free_base else self.sim.data.xpos[rm.base_body].copy()
 
 

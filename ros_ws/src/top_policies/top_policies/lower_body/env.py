@@ -87,9 +87,9 @@ class LowerBodyEnv:
         self.robot = robot = get_robot(cfg.robot)
         self.motions = motions
         self.rng = np.random.default_rng(cfg.seed)
-        self.rm, self._sensor = _env_model(robot, cfg)
+        self.robot_model, self._sensor = _env_model(robot, cfg)
         self._kp, self._kd = robot.gains(cfg.leg_gains)
-        m = self.model = self.rm.model
+        m = self.model = self.robot_model.model
         n = self.num_envs = cfg.num_envs
         self.substeps = int(round(cfg.control_period / cfg.physics_dt))
         self.max_ticks = int(round(cfg.episode_length / cfg.control_period))
@@ -114,8 +114,8 @@ class LowerBodyEnv:
         self.num_actions = 12
         up, leg = robot.upper_indices, robot.leg_indices
         self._up, self._leg = up, leg
-        self._qidx = self.rm.qpos_idx
-        self._didx = self.rm.dof_idx
+        self._qidx = self.robot_model.qpos_idx
+        self._didx = self.robot_model.dof_idx
         # per-env episode state
         self.clip = np.zeros(n, dtype=np.int64)
         self.playhead = np.zeros(n)
@@ -182,7 +182,7 @@ class LowerBodyEnv:
             if dr.enabled:
                 self._randomize(int(k))
             mujoco.mj_resetData(self.model, d)
-            qpos = self.rm.default_qpos()
+            qpos = self.robot_model.default_qpos()
             qpos[self._qidx[self._up]] = q_up[k]
             if dr.enabled:
                 roll, pitch = rng.uniform(-dr.init_base_tilt, dr.init_base_tilt, 2)
@@ -211,8 +211,8 @@ class LowerBodyEnv:
         m.body_mass[:] = nom["body_mass"] * u(*dr.link_mass_scale, size=m.nbody)
         m.body_inertia[:] = nom["body_inertia"] * u(*dr.link_inertia_scale, size=(m.nbody, 1))
         m.body_ipos[:] = nom["body_ipos"]
-        m.body_mass[self.rm.base_body] += u(*dr.base_mass_delta)
-        m.body_ipos[self.rm.torso_body] += u(-dr.com_displacement, dr.com_displacement, 3)
+        m.body_mass[self.robot_model.base_body] += u(*dr.base_mass_delta)
+        m.body_ipos[self.robot_model.torso_body] += u(-dr.com_displacement, dr.com_displacement, 3)
         for b in self.robot.hand_bodies:
             bid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, b)
             m.body_mass[bid] = max(m.body_mass[bid] + u(*dr.hand_mass_delta) + u(*dr.payload_mass), 0.05)
