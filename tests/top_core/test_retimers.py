@@ -6,10 +6,9 @@ import pytest
 
 from top_core.centroidal import CentroidalModel
 from top_core.errors import ConfigError
-from top_core.retimers import SpeedLimit, ZmpPreview, make_retimer
-from top_core.retiming import DT_MAX, ReferenceBuffer
+from top_core.retiming import DT_MAX, ReferenceBuffer, TimeOptimizerCore
+from top_core.retiming.retimers import SpeedLimit, ZmpPreview, make_retimer
 from top_core.robots import get_robot
-from top_policies.time_optimizer import TimeOptimizerCore
 
 ROBOT = get_robot()
 UP = ROBOT.upper_indices

@@ -77,8 +77,8 @@ def test_paper_reward_terms_as_read():
 
 
 def test_the_speed_limit_guide_matches_the_node_retimer_and_maps_residuals():
-    from top_core.retimers import SpeedLimit
     from top_core.retiming import ReferenceBuffer
+    from top_core.retiming.retimers import SpeedLimit
     from top_policies.lower_body.env import MotionLibrary
     from top_policies.top_policy.guide import BatchSpeedLimitGuide, parse_guide, residual_to_dt
 

@@ -94,7 +94,7 @@ class CentroidalModel:
         pin = self._pin
         pin.forwardKinematics(self.model, self.data, q)
         pin.updateFramePlacements(self.model, self.data)
-        pts = []
+        pts: list[np.ndarray] = []
         for name in self.robot.foot_bodies:
             if name not in self._soles or not self.model.existFrame(name):
                 from top_core.errors import UnknownNameError

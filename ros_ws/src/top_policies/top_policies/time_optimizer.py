@@ -1,32 +1,10 @@
-"""The time optimizer's core (pure): buffers reference clips, re-times them each control tick.
-
-Modes (the paper's comparison rows):
-- ``fixed``: constant dt (the "w/o TOP" baselines: 0.01, 0.03, 0.05 s).
-- ``top``: the learned policy predicts a chunk of N dt values each tick, blended (ChunkBlender).
-- ``no_chunk``: the learned policy with N = 1.
-- ``no_prior``: the learned policy without the latent z (paired with the lower-body policy
-  trained without z).
-- ``speed_limit``, ``zmp_preview``: the baseline re-timers of :mod:`top_core.retimers` (a joint
-  speed limit; a ZMP preview on the robot's centroidal model), chunked and blended like TOP.
-The dt source is a callable ``(context) -> chunk``; the node wires the ONNX policy or the
-re-timer in.
-"""
+"""The dt sources of the time optimizer's modes: the learned TOP policy (ONNX) or a baseline
+re-timer, wired into :class:`top_core.retiming.TimeOptimizerCore` by the node and the fast
+evaluator alike."""
 
 from __future__ import annotations
 
-from collections import deque
-from collections.abc import Callable
-from dataclasses import dataclass
-
-import numpy as np
-
-from top_core.catchup import CatchUp, CatchUpConfig, reference_speed
-from top_core.errors import ConfigError, InvalidInputError
-from top_core.retimers import RETIMER_MODES, make_retimer
-from top_core.retiming import DT_MAX, DT_MIN, ChunkBlender, Playhead, ReferenceBuffer, Target
-
-POLICY_MODES = ("top", "no_chunk", "no_prior")
-MODES = ("fixed", *POLICY_MODES, *RETIMER_MODES)
+from top_core.retiming import POLICY_MODES, RETIMER_MODES, make_retimer
 
 
 def make_dt_source(mode: str, robot, control_period: float, horizon: int, *, model_dir: str = "",
@@ -43,87 +21,3 @@ def make_dt_source(mode: str, robot, control_period: float, horizon: int, *, mod
         return make_retimer(mode, robot, horizon=horizon, control_period=control_period, speed_limit=speed_limit,
                             lookahead=lookahead, zmp_margin=zmp_margin).predict, None
     return None, None
-
-
-@dataclass
-class ClipFrames:
-    source_id: str
-    buffer: ReferenceBuffer
-    live: bool = False
-
-
-class TimeOptimizerCore:
-    def __init__(self, mode: str = "fixed", fixed_dt: float = 0.01, control_period: float = 0.02,
-                 horizon: int = 10, k: float = 0.5, weight_order: str = "oldest_first",
-                 dt_source: Callable[[dict], np.ndarray] | None = None, max_lag: float = 1.0):
-        if mode not in MODES:
-            raise ConfigError(f"time_optimizer mode {mode!r} is not one of {list(MODES)}")
-        if not (DT_MIN <= fixed_dt <= DT_MAX):
-            raise ConfigError(f"fixed_dt={fixed_dt} is outside [{DT_MIN}, {DT_MAX}] s")
-        if mode != "fixed" and dt_source is None:
-            raise ConfigError(f"mode {mode!r} needs a dt policy (dt_source)")
-        self.mode = mode
-        self.fixed_dt = fixed_dt
-        self.control_period = control_period
-        self.horizon = 1 if mode == "no_chunk" else horizon
-        self.blender = ChunkBlender(self.horizon, k, weight_order)
-        self.dt_source = dt_source
-        self.clips: deque[ClipFrames] = deque()
-        self.current: ClipFrames | None = None
-        self.playhead: Playhead | None = None
-        self.last_chunk = np.full(self.horizon, fixed_dt)
-        self.completed: list[str] = []
-        # Live sources: the lag behind the operator is bounded (catch up on near-static stretches).
-        self.catchup = CatchUp(CatchUpConfig(max_lag=max_lag))
-
-    # ---------------------------------------------------------------- input
-    def add_frame(self, source_id: str, frame_index: int, position, velocity, orientation_6d=None, latent=None,
-                  last: bool = False, live: bool = False) -> None:
-        """Append one source frame. A new source_id (or frame 0) starts a new clip, queued behind the current."""
-        tail = self.clips[-1] if self.clips else self.current
-        if tail is None or tail.source_id != source_id or frame_index == 0 or tail.buffer.final:
-            if frame_index != 0:
-                raise InvalidInputError(f"clip {source_id!r} starts at frame {frame_index}, expected 0 (frames lost?)")
-            tail = ClipFrames(source_id, ReferenceBuffer(), live)
-            self.clips.append(tail)
-        if frame_index != len(tail.buffer):
-            raise InvalidInputError(
-                f"clip {source_id!r}: frame {frame_index} arrived, expected {len(tail.buffer)} (out of order or lost)"
-            )
-        tail.buffer.append(position, velocity, orientation_6d, latent, last)
-
-    # ---------------------------------------------------------------- tick
-    def tick(self, hold: str = "", context: dict | None = None) -> Target | None:
-        """Advance one control tick. Returns None while no reference has arrived."""
-        if self.current is None or (self.current.buffer.final and self._done()):
-            if self.current is not None and self.current.source_id not in self.completed:
-                self.completed.append(self.current.source_id)
-            if self.clips:
-                self.current = self.clips.popleft()
-                self.playhead = Playhead(self.current.buffer, self.control_period)
-                self.blender.reset()
-                self.catchup.reset()
-            elif self.current is None:
-                return None
-        dt = self._dt(context or {}) if not hold else self.fixed_dt
-        if self.current.live and not hold:
-            ph, buf = self.playhead, self.current.buffer
-            i = min(int(ph.time / buf.frame_period), len(buf) - 1)
-            dt = self.catchup.step(lag=buf.newest_time - ph.time, policy_dt=dt,
-                                   speed=reference_speed(buf.velocities[i]), period=self.control_period)
-            return self.playhead.advance(dt, hold=hold, dt_min=self.catchup.config.dt_floor)
-        return self.playhead.advance(dt, hold=hold)
-
-    def _done(self) -> bool:
-        p = self.playhead
-        return p is not None and p.started and p.time >= p.buffer.newest_time - 1e-12
-
-    def _dt(self, context: dict) -> float:
-        if self.mode == "fixed":
-            self.last_chunk = np.full(self.horizon, self.fixed_dt)
-            return self.fixed_dt
-        chunk = np.asarray(self.dt_source({**context, "playhead": self.playhead}), dtype=np.float64).reshape(-1)
-        if chunk.size != self.horizon or not np.all(np.isfinite(chunk)):
-            raise InvalidInputError(f"dt policy returned {chunk.size} values (need {self.horizon}) or non-finite")
-        self.last_chunk = np.clip(chunk, DT_MIN, DT_MAX)
-        return self.blender.push(self.last_chunk)

@@ -14,10 +14,11 @@ from types import SimpleNamespace
 import numpy as np
 from sensor_msgs.msg import Imu, JointState
 
+from top_core.retiming import MODES, POLICY_MODES, TimeOptimizerCore
 from top_core.robots import get_robot
 from top_core.ticks import TickSync
 from top_msgs.msg import MotionClip, MotionFrame, MotionTarget
-from top_policies.time_optimizer import MODES, POLICY_MODES, TimeOptimizerCore, make_dt_source
+from top_policies.time_optimizer import make_dt_source
 from top_ros import qos
 from top_ros.conversions import finite_array, named_joint_array, stamp_to_ns
 from top_ros.node import TopNode, run

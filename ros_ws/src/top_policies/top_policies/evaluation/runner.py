@@ -17,12 +17,12 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from top_core.errors import ConfigError
-from top_core.retimers import RETIMER_MODES
-from top_core.retiming import WEIGHT_ORDERS
+from top_core.retiming import POLICY_MODES, WEIGHT_ORDERS, TimeOptimizerCore
+from top_core.retiming.retimers import RETIMER_MODES
 from top_core.robots import get_robot
 from top_policies.evaluation.metrics import EpisodeLog
 from top_policies.evaluation.recorder import EpisodeRecorder
-from top_policies.time_optimizer import POLICY_MODES, TimeOptimizerCore, make_dt_source
+from top_policies.time_optimizer import make_dt_source
 from top_sim_bridge.config import SimConfig
 from top_sim_bridge.simulator import Simulator
 

@@ -3,7 +3,7 @@ guided TOP, the chunk its action is a residual over.
 
 - ``original``: dt = 0.01 for every entry (the paper's initial guess: the original timing). The
   action is absolute: a in [-1, 1]^N -> dt = 0.01 + 0.045 (a + 1), the guess is a = -1.
-- ``speed_limit:<V>``: the speed-limit re-timer's chunk (:class:`top_core.retimers.SpeedLimit`,
+- ``speed_limit:<V>``: the speed-limit re-timer's chunk (:class:`top_core.retiming.retimers.SpeedLimit`,
   look-ahead ``GUIDE_LOOKAHEAD``), a guess that already stands on most clips. The action is a
   log-residual: dt = clip(g * 10^a, 0.01, 0.1), so a = 0 is the guess, and the guess chunk (as
   absolute actions) is part of the observation.
@@ -17,8 +17,8 @@ from __future__ import annotations
 import numpy as np
 
 from top_core.errors import ConfigError
-from top_core.retimers import speed_limit_dt, window_frames
 from top_core.retiming import DT_MAX, DT_MIN, FRAME_PERIOD
+from top_core.retiming.retimers import speed_limit_dt, window_frames
 
 GUIDE_LOOKAHEAD = 0.3  # s of source time, the speed-limit baseline's look-ahead
 

@@ -32,7 +32,7 @@ class TopPolicyRuntime:
         v = parse_guide(self.meta.get("guide", "original"))
         self.guide = None
         if v is not None:
-            from top_core.retimers import SpeedLimit
+            from top_core.retiming.retimers import SpeedLimit
 
             self.guide = SpeedLimit(v, self.horizon, control_period, float(self.meta.get("guide_lookahead",
                                                                                      GUIDE_LOOKAHEAD)))

@@ -31,7 +31,7 @@ WEIGHT_ORDERS = ("oldest_first", "newest_first")
 
 def clamp_dt(dt: float, dt_min: float = DT_MIN) -> float:
     """Clamp to [dt_min, DT_MAX]; NaN is an error, never silently clamped. ``dt_min`` below DT_MIN
-    is only for catching up with a live source (:mod:`top_core.catchup`)."""
+    is only for catching up with a live source (:mod:`top_core.retiming.catchup`)."""
     if not np.isfinite(dt):
         raise InvalidInputError(f"dt={dt!r} is not finite")
     return float(min(max(dt, dt_min), DT_MAX))

@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from top_core.catchup import CatchUp, CatchUpConfig, catchup_dt, lag_growth, reference_speed
 from top_core.errors import ConfigError, InvalidInputError
+from top_core.retiming.catchup import CatchUp, CatchUpConfig, catchup_dt, lag_growth, reference_speed
 
 PERIOD = 0.02
 

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from top_core.errors import ConfigError, InvalidInputError
-from top_policies.time_optimizer import TimeOptimizerCore
+from top_core.retiming import TimeOptimizerCore
 
 
 def feed(core, source="c", n=11, start=0.0):

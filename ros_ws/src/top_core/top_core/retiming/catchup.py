@@ -54,8 +54,9 @@ import numpy as np
 
 from top_core.config import check_range
 from top_core.errors import InvalidInputError
+from top_core.retiming.playhead import DT_MAX, DT_MIN, FRAME_PERIOD
 
-POLICY_DT_RANGE = (0.01, 0.1)   # s, what the TOP policy may ask for (top_core.retiming DT_MIN/DT_MAX)
+POLICY_DT_RANGE = (DT_MIN, DT_MAX)   # s, what the TOP policy may ask for
 
 
 @dataclass(frozen=True)
@@ -63,7 +64,7 @@ class CatchUpConfig:
     max_lag: float = 1.0             # s behind the newest live frame
     release_fraction: float = 0.5    # catch-up ends below release_fraction * max_lag
     dt_floor: float = 0.005          # s per source interval: the fastest playback (2x)
-    dt_original: float = 0.01        # s per source interval: the source's own speed
+    dt_original: float = FRAME_PERIOD  # s per source interval: the source's own speed
     static_speed: float = 0.5        # rad/s from which a stretch counts as motion (never compressed)
     max_log_rate: float = 2.0        # 1/s, largest |d ln(dt ratio) / dt|
     # s of lag not yet visible when the decision is made: live frames reach the time optimizer

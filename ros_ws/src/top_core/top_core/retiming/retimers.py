@@ -25,7 +25,7 @@ import numpy as np
 
 from top_core.config import check_range
 from top_core.errors import ConfigError
-from top_core.retiming import DT_MAX, DT_MIN, FRAME_PERIOD, ReferenceBuffer
+from top_core.retiming.playhead import DT_MAX, DT_MIN, FRAME_PERIOD, ReferenceBuffer
 
 RETIMER_MODES = ("speed_limit", "zmp_preview")
 
