@@ -13,7 +13,7 @@ help:
 	@echo "make bench   - benchmarks (writes bench.json and docs/bench.md)"
 	@echo "make soak    - 10-minute realtime soak (deadline misses, memory)"
 	@echo "make test-fast - the suite without the multi-process graph tests"
-	@echo "make lint    - ruff on the packages and the tests"
+	@echo "make lint    - ruff check, ruff format --check, codespell and mypy (what pre-commit runs)"
 	@echo "make clean   - remove the colcon build folders and runs/"
 
 setup:
@@ -27,6 +27,9 @@ test-fast:
 
 lint:
 	@$(VENV)/bin/ruff check ros_ws/src tests
+	@$(VENV)/bin/ruff format --check ros_ws/src tests
+	@$(VENV)/bin/codespell
+	@$(VENV)/bin/mypy
 
 demo:
 	@$(VENV)/bin/top demo

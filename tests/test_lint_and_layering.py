@@ -3,6 +3,7 @@
 import ast
 import os
 import pathlib
+import re
 import subprocess
 import sys
 
@@ -14,10 +15,32 @@ ROS_ALLOWED = ("_node.py",)
 ROS_PACKAGES = ("top_ros", "top_bringup")
 
 
+def _tool(name: str, *args: str) -> subprocess.CompletedProcess:
+    exe = os.path.join(os.path.dirname(sys.executable), name)
+    return subprocess.run([exe, *args], cwd=ROOT, capture_output=True, text=True)
+
+
 def test_ruff_is_clean():
-    ruff = os.path.join(os.path.dirname(sys.executable), "ruff")
-    r = subprocess.run([ruff, "check", "ros_ws/src", "tests"], cwd=ROOT, capture_output=True, text=True)
+    r = _tool("ruff", "check", "ros_ws/src", "tests")
     assert r.returncode == 0, r.stdout + r.stderr
+
+
+def test_mypy_type_checks_the_core_and_the_ros_adapters():
+    r = _tool("mypy")  # files and options: [tool.mypy] in pyproject.toml
+    assert r.returncode == 0, r.stdout + r.stderr
+
+
+def test_codespell_is_clean():
+    r = _tool("codespell")  # skips and identifiers: [tool.codespell] in pyproject.toml
+    assert r.returncode == 0, r.stdout + r.stderr
+
+
+def test_make_help_lists_every_target():
+    text = (ROOT / "Makefile").read_text()
+    targets = set(re.findall(r"^([A-Za-z][\w-]*):(?!=)", text, flags=re.M))  # rules, not `X := ...`
+    r = subprocess.run(["make", "-s", "help"], cwd=ROOT, capture_output=True, text=True)
+    listed = {line.split()[1] for line in r.stdout.splitlines() if line.startswith("make ")}
+    assert targets - {"help"} <= listed, f"make help does not list {sorted(targets - {'help'} - listed)}"
 
 
 def _imports(path: pathlib.Path) -> set[str]:
@@ -40,7 +63,10 @@ def test_core_modules_never_import_ros():
         bad = {m for m in _imports(path) if m == "rclpy" or m.endswith("_msgs") or m in ROS_PACKAGES}
         if bad:
             offenders.append(f"{rel}: {sorted(bad)}")
-    assert not offenders, "pure modules import ROS:\n" + "\n".join(offenders)
+    assert not offenders, (
+        "pure modules import ROS (the rule: only files named *_node.py and the packages "
+        f"{ROS_PACKAGES} may import rclpy, *_msgs or those packages; put the ROS side in a "
+        "*_node.py and keep the algorithm importable without ROS):\n" + "\n".join(offenders))
 
 
 def test_requirements_pin_versions_not_local_files():

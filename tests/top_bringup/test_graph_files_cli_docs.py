@@ -81,9 +81,9 @@ def test_a_misspelt_node_parameter_is_refused_before_anything_starts():
 
     schemas = node_schemas()
     assert {"sim_bridge", "time_optimizer", "lower_body_policy", "teleop", "bag_player"} <= set(schemas)
-    graph = load_graph("pipeline", {"lower_body_policy": {"controler": "hold"}})
+    graph = load_graph("pipeline", {"lower_body_policy": {"controler": "hold"}})  # codespell:ignore controler
     launcher = Launcher(graph, log=lambda _: None)
-    with pytest.raises(ConfigError, match=r"lower_body_policy.*unknown parameter\(s\) \['controler'\].*valid: .*controller"):
+    with pytest.raises(ConfigError, match=r"lower_body_policy.*unknown parameter\(s\) \['controler'\].*valid: .*controller"):  # codespell:ignore controler
         launcher.start()
     assert launcher.procs == {}   # nothing was started
     for name in ("pipeline", "teleop", "sim_hold"):   # the built-in graphs are clean

@@ -65,7 +65,7 @@ def named_joint_array(
 
 def motion_frame_msg(stamp: Time, *, source_id: str, frame_index: int, source_time: float, live: bool,
                      last_frame: bool, joint_names: Sequence[str], position: Sequence[float],
-                     velocity: Sequence[float], base_orientation_6d: Sequence[float] = IDENTITY_6D,
+                     velocity: Sequence[float], base_orientation_6d: Sequence[float] | np.ndarray = IDENTITY_6D,
                      root_position: Sequence[float] = (0.0, 0.0, 0.0)) -> MotionFrame:
     """One reference frame on /reference/motion, in the pelvis frame (default: the base upright
     at the origin, as a fixed-root source such as teleoperation has it)."""

@@ -51,7 +51,7 @@ def declare(node, cls):
     values = {}
     for f in dataclasses.fields(cls):
         tp = hints[f.name]
-        default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
+        default = f.default if f.default_factory is dataclasses.MISSING else f.default_factory()
         if isinstance(default, tuple):
             default = list(default)
             if not default:
@@ -91,7 +91,7 @@ def markdown_table(cls) -> str:
     """README table of a parameter dataclass."""
     rows = ["| parameter | default | range | description |", "|---|---|---|---|"]
     for f in dataclasses.fields(cls):
-        default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
+        default = f.default if f.default_factory is dataclasses.MISSING else f.default_factory()
         rng = f.metadata.get("range")
         choices = f.metadata.get("choices")
         r = f"[{rng[0]}, {rng[1]}]" if rng else (" / ".join(map(str, choices)) if choices else "")
