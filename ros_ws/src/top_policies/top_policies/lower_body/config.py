@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from top_core.retiming import DT_MAX, DT_MIN
+
 
 @dataclass(frozen=True)
 class RewardWeights:
@@ -13,8 +15,8 @@ class RewardWeights:
     expression is read is in rewards.py (the feet-slip weight is read as a penalty, -0.2). The
     paper has no fall term: a fall ends the episode and the per-tick rewards with it.
 
-    The standing terms of legged_gym / unitree_rl_gym that the committed policies were trained
-    with before the table was available are the named alternative ``LEGACY_LOWER_REWARDS``
+    The standing terms of legged_gym / unitree_rl_gym, which the committed models/lower_body was
+    trained with (docs/lower_recipes.md), are the named alternative ``LEGACY_LOWER_REWARDS``
     (configs/lower_legacy_rewards.yaml).
     """
 
@@ -112,12 +114,17 @@ class LowerBodyEnvConfig:
     leg_gains: str = "policy"        # the legs' PD gains: policy (kp/kd, unitree_rl_gym) | hold (the stiff hold gains)
     history: int = 4                 # previous proprioceptive frames in the observation
     use_latent: bool = True          # False: the "w/o motion prior" ablation
-    dt_range: tuple[float, float] = (0.01, 0.1)  # random fixed dt per episode
+    dt_range: tuple[float, float] = (DT_MIN, DT_MAX)  # random fixed dt per episode
     threads: int = 2
     seed: int = 0
     rewards: RewardWeights = field(default_factory=RewardWeights)
     randomization: DomainRandomization = field(default_factory=DomainRandomization)
     curriculum: Curriculum = field(default_factory=Curriculum)
+
+    @property
+    def episode_ticks(self) -> int:
+        """Control ticks of a full-length episode (its observations: one more, the reset's)."""
+        return int(round(self.episode_length / self.control_period))
 
 
 @dataclass(frozen=True)

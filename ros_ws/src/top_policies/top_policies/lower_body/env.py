@@ -92,7 +92,7 @@ class LowerBodyEnv:
         m = self.model = self.robot_model.model
         n = self.num_envs = cfg.num_envs
         self.substeps = int(round(cfg.control_period / cfg.physics_dt))
-        self.max_ticks = int(round(cfg.episode_length / cfg.control_period))
+        self.max_ticks = cfg.episode_ticks
         self._nominal = {k: getattr(m, k).copy() for k in (
             "geom_friction", "body_mass", "body_inertia", "body_ipos", "actuator_gainprm", "actuator_biasprm",
             "actuator_forcerange", "dof_damping")}

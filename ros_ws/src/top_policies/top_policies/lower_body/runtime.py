@@ -32,7 +32,8 @@ class LowerBodyRuntime:
         self._in = self.sess.get_inputs()[0].name
         self.obs_dim = int(self.meta["obs_dim"])
         self.action_scale = float(self.meta["action_scale"])
-        # the legs' PD gains the policy was trained with (policies exported before the key: "policy")
+        # the legs' PD gains the policy was trained with; metadata without the key means the
+        # robot's "policy" gains (the committed models/lower_body)
         self.leg_gains = str(self.meta.get("leg_gains", "policy"))
         kp, kd = robot.gains(self.leg_gains)
         self.leg_kp, self.leg_kd = kp[robot.leg_indices], kd[robot.leg_indices]

@@ -16,8 +16,8 @@ class TopRewardWeights:
     how each expression is read is in rewards.py. The paper has no fall term: a fall ends the
     episode and with it the per-tick rewards (all but the penalties are positive).
 
-    The terms the first TOP models were trained with, before the table was available, are the
-    named alternative ``LEGACY_TOP_REWARDS`` (configs/top_legacy_rewards.yaml): time (-(dt -
+    The named alternative ``LEGACY_TOP_REWARDS`` (configs/top_legacy_rewards.yaml; compared in
+    docs/top_recipes.md) has the terms time (-(dt -
     0.01) / 0.09), upright, base_ang_vel, tracking, dt_smooth (squared chunk change) and
     termination (-1000 per fall).
     """

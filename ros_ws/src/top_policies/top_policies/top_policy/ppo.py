@@ -185,7 +185,7 @@ class SupervisedSettings:
     masking: str = "rollout"
     std_grad: bool = True
     replay_capacity: int = 30_000
-    max_episode_ticks: int = 751
+    max_episode_ticks: int = 751     # observations of one episode; the trainer sets episode_ticks + 1
     guess_action: float = INITIAL_GUESS_ACTION
 
 

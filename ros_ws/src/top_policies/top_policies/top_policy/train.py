@@ -36,7 +36,7 @@ def rsl_rl_config(cfg: TopTrainConfig) -> dict:
     c["algorithm"]["supervised"] = asdict(SupervisedSettings(
         coef=cfg.supervised_coef, rl_coef=cfg.rl_coef, reduction=cfg.supervised_reduction,
         masking=cfg.supervised_masking, std_grad=cfg.supervised_std_grad, replay_capacity=cfg.supervised_replay,
-        max_episode_ticks=int(round(cfg.env.lower.episode_length / cfg.env.lower.control_period)) + 1,
+        max_episode_ticks=cfg.env.lower.episode_ticks + 1,
         guess_action=float(guess_action(cfg.env.guide))))
     return c
 
