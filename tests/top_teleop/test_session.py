@@ -50,10 +50,32 @@ def test_live_session_calibrates_from_fresh_poses_then_holds_when_stale(kin):
     frames = []
     for k in range(3, 30):
         frames += s.tick(k * 0.01).frames
-    assert frames[-1].stale and not frames[0].stale        # no new pose for > 0.1 s: holding
+    # no new pose for > 0.1 s: stale from t = 0.13, and a silent operator gets no frames (the
+    # time optimizer holds on the last one) while the session clock stops
+    assert [f.index for f in frames] == list(range(1, 11)) and not any(f.stale for f in frames)
     assert "stale: yes" in s.status(0.3)
-    held = np.array([f.position for f in frames[-5:]])
-    assert np.abs(held - held[0]).max() < 1e-3
+    assert s.tick(5.0).frames == []
+    src.update(neutral.with_time(5.0), 5.0)   # the operator is back after 4.9 s of silence
+    out = s.tick(5.0)
+    assert [f.index for f in out.frames] == [11] and out.frames[0].source_time == pytest.approx(11 * P)
+    assert [f.index for f in s.tick(5.02).frames] == [12, 13]   # on the frame clock again, no burst
+
+
+def test_a_restarted_sender_closes_the_clip_and_starts_the_next(kin):
+    src = LatestPose(stale_timeout=1.0)
+    s = TeleopSession(src, Retargeter(kinematics=kin), period=P, calibration_frames=1, recalibrate_on_restart=True)
+    neutral = OperatorSkeleton().neutral()
+    src.update(neutral.with_time(0.0), 0.0)
+    frames = s.tick(0.0).frames + s.tick(0.05).frames
+    assert [f.index for f in frames] == list(range(6)) and {f.clip for f in frames} == {0}
+    src.update(neutral.with_time(0.0), 0.06, stream=1)          # the sender's clock is at 0 again
+    out = s.tick(0.06).frames
+    close = out[0]
+    assert (close.clip, close.index, close.last) == (0, 6, True) and not close.velocity.any()
+    assert s.clip == 1 and s.calibrations == 2           # recalibrated from the new stream's first pose
+    rest = out[1:] + s.tick(0.08).frames
+    assert rest and rest[0].index == 0 and {f.clip for f in rest} == {1}
+    assert [f.index for f in rest] == list(range(len(rest)))
 
 
 def test_a_degenerate_pose_repeats_the_last_output_and_is_counted(kin):

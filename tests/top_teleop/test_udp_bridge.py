@@ -172,3 +172,26 @@ def test_deeply_nested_json_is_malformed_not_a_crash():
     with pytest.raises(KeypointError) as e:
         parse_datagram(b"[" * 30000 + b"]" * 30000, max_datagram=65507)
     assert e.value.reason in ("malformed_json", "schema")
+
+
+def test_a_restarted_sender_starts_a_new_stream_small_steps_back_stay_out_of_order(bridge):
+    def send(t, **extra):
+        return bridge.handle(json.dumps(good(time=t, **extra)).encode(), now=100.0 + t)
+
+    assert send(5.0) is not None and send(5.2) is not None
+    assert send(5.1) is None and bridge.rejected["out_of_order"] == 1   # reordered by 0.1 s < restart_gap
+    assert bridge.poll(105.2).stream == 0
+    assert send(0.0) is not None                                          # 5.2 s back: the app restarted
+    assert bridge.stream == 1 and bridge.poll(105.2).stream == 1 and bridge.counters()["restarts"] == 1
+    assert send(0.05) is not None and bridge.stream == 1                  # and goes on from there
+
+
+def test_a_new_session_id_starts_a_new_stream_and_a_bad_one_is_a_schema_error(bridge):
+    def send(t, session):
+        return bridge.handle(json.dumps(good(time=t, session=session)).encode(), now=t)
+
+    assert send(1.0, "phone-1") is not None and send(1.01, "phone-1") is not None and bridge.stream == 0
+    assert send(1.02, "phone-2") is not None and bridge.stream == 1
+    assert send(1.03, 7) is None and bridge.rejected["schema"] == 1
+    with pytest.raises(KeypointError, match="'session' must be a string"):
+        parse_datagram(json.dumps(good(session=["x"])).encode())

@@ -14,8 +14,9 @@ from types import SimpleNamespace
 import numpy as np
 from sensor_msgs.msg import Imu, JointState
 
-from top_core.retiming import MODES, POLICY_MODES, TimeOptimizerCore
+from top_core.retiming import FRAME_PERIOD, MODES, POLICY_MODES, TimeOptimizerCore
 from top_core.robots import get_robot
+from top_core.rotations import IDENTITY_6D
 from top_core.ticks import TickSync
 from top_msgs.msg import MotionClip, MotionFrame, MotionTarget
 from top_policies.time_optimizer import make_dt_source
@@ -75,7 +76,9 @@ class TimeOptimizer(TopNode):
         self._pending: JointState | None = None
         self._sync_clip = None   # live_sync: the live clip being followed and the stamp of its first tick
         self._sync_t0 = 0
-        self.set_state(f"running ({p.mode}, dt={p.fixed_dt})", ready=True)
+        self._running_state = f"running ({p.mode}, dt={p.fixed_dt})"
+        self._hold_reported = ""
+        self.set_state(self._running_state, ready=True)
 
     def on_clip(self, msg: MotionClip) -> None:
         z = np.asarray(msg.z, dtype=np.float32)
@@ -190,9 +193,9 @@ class TimeOptimizer(TopNode):
             out.joint_names = self.upper
             out.position = self.robot.default_positions[self.robot.upper_indices].tolist()
             out.velocity = [0.0] * len(self.upper)
-            out.base_orientation_6d = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0]
+            out.base_orientation_6d = IDENTITY_6D.tolist()
             out.applied_dt = self.core.fixed_dt
-            out.slow_factor = out.applied_dt / 0.01
+            out.slow_factor = out.applied_dt / FRAME_PERIOD
         else:
             out.source_id = self.core.current.source_id
             out.joint_names = self.upper
@@ -208,8 +211,20 @@ class TimeOptimizer(TopNode):
             out.holding = target.holding
             out.hold_reason = target.hold_reason
             out.motion_complete = target.complete
+        self._report_hold(out.hold_reason if out.holding else "", out.source_id)
         self._ticks.answered(stamp_to_ns(msg.header.stamp), out)
         self.pub.publish(out)
+
+    def _report_hold(self, reason: str, source_id: str) -> None:
+        """Say in the node's status when the playhead holds and why (once per change)."""
+        if reason == self._hold_reported:
+            return
+        self._hold_reported = reason
+        live = self.core.current is not None and self.core.current.live
+        why = {"starved": "the live source sent no new frame (operator silent?)" if live else "the reference ran dry",
+               "stale_state": "the robot state is stale", "end_of_motion": "end of the motion",
+               "waiting_for_reference": "waiting for a reference"}.get(reason, reason)
+        self.set_state(f"holding {source_id or '-'}: {why}" if reason else self._running_state)
 
 
 def main(args=None) -> None:

@@ -16,11 +16,12 @@ Pipeline, once per source frame (100 Hz):
    the operator's, through the offset seen in the neutral pose. Without one, a hand keypoint
    gives a pointing direction (wrist -> hand site). Without either, the wrists keep their rest
    posture.
-4. **IK.** Damped least squares on MuJoCo Jacobians, warm-started from the previous solution:
-   weighted wrist position (1), elbow position, hand orientation or pointing tasks, a small
-   posture term, joint limits (shrunk by ``limit_margin``) by clipping with one active-set
-   re-solve. The waist is set directly (step 1), so the two arms are two independent 7-DoF
-   problems.
+4. **IK.** mink differential IK with the daqp QP solver (``top_teleop.arm_ik``), warm-started
+   from the previous solution: weighted wrist position (1), elbow position, hand orientation or
+   pointing tasks, a small posture task; joint limits (shrunk by ``limit_margin``), joint
+   velocity limits over the frame, and a minimum distance between the arms and the torso
+   (``collision_distance``) as QP constraints. The waist is set directly (step 1); the IK
+   solves both arms below a fixed torso.
 5. **Filter.** Exponential smoothing (``smoothing_time``), then a velocity bound
    (``velocity_scale`` x the robot's joint velocity limits, ramped up over the first
    ``start_ramp_time`` after a reset); the velocity output is the exponentially smoothed
@@ -47,6 +48,7 @@ from top_core.errors import ConfigError, InvalidInputError, UnknownNameError
 from top_core.robots import RobotDescription
 from top_core.rotations import quat_wxyz_to_matrix, xyzw_to_wxyz
 from top_motion.kinematics import UpperBodyKinematics
+from top_teleop.arm_ik import ArmIK
 from top_teleop.keypoints import SIDES, Pose
 from top_teleop.skeleton import rot_z
 
@@ -61,11 +63,12 @@ class RetargetConfig:
     pointing_weight: float = 0.1       # hand pointing (unit vector error), same scale
     posture_weight: float = 0.01       # pull of every joint to its rest angle (redundancy only)
     wrist_posture_weight: float = 0.2  # pull of the wrists to rest when the pose gives no hand direction
-    damping: float = 0.01              # DLS damping (m)
+    damping: float = 0.01              # IK step damping (m)
     iterations: int = 4                # most IK iterations per frame (warm-started: 2-3 reach 0.1 mm)
     step_tolerance: float = 1e-3       # rad: stop when the largest joint update is below this
-    max_iteration_step: float = 0.3    # rad: largest joint update of one iteration
     limit_margin: float = 0.05         # rad inside the joint limits
+    collision_distance: float = 0.01   # m the IK keeps between each arm's collision geoms and the torso's
+    collision_detection_distance: float = 0.05  # m: geom pairs closer than this are constrained
     smoothing_time: float = 0.03       # s, exponential smoothing of the IK solution (0: off)
     velocity_smoothing_time: float = 0.04  # s, smoothing of the finite-difference velocity (0: off)
     velocity_scale: float = 0.5        # fraction of the robot's joint velocity limits the output may use
@@ -79,8 +82,10 @@ class RetargetConfig:
         check_range("damping", self.damping, 1e-6, 1.0)
         check_range("iterations", self.iterations, 1, 1000)
         check_range("step_tolerance", self.step_tolerance, 0.0, 0.1)
-        check_range("max_iteration_step", self.max_iteration_step, 1e-3, 3.0)
         check_range("limit_margin", self.limit_margin, 0.0, 0.3)
+        check_range("collision_distance", self.collision_distance, 0.0, 0.1)
+        check_range("collision_detection_distance", self.collision_detection_distance,
+                    self.collision_distance + 1e-3, 0.2)
         check_range("smoothing_time", self.smoothing_time, 0.0, 2.0)
         check_range("velocity_smoothing_time", self.velocity_smoothing_time, 0.0, 2.0)
         check_range("velocity_scale", self.velocity_scale, 0.01, 1.0)
@@ -162,22 +167,6 @@ class RetargetResult:
 
 def _quat_xyzw_matrix(q: np.ndarray) -> np.ndarray:
     return quat_wxyz_to_matrix(xyzw_to_wxyz(q))
-
-
-def rotation_vector(r: np.ndarray) -> np.ndarray:
-    """(3,) axis * angle of rotation matrix ``r`` (angle in [0, pi])."""
-    v = np.array([r[2, 1] - r[1, 2], r[0, 2] - r[2, 0], r[1, 0] - r[0, 1]])
-    c = min(max((np.trace(r) - 1.0) * 0.5, -1.0), 1.0)
-    angle = float(np.arccos(c))
-    s = 0.5 * np.linalg.norm(v)
-    if angle < 1e-6:
-        return 0.5 * v
-    if s > 1e-6:
-        return angle * v / (2.0 * s)
-    # NOTE: angle ~ pi: the skew part vanishes; the axis is the column of r + I with the largest norm.
-    m = r + np.eye(3)
-    axis = m[:, int(np.argmax(np.linalg.norm(m, axis=0)))]
-    return angle * axis / np.linalg.norm(axis)
 
 
 def torso_yaw(pose: Pose) -> float:
@@ -284,9 +273,12 @@ class Retargeter:
         self.filter = JointFilter(self.lower, self.upper, vmax, cfg.smoothing_time, cfg.velocity_smoothing_time,
                                   cfg.start_ramp_time)
         self.calibration: Calibration | None = None
-        self._jacp = np.zeros((3, m.nv))
-        self._jacp2 = np.zeros((3, m.nv))
-        self._jacr = np.zeros((3, m.nv))
+        self.ik = ArmIK(kin, wrist_bodies=self.wrist_body, elbow_bodies=self.elbow_body,
+                        elbow_weight=cfg.elbow_weight, orientation_weight=cfg.orientation_weight,
+                        pointing_weight=cfg.pointing_weight, posture_weight=cfg.posture_weight,
+                        wrist_posture_weight=cfg.wrist_posture_weight, damping=cfg.damping,
+                        limit_margin=cfg.limit_margin, collision_distance=cfg.collision_distance,
+                        collision_detection_distance=cfg.collision_detection_distance)
         self.reset()
 
     def _body_id(self, name: str) -> int:
@@ -395,107 +387,22 @@ class Retargeter:
         d.qpos[self.kin.qpos_adr] = q
         mujoco.mj_kinematics(self.model, d)
 
-    def solve(self, targets: ArmTargets, q_init: np.ndarray | None = None, iterations: int | None = None) -> IKSolution:
-        """Damped-least-squares IK for ``targets`` from ``q_init`` (default: the previous solution)."""
-        cfg = self.config
+    def solve(self, targets: ArmTargets, q_init: np.ndarray | None = None, iterations: int | None = None,
+              dt: float = 0.01) -> IKSolution:
+        """IK for ``targets`` from ``q_init`` (default: the previous solution); no joint moves
+        faster than its velocity limit over ``dt`` (s, the frame period)."""
         q = np.array(self.q_ik if q_init is None else q_init, dtype=np.float64)
         q[self.waist] = targets.waist
         q = np.minimum(np.maximum(q, self.lower), self.upper)
-        m, d = self.model, self.data
-        iters = cfg.iterations if iterations is None else iterations
-        self._fk(q)
-        rt, pt = d.xmat[self.torso_body].reshape(3, 3).copy(), d.xpos[self.torso_body].copy()
-        goal_w = [pt + rt @ targets.wrist[i] for i in range(2)]
-        goal_e = [pt + rt @ targets.elbow[i] for i in range(2)]
-        goal_r = [None if r is None else rt @ r for r in targets.hand_rotation]
-        goal_d = [None if v is None else rt @ v for v in targets.hand_direction]
-        we, wo, wd = cfg.elbow_weight, cfg.orientation_weight, cfg.pointing_weight
-        lam2 = cfg.damping ** 2
-        it = 0
-        converged = False
-        while True:
-            wrist_err, hand_err = 0.0, 0.0
-            rows_j: list[list[np.ndarray]] = [[], []]
-            rows_e: list[list[np.ndarray]] = [[], []]
-            if it < iters and not converged:
-                mujoco.mj_comPos(m, d)
-            for i in range(2):
-                cols, wb = self.arm_cols[i], self.wrist_body[i]
-                e_w = goal_w[i] - d.xpos[wb]
-                wrist_err = max(wrist_err, float(np.linalg.norm(e_w)))
-                site = self.hand_site[i]
-                e_h = None
-                if goal_r[i] is not None:
-                    e_h = rotation_vector(goal_r[i] @ d.site_xmat[site].reshape(3, 3).T)
-                    hand_err = max(hand_err, float(np.linalg.norm(e_h)))
-                elif goal_d[i] is not None:
-                    r = d.site_xpos[site] - d.xpos[wb]
-                    nr = np.linalg.norm(r)
-                    a = r / nr
-                    e_h = goal_d[i] - a
-                    hand_err = max(hand_err, float(np.linalg.norm(e_h)))
-                if it >= iters or converged:
-                    continue
-                mujoco.mj_jacBody(m, d, self._jacp, None, wb)
-                jw = self._jacp[:, cols].copy()
-                rows_j[i].append(jw)
-                rows_e[i].append(e_w)
-                if we > 0:
-                    eb = self.elbow_body[i]
-                    mujoco.mj_jacBody(m, d, self._jacp2, None, eb)
-                    rows_j[i].append(we * self._jacp2[:, cols])
-                    rows_e[i].append(we * (goal_e[i] - d.xpos[eb]))
-                if goal_r[i] is not None and wo > 0:
-                    mujoco.mj_jacSite(m, d, None, self._jacr, site)
-                    rows_j[i].append(wo * self._jacr[:, cols])
-                    rows_e[i].append(wo * e_h)
-                elif goal_d[i] is not None and wd > 0:
-                    mujoco.mj_jacSite(m, d, self._jacp2, None, site)
-                    jr = (self._jacp2[:, cols] - jw) / nr
-                    ja = jr - np.outer(a, a @ jr)              # d(unit r)/dq = (I - a a^T) dr/dq / |r|
-                    rows_j[i].append(wd * ja)
-                    rows_e[i].append(wd * e_h)
-            if it >= iters or converged:
-                break
-            it += 1
-            biggest = 0.0
-            for i in range(2):
-                idx = self.arm[i]
-                posture = np.full(len(idx), cfg.posture_weight ** 2)
-                if goal_r[i] is None and goal_d[i] is None:
-                    posture[self.wrist_joints[i]] = cfg.wrist_posture_weight ** 2
-                dq = self._dls(np.vstack(rows_j[i]), np.concatenate(rows_e[i]), posture, self.rest[idx] - q[idx],
-                               q[idx], self.lower[idx], self.upper[idx], lam2)
-                q[idx] += dq
-                biggest = max(biggest, float(np.abs(dq).max()))
-            converged = biggest < cfg.step_tolerance
-            self._fk(q)
-        return IKSolution(q=q, wrist_error=wrist_err, hand_error=hand_err, iterations=it)
-
-    def _dls(self, jac, err, posture, to_rest, q, lo, hi, lam2) -> np.ndarray:
-        """One damped, posture-regularised Gauss-Newton step, limits by clipping + one active-set pass."""
-        h = jac.T @ jac
-        h.flat[::h.shape[0] + 1] += lam2 + posture
-        g = jac.T @ err + posture * to_rest
-        dq = np.linalg.solve(h, g)
-        new = q + dq
-        hit = ~((lo <= new) & (new <= hi))
-        if 0 < np.count_nonzero(hit) < hit.size:
-            fixed = np.minimum(np.maximum(new, lo), hi) - q
-            free = ~hit
-            hf = h[np.ix_(free, free)]
-            gf = g[free] - h[np.ix_(free, hit)] @ fixed[hit]
-            dq = fixed
-            dq[free] = np.linalg.solve(hf, gf)
-        step = np.abs(dq).max()
-        if step > self.config.max_iteration_step:
-            dq = dq * (self.config.max_iteration_step / step)
-        return np.minimum(np.maximum(q + dq, lo), hi) - q
+        res = self.ik.solve(q, targets.elbow, targets.wrist, targets.hand_rotation, targets.hand_direction,
+                            iterations=self.config.iterations if iterations is None else iterations,
+                            step_tolerance=self.config.step_tolerance, dt=dt)
+        return IKSolution(q=res.q, wrist_error=res.wrist_error, hand_error=res.hand_error, iterations=res.iterations)
 
     # ------------------------------------------------------------ per frame
     def step(self, pose: Pose, dt: float) -> RetargetResult:
         """Retarget one frame ``dt`` s after the previous one: IK, then the filter."""
-        sol = self.solve(self.targets(pose))
+        sol = self.solve(self.targets(pose), dt=dt)
         self.q_ik = sol.q
         q, dq = self.filter.step(sol.q, dt)
         return RetargetResult(q=q, dq=dq, ik=sol)

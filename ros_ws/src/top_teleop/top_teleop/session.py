@@ -13,6 +13,13 @@ The teleop node calls ``tick(now)`` from a steady-clock timer and publishes what
   is sampled at each frame's own time; a live source gives its newest pose, held while stale.
 - A frame whose retargeting fails (degenerate pose) repeats the previous output with zero
   velocity; frame indices never skip.
+- **Silence**: while a live source is stale (the operator sends nothing), no frames go out and
+  the session clock pauses; downstream the time optimizer's buffer runs dry and it holds on the
+  last frame (``holding``, reason ``starved``) instead of re-timing a pose that does not move.
+  The stream resumes with the next index when poses arrive again.
+- **A new operator stream** (the source's ``stream`` changes: a restarted sender) ends the
+  current clip with a final frame (the last output, zero velocity, ``last``) and starts clip
+  ``clip + 1`` at frame 0, recalibrating first when ``recalibrate_on_restart``.
 """
 
 from __future__ import annotations
@@ -36,9 +43,10 @@ class LiveFrame:
     source_time: float         # s, index * period
     position: np.ndarray       # (15,) rad, robot.upper_joint_names order
     velocity: np.ndarray       # (15,) rad/s
-    last: bool                 # a file's final frame
+    last: bool                 # the clip's final frame (a file's end, or a stream that started over)
     stale: bool                # the source was stale: this frame holds
     ik_error: float            # m, wrist error of the IK (nan when retargeting failed)
+    clip: int = 0              # which operator stream of the session (0, then 1 after a restart, ...)
 
 
 @dataclass(frozen=True)
@@ -50,7 +58,8 @@ class TickOutput:
 
 class TeleopSession:
     def __init__(self, source: PoseSource, retargeter: Retargeter, *, period: float = 0.01,
-                 calibration_frames: int = 10, max_burst: int = 10, sampled: bool = False, label: str = ""):
+                 calibration_frames: int = 10, max_burst: int = 10, sampled: bool = False, label: str = "",
+                 recalibrate_on_restart: bool = False):
         check_range("period", period, 0.001, 0.1)
         check_range("calibration_frames", calibration_frames, 1, 1000)
         check_range("max_burst", max_burst, 1, 1000)
@@ -61,12 +70,17 @@ class TeleopSession:
         self.max_burst = int(max_burst)
         self.sampled = bool(sampled)   # True: poll(source) at each frame's session time (files)
         self.label = label
+        self.recalibrate_on_restart = bool(recalibrate_on_restart)
         self.t0: float | None = None
         self.sent = 0
+        self.clip = 0
+        self._stream: int | None = None
+        self._paused = False
         self.overruns = 0
         self.ended = False
         self.failures: Counter[str] = Counter()
         self.calibration_note = ""
+        self.calibrations = 0
         self._gather: list[Pose] | None = []
         self._last_seq = -1
         self._last_sample: PoseSample | None = None
@@ -95,6 +109,7 @@ class TeleopSession:
             return False
         self._gather = None
         self.calibration_note = cal.describe()
+        self.calibrations += 1
         return True
 
     # ------------------------------------------------------------ ticks
@@ -107,6 +122,10 @@ class TeleopSession:
         if not self.sampled:
             sample = self.source.poll(now)
             self._last_sample = sample
+            if sample.pose is not None and sample.stream != self._stream:
+                if self._stream is not None:
+                    self._start_next_clip(frames)
+                self._stream = sample.stream
             if sample.pose is not None and sample.seq != self._last_seq:
                 self._last_seq = sample.seq
                 poses.append(sample.pose)
@@ -118,8 +137,14 @@ class TeleopSession:
                             self._gather = []
         if not self.calibrated or (not self.sampled and (self._last_sample is None or self._last_sample.pose is None)):
             return TickOutput(frames, poses, errors)
+        if not self.sampled and self._last_sample is not None and self._last_sample.stale:
+            self._paused = self.t0 is not None  # silence: nothing to send, the session clock stops
+            return TickOutput(frames, poses, errors)
         if self.t0 is None:
             self.t0 = now
+        elif self._paused:  # poses again after a silence: the next frame is due now
+            self.t0 = now - self.sent * self.period
+            self._paused = False
         due = int(math.floor((now - self.t0) / self.period + 1e-9)) + 1 - self.sent
         if due > self.max_burst:
             skipped = due - self.max_burst
@@ -155,9 +180,21 @@ class TeleopSession:
             q = self._q if self._q is not None else self.rt.filter.q.copy()
             dq = np.zeros_like(q)
         self._q, self._dq = q, dq
-        frame = LiveFrame(self.sent, t, q, dq, bool(sample.finished), bool(sample.stale), err)
+        frame = LiveFrame(self.sent, t, q, dq, bool(sample.finished), bool(sample.stale), err, self.clip)
         self.sent += 1
         return frame
+
+    def _start_next_clip(self, frames: list[LiveFrame]) -> None:
+        """The operator's stream started over: close the current clip, start the next at frame 0."""
+        if self.sent and self._q is not None:
+            frames.append(LiveFrame(self.sent, self.sent * self.period, self._q, np.zeros_like(self._q), True,
+                                    False, float("nan"), self.clip))
+        self.clip += 1
+        self.sent = 0
+        self.t0 = None
+        self._paused = False
+        if self.recalibrate_on_restart:
+            self.request_calibration()
 
     def _trim(self, now: float) -> None:
         while self._times and now - self._times[0] > 1.0:

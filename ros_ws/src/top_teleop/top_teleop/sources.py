@@ -22,6 +22,7 @@ class PoseSample:
     stale: bool            # True when the pose is older than the source's stale timeout
     seq: int               # increases with every new pose (unchanged while holding)
     finished: bool = False  # a file source past its end (not looping)
+    stream: int = 0        # increases when the operator's stream starts over (a restarted sender)
 
 
 class PoseSource(Protocol):
@@ -39,11 +40,14 @@ class LatestPose:
         self.pose: Pose | None = None
         self.received_at = -float("inf")
         self.seq = 0
+        self.stream = 0
 
-    def update(self, pose: Pose, now: float) -> None:
+    def update(self, pose: Pose, now: float, stream: int | None = None) -> None:
         self.pose = pose
         self.received_at = float(now)
         self.seq += 1
+        if stream is not None:
+            self.stream = int(stream)
 
     def age(self, now: float) -> float:
         return float(now) - self.received_at
@@ -51,7 +55,7 @@ class LatestPose:
     def sample(self, now: float) -> PoseSample:
         # NOTE: written so that a NaN clock reads as stale, never as fresh.
         fresh = self.pose is not None and self.age(now) <= self.stale_timeout
-        return PoseSample(self.pose, not fresh, self.seq)
+        return PoseSample(self.pose, not fresh, self.seq, stream=self.stream)
 
     def poll(self, now: float) -> PoseSample:
         return self.sample(now)

@@ -58,6 +58,9 @@ class TeleopParams:
     udp_port: int = param(9870, "UDP port (0: any free port)", 0, 65535)
     udp_max_datagram: int = param(16384, "largest accepted datagram (bytes)", 64, 65507)
     udp_max_rate: float = param(200.0, "accepted datagrams per second", 1.0, 10000.0)
+    udp_restart_gap: float = param(1.0, "a pose time this many s older than the last starts a new operator stream "
+                                   "(a restarted sender): a new clip", 0.0, 1e6)
+    recalibrate_on_restart: bool = param(False, "recalibrate from the next poses when the operator's stream starts over")
     ignore_unknown_keypoints: bool = param(False, "drop unknown keypoint names instead of rejecting the pose")
     file_rate: float = param(1.0, "file playback speed (recording s per s)", 0.01, 100.0)
     file_loop: bool = param(False, "loop the file (the wrap-around is smoothed by the filter, not blended)")
@@ -110,7 +113,8 @@ class Teleop(TopNode):
 
             source = self.bridge = UdpPoseBridge(UdpBridgeConfig(
                 host=p.udp_host, port=p.udp_port, max_datagram=p.udp_max_datagram, max_rate=p.udp_max_rate,
-                stale_timeout=p.stale_timeout, ignore_unknown=p.ignore_unknown_keypoints))
+                stale_timeout=p.stale_timeout, ignore_unknown=p.ignore_unknown_keypoints,
+                restart_gap=p.udp_restart_gap))
             host, port = self.bridge.address
             label = f"udp {host}:{port}"
             self.get_logger().info(f"listening for operator datagrams on udp {host}:{port}")
@@ -131,7 +135,8 @@ class Teleop(TopNode):
         self.joint_names = list(self.retargeter.joint_names)
         self.session = TeleopSession(source, self.retargeter, period=1.0 / p.rate,
                                      calibration_frames=p.calibration_frames, max_burst=p.max_burst,
-                                     sampled=self.kind == "file", label=label)
+                                     sampled=self.kind == "file", label=label,
+                                     recalibrate_on_restart=p.recalibrate_on_restart)
         self.session_id = p.session_id or f"teleop/{self.kind}/{int(time.time())}"
         self.pub = self.create_publisher(MotionFrame, p.motion_topic, qos.REFERENCE)
         self.pub_pose = self.create_publisher(HumanPose, p.pose_topic, qos.CONTROL) if self.kind != "topic" else None
@@ -226,18 +231,24 @@ class Teleop(TopNode):
                 self.done = True
 
     def _frame_msg(self, f, stamp) -> MotionFrame:
-        return motion_frame_msg(stamp, source_id=self.session_id, frame_index=f.index, source_time=f.source_time,
+        return motion_frame_msg(stamp, source_id=self.clip_id(f.clip), frame_index=f.index, source_time=f.source_time,
                                 live=True, last_frame=f.last, joint_names=self.joint_names, position=f.position,
                                 velocity=f.velocity)
 
+    def clip_id(self, clip: int) -> str:
+        """source_id of the session's ``clip``-th operator stream (the session id, then id/1, id/2...)."""
+        return self.session_id if clip == 0 else f"{self.session_id}/{clip}"
+
     def on_status(self) -> None:
         extra = ""
+        if self.session.clip:
+            extra += f" | stream restarted x{self.session.clip} (clip {self.clip_id(self.session.clip)})"
         if self.bridge is not None:
             rej = {k: v for k, v in self.bridge.rejected.items() if v}
             if rej:
-                extra = f" | rejected {sum(rej.values())} ({', '.join(f'{k} {v}' for k, v in sorted(rej.items()))})"
+                extra += f" | rejected {sum(rej.values())} ({', '.join(f'{k} {v}' for k, v in sorted(rej.items()))})"
         elif self.messages_rejected:
-            extra = f" | rejected {self.messages_rejected}"
+            extra += f" | rejected {self.messages_rejected}"
         self.set_state(self.session.status(self._now(), extra))
         self._announce_calibration()
 

@@ -7,7 +7,8 @@ One datagram = one pose, a UTF-8 JSON object::
      "orientations": [[x, y, z, w], ...],               # optional, zeros = unknown
      "confidence": [c, ...],                            # optional, each in [0, 1]
      "time": 12.345,                                    # optional, s on the app's clock
-     "frame": "operator"}                               # optional, must be "operator"
+     "frame": "operator",                               # optional, must be "operator"
+     "session": "phone-1"}                              # optional, the sender's stream id
 
 Frame: top_teleop.keypoints (pelvis origin, x forward, y left, z up). Unknown keys are
 rejected (a typo should not silently drop data).
@@ -18,8 +19,15 @@ rejected with a counted reason, never an exception: ``rate_limited`` (token buck
 so a reader that polls late never turns a steady stream into a burst), ``oversized`` (more than
 ``max_datagram`` bytes), ``not_utf8``, ``malformed_json``, ``schema`` (not the layout above), keypoint errors from
 ``make_pose`` (``unknown_keypoint``, ``missing_keypoint``, ``non_finite``, ``out_of_range``,
-...), and ``out_of_order`` (a ``time`` older than the last accepted one). A source with no
-accepted pose for ``stale_timeout`` s is stale and holds its last pose.
+...), and ``out_of_order`` (a ``time`` older than the last accepted one, by less than
+``restart_gap``). A source with no accepted pose for ``stale_timeout`` s is stale and holds its
+last pose.
+
+A sender that starts over is a new operator stream, not a stream of late datagrams: a ``time``
+more than ``restart_gap`` s older than the last accepted one (an app restarted, its clock at 0
+again), or a ``session`` different from the one seen so far. The bridge accepts the pose,
+counts ``restarts`` and bumps the samples' ``stream``; the teleop session then ends the current
+clip and starts a new one (recalibrating when asked to).
 """
 
 from __future__ import annotations
@@ -41,7 +49,7 @@ from top_teleop.sources import LatestPose, PoseSample
 # Linux's SO_TIMESTAMPNS (asm-generic/socket.h; Python's socket module does not name it): the
 # kernel stamps each datagram's arrival, delivered as a struct timespec in ancillary data
 SO_TIMESTAMPNS = 35 if sys.platform.startswith("linux") else None
-SCHEMA_KEYS = ("names", "positions", "orientations", "confidence", "time", "frame")
+SCHEMA_KEYS = ("names", "positions", "orientations", "confidence", "time", "frame", "session")
 DEFAULT_PORT = 9870
 UDP_MAX = 65507
 
@@ -56,6 +64,7 @@ class UdpBridgeConfig:
     stale_timeout: float = 0.5     # s without an accepted pose -> stale
     max_per_poll: int = 256        # datagrams read per poll, so that a flood cannot stall the caller
     ignore_unknown: bool = False   # drop unknown keypoint names instead of rejecting the pose
+    restart_gap: float = 1.0       # s: a time this much older than the last starts a new stream
 
     def __post_init__(self):
         check_range("port", self.port, 0, 65535)
@@ -64,11 +73,18 @@ class UdpBridgeConfig:
         check_range("burst", self.burst, 1, 10000)
         check_range("stale_timeout", self.stale_timeout, 0.001, 60.0)
         check_range("max_per_poll", self.max_per_poll, 1, 100000)
+        check_range("restart_gap", self.restart_gap, 0.0, 1e6)
 
 
 def parse_datagram(data: bytes, max_datagram: int = UDP_MAX, *, ignore_unknown: bool = False,
                    required=REQUIRED) -> Pose:
     """Bytes -> validated Pose; raises KeypointError with a ``reason`` code."""
+    return parse_datagram_session(data, max_datagram, ignore_unknown=ignore_unknown, required=required)[0]
+
+
+def parse_datagram_session(data: bytes, max_datagram: int = UDP_MAX, *, ignore_unknown: bool = False,
+                           required=REQUIRED) -> tuple[Pose, str | None]:
+    """Bytes -> (validated Pose, the datagram's ``session`` or None); KeypointError as above."""
     if len(data) > max_datagram:
         raise KeypointError("oversized", f"datagram of more than {max_datagram} bytes (max_datagram)")
     try:
@@ -107,8 +123,12 @@ def parse_datagram(data: bytes, max_datagram: int = UDP_MAX, *, ignore_unknown: 
     if obj.get("frame", "operator") != "operator":
         raise KeypointError("schema", f"'frame' is {obj['frame']!r}; only 'operator' (pelvis origin, x forward, "
                                       "y left, z up) is supported")
-    return make_pose(names, arrays["positions"], arrays["orientations"] or None, conf or None, float(t),
+    session = obj.get("session")
+    if session is not None and not isinstance(session, str):
+        raise KeypointError("schema", f"'session' must be a string, got {session!r}")
+    pose = make_pose(names, arrays["positions"], arrays["orientations"] or None, conf or None, float(t),
                      required=required, ignore_unknown=ignore_unknown)
+    return pose, session
 
 
 def _is_number(x) -> bool:
@@ -146,6 +166,8 @@ class UdpPoseBridge:
         self._tokens = float(cfg.burst)
         self._refill_at: float | None = None
         self._last_time = -math.inf
+        self._session: str | None = None
+        self.stream = 0       # operator streams after the first (a restarted sender)
 
     @property
     def address(self) -> tuple[str, int]:
@@ -175,17 +197,23 @@ class UdpPoseBridge:
             self._reject("rate_limited", f"more than {cfg.max_rate:g} datagrams/s (burst {cfg.burst})")
             return None
         try:
-            pose = parse_datagram(data, cfg.max_datagram, ignore_unknown=cfg.ignore_unknown)
+            pose, session = parse_datagram_session(data, cfg.max_datagram, ignore_unknown=cfg.ignore_unknown)
         except KeypointError as e:
             self._reject(e.reason, str(e))
             return None
-        if pose.time < self._last_time:
+        new_session = session is not None and self._session is not None and session != self._session
+        restarted = self.accepted > 0 and (new_session or pose.time < self._last_time - cfg.restart_gap)
+        if pose.time < self._last_time and not restarted:
             self._reject("out_of_order", f"time {pose.time:.3f} s is older than the last accepted "
-                                         f"{self._last_time:.3f} s")
+                                         f"{self._last_time:.3f} s (by less than restart_gap {cfg.restart_gap:g} s)")
             return None
+        if restarted:
+            self.stream += 1
+        if session is not None:
+            self._session = session
         self._last_time = pose.time
         self.accepted += 1
-        self.latest.update(pose, now)
+        self.latest.update(pose, now, stream=self.stream)
         return pose
 
     def poll(self, now: float | None = None) -> PoseSample:
@@ -220,7 +248,7 @@ class UdpPoseBridge:
         return errors
 
     def counters(self) -> dict[str, int]:
-        return {"accepted": self.accepted, **dict(self.rejected)}
+        return {"accepted": self.accepted, "restarts": self.stream, **dict(self.rejected)}
 
     def close(self) -> None:
         self.sock.close()
