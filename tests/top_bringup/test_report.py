@@ -1,5 +1,9 @@
 """`top report` pieces that decide what the README says: the k choice, the time-series clip, the
-README section rewrite, the controller names of the k study, rows left out for missing models."""
+README section rewrite, the controller names and jobs of the k study, the baselines' picks. The job
+cache itself: test_jobs.py."""
+
+import json
+import os
 
 import numpy as np
 import pytest
@@ -21,8 +25,14 @@ def test_best_k_prefers_success_then_time_cost():
 def test_timeseries_clip_is_one_that_top_saves():
     per = {"fixed:0.01": [{"success": True}, {"success": False}, {"success": False}],
            "top": [{"success": True}, {"success": False}, {"success": True}]}
-    assert report._pick_timeseries_clip(per) == 2
-    assert report._pick_timeseries_clip({"fixed:0.01": [{"success": True}]}) == 0
+    assert report.pick_timeseries_clip(per) == 2
+    assert report.pick_timeseries_clip({"fixed:0.01": [{"success": True}]}) == 0
+    # the figure's clip: one TOP saves on T first, then on M, else the first clip of T
+    fail, ok = {"success": False}, {"success": True}
+    saved_on_m = {"T": {"fixed:0.01": [ok, ok], "top": [ok, ok]}, "M": {"fixed:0.01": [ok, fail], "top": [ok, ok]}}
+    assert report.timeseries_clip(saved_on_m, ("M", "T")) == ("M", 1)
+    assert report.timeseries_clip({**saved_on_m, "M": saved_on_m["T"]}, ("M", "T")) == ("T", 0)
+    assert report.timeseries_clip({}, ()) is None
 
 
 def test_readme_section_is_replaced_between_the_markers_only(tmp_path):
@@ -47,137 +57,6 @@ def test_k_study_controller_names():
             ControllerSpec.parse(bad, **dirs)
 
 
-def test_rows_without_trained_models_are_named(tmp_path, monkeypatch):
-    lower = tmp_path / "lower_body"
-    lower.mkdir()
-    (lower / "policy.json").write_text("{}")
-    dirs = {"lower_dir": str(lower), "top_dir": str(tmp_path / "top"), "encoder_dir": str(tmp_path / "vae")}
-    assert report.missing_models("fixed_root", dirs) == []
-    assert report.missing_models("fixed:0.01", dirs) == [str(tmp_path / "vae")]
-    assert set(report.missing_models("top", dirs)) == {str(tmp_path / "top"), str(tmp_path / "vae")}
-
-
-def test_a_shorter_report_reuses_the_first_rows_of_a_cached_whole_bag_job(tmp_path):
-    import json
-    from dataclasses import fields
-
-    from top_policies.evaluation.metrics import EpisodeMetrics
-
-    class Clip:
-        def __init__(self, i):
-            self.source_id = f"T/x/test-{i:04d}"
-            self.positions = np.zeros((1001, 15))  # 10 s of source motion
-
-    def row(i, ok):
-        vals = {f.name: 0.1 * (i + 1) for f in fields(EpisodeMetrics)}
-        return {**vals, "source_id": f"T/x/test-{i:04d}", "success": ok, "completed": ok}
-
-    full = tmp_path / "full.json"
-    full.write_text(json.dumps({"agg": {}, "rows": [row(0, True), row(1, False), row(2, False)]}))
-    sub = tmp_path / "sub.json"
-    assert report._subset_of_cached(str(full), str(sub), [Clip(0), Clip(1)])
-    d = json.loads(sub.read_text())
-    assert [r["source_id"] for r in d["rows"]] == ["T/x/test-0000", "T/x/test-0001"]
-    assert d["agg"]["success"] == pytest.approx(50.0) and d["agg"]["episodes"] == 2
-    assert d["agg"]["time_cost"] == pytest.approx((0.1 + 0.2) / 2)
-    assert d["agg"]["source_minutes"] == pytest.approx(20.0 / 60.0, abs=0.01)
-    # other clips than the cached job's first ones, or no cached job: nothing is written
-    assert not report._subset_of_cached(str(full), str(tmp_path / "other.json"), [Clip(1)])
-    assert not report._subset_of_cached(str(tmp_path / "none.json"), str(tmp_path / "x.json"), [Clip(0)])
-    assert not (tmp_path / "other.json").exists() and not (tmp_path / "x.json").exists()
-
-
-def test_a_longer_job_runs_only_the_clips_after_a_cached_job_on_its_first_ones(tmp_path, monkeypatch):
-    import json
-    from dataclasses import fields
-
-    import top_bringup.eval_cli as eval_cli
-    import top_motion.bagio as bagio
-    from top_policies.evaluation.metrics import EpisodeMetrics
-
-    class Clip:
-        def __init__(self, i):
-            self.source_id = f"T/x/test-{i:04d}"
-            self.positions = np.zeros((1501, 15))  # 15 s
-
-    def row(i, ok):
-        vals = {f.name: 1.0 + i for f in fields(EpisodeMetrics)}
-        return {**vals, "source_id": f"T/x/test-{i:04d}", "success": ok, "completed": ok}
-
-    clips = [Clip(i) for i in range(3)]
-    evaluated, loads = [], []
-
-    def fake_evaluate(set_name, text, cl, dirs, payload_kg=0.0):
-        evaluated.append([c.source_id for c in cl])
-        loads.append(payload_kg)
-        return {"wall_s": 7.0}, [row(int(c.source_id[-4:]), False) for c in cl]
-
-    monkeypatch.setattr(eval_cli, "evaluate", fake_evaluate)
-    monkeypatch.setattr(bagio, "load_clips", lambda bag: clips)
-    prefix = tmp_path / "first2.json"
-    prefix.write_text(json.dumps({"agg": {}, "rows": [row(0, True), row(1, True)]}))
-    cache = tmp_path / "all3.json"
-    _, _, agg, rows = report._run_job(("T", "top", "bag", 3, {}, str(cache), str(prefix), 0.0))
-    assert evaluated == [["T/x/test-0002"]]
-    assert [r["source_id"] for r in rows] == ["T/x/test-0000", "T/x/test-0001", "T/x/test-0002"]
-    assert agg["success"] == pytest.approx(200 / 3) and agg["episodes"] == 3 and agg["wall_s"] == 7.0
-    assert agg["source_minutes"] == pytest.approx(0.75)
-    d = json.loads(cache.read_text())
-    assert d["first_rows_from"] == "first2.json" and d["rows"] == rows
-    # a cached job on other clips is no prefix: everything runs
-    prefix.write_text(json.dumps({"agg": {}, "rows": [row(1, True)]}))
-    evaluated.clear()
-    report._run_job(("T", "top", "bag", 3, {}, str(tmp_path / "again.json"), str(prefix), 1.0))
-    assert evaluated == [["T/x/test-0000", "T/x/test-0001", "T/x/test-0002"]]
-    assert loads == [0.0, 1.0]  # the job's payload reaches the evaluation
-
-
-def test_the_longest_cached_prefix_is_found_by_the_job_keys(tmp_path):
-    dirs = {"lower_dir": str(tmp_path / "lower")}
-    (tmp_path / "jobs").mkdir()
-    ids = [f"T/x/test-{i:04d}" for i in range(5)]
-    assert report._longest_cached_prefix(str(tmp_path), "T", "T", "fixed:0.01", ids, dirs) is None
-    for n in (2, 3):
-        (tmp_path / "jobs" / f"T_{report._job_key('T', 'fixed:0.01', ids[:n], dirs)}.json").write_text("{}")
-    found = report._longest_cached_prefix(str(tmp_path), "T", "T", "fixed:0.01", ids, dirs)
-    assert found.endswith(f"T_{report._job_key('T', 'fixed:0.01', ids[:3], dirs)}.json")
-    assert report._longest_cached_prefix(str(tmp_path), "T", "T", "fixed:0.03", ids, dirs) is None  # other row
-
-
-def test_k_settings_that_run_the_same_controller_are_recognised():
-    assert report.same_controller("top:k=0.5:oldest_first", "top")  # the node's and evaluator's default
-    assert report.same_controller("top:k=0.0:newest_first", "top:k=0.0:oldest_first")  # uniform weights
-    assert not report.same_controller("top:k=0.5:newest_first", "top")
-    assert not report.same_controller("top:k=0.2:newest_first", "top:k=0.2:oldest_first")
-    assert not report.same_controller("top:k=0.5", "no_chunk")
-    assert not report.same_controller("fixed:0.01", "fixed:0.03")
-
-
-def test_the_job_key_follows_the_resolved_controller_settings(monkeypatch):
-    import dataclasses
-
-    from top_policies.evaluation.runner import ControllerSpec
-
-    ids, dirs = ["T/x/test-0000"], {"top_dir": "/nonexistent/top"}
-    before = report._job_key("T", "top", ids, dirs)
-    assert report._job_key("T", "top", ids, dirs) == before  # stable
-    fixed, no_chunk = (report._job_key("T", t, ids, dirs) for t in ("fixed:0.01", "no_chunk"))
-    parse = ControllerSpec.parse.__func__
-    monkeypatch.setattr(ControllerSpec, "parse",
-                        classmethod(lambda cls, text, **d: dataclasses.replace(parse(cls, text, **d), k=3.0)))
-    assert report._job_key("T", "top", ids, dirs) != before  # a new default k is a new job
-    # ... but not for the rows that blend no chunks
-    assert (report._job_key("T", "fixed:0.01", ids, dirs), report._job_key("T", "no_chunk", ids, dirs)) == (fixed, no_chunk)
-
-
-def test_a_payload_is_part_of_the_job_key_and_nominal_keys_are_unchanged():
-    ids, dirs = ["T/x/test-0000"], {"top_dir": "/nonexistent/top"}
-    nominal = report._job_key("T", "fixed:0.05", ids, dirs)
-    assert report._job_key("T", "fixed:0.05", ids, dirs, 0.0) == nominal
-    loaded = {report._job_key("T", "fixed:0.05", ids, dirs, p) for p in (0.5, 1.0)}
-    assert len(loaded) == 2 and nominal not in loaded
-
-
 def test_baseline_controller_names():
     dirs = {"lower_dir": "/m/lower_body", "top_dir": "/m/top", "encoder_dir": "/m/vae"}
     s = ControllerSpec.parse("speed_limit:0.8", **dirs)
@@ -195,24 +74,6 @@ def test_baseline_controller_names():
                      ("stiff_stance+no_chunk", "pairs with"), ("fixed:0.5", "outside"), ("speed", "is not one of")):
         with pytest.raises(ConfigError, match=why):
             ControllerSpec.parse(bad, **dirs)
-
-
-def test_baseline_rows_need_only_the_models_they_run(tmp_path):
-    dirs = {"lower_dir": str(tmp_path / "lower_body"), "top_dir": str(tmp_path / "top"),
-            "encoder_dir": str(tmp_path / "vae")}
-    assert report.missing_models("stiff_stance+speed_limit:1.0", dirs) == []  # no learning anywhere
-    assert set(report.missing_models("speed_limit:1.0", dirs)) == {dirs["lower_dir"], dirs["encoder_dir"]}
-
-
-def test_baseline_job_keys_leave_the_cached_rows_keys_alone():
-    ids, dirs = ["T/x/test-0000"], {}
-    keys = {t: report._job_key("T", t, ids, dirs) for t in (
-        "fixed:0.05", "stiff_stance+fixed:0.05", "speed_limit:0.8", "speed_limit:1.0", "zmp_preview:0.02",
-        "zmp_preview:0.04", "stiff_stance+speed_limit:0.8")}
-    assert len(set(keys.values())) == len(keys)  # every baseline setting is its own job
-    # the key of a row that existed before the baselines is the settings list it always had
-    assert report._settings(ControllerSpec.parse("fixed:0.05")) == ["fixed", 0.05, None, None, None]
-    assert report._settings(ControllerSpec.parse("top")) == ["top", None, 10, 0.5, "oldest_first"]
 
 
 def test_sweep_pick_is_the_fastest_setting_that_stands_and_its_neighbours_are_evaluated():
@@ -303,3 +164,35 @@ def test_the_robustness_rows_are_the_learned_stack_its_rivals_and_the_baseline_p
     got = report.robustness_rows(rows + ["stiff_stance+speed_limit:1.2"],
                                  ["speed_limit:0.65", "stiff_stance+speed_limit:1.2", "zmp_preview:0.06"])
     assert got == ["fixed:0.05", "stiff_stance+fixed:0.05", "top", DEFAULT_CONTROLLER, "speed_limit:0.65"]
+
+
+
+def test_the_k_study_runs_each_controller_once_and_starts_the_default_from_the_top_row(tmp_path):
+    from dataclasses import fields
+
+    from top_bringup import jobs
+    from top_policies.evaluation.metrics import EpisodeMetrics
+
+    class Clip:
+        def __init__(self, i):
+            self.source_id = f"T/x/test-{i:04d}"
+            self.positions = np.zeros((1001, 15))
+
+    def row(i):
+        return {**{f.name: 1.0 for f in fields(EpisodeMetrics)}, "source_id": f"T/x/test-{i:04d}",
+                "success": True, "completed": True}
+
+    (tmp_path / "jobs").mkdir()
+    out, dirs, clips = str(tmp_path), {"top_dir": str(tmp_path / "top")}, [Clip(i) for i in range(3)]
+    top = jobs.job_path(out, "T", jobs.cache_key("T", "top", [c.source_id for c in clips], dirs))
+    with open(top, "w") as f:
+        json.dump({"agg": {}, "rows": [row(i) for i in range(3)]}, f)
+    k_rows = [f"top:k={k}:{o}" for o in report.ORDERS for k in report.K_VALUES]
+    plan = report.Plan(out, dirs, ("T",), ["top"], [], {"T": clips}, {"T": clips}, [], 0, "T", k_rows, clips[:2])
+    k_jobs, same = report.k_study_jobs(plan)
+    assert same == {"top:k=0.0:newest_first": "top:k=0.0:oldest_first"}  # uniform weights either way
+    assert [j.controller for j in k_jobs] == [t for t in k_rows if t not in same]
+    assert {j.tag for j in k_jobs} == {"kT"} and {j.episodes for j in k_jobs} == {2}
+    default = next(j for j in k_jobs if j.controller == "top:k=0.5:oldest_first")
+    assert jobs.read_job(default.cache)[1] == [row(0), row(1)]  # the first rows of the "top" job
+    assert sum(os.path.exists(j.cache) for j in k_jobs) == 1  # the others are still to run

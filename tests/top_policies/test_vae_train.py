@@ -108,12 +108,12 @@ def test_warmup_scales_the_scheduled_lr():
     p = torch.nn.Parameter(torch.zeros(1))
     opt = torch.optim.Adam([p], lr=3e-3)
     sched = torch.optim.lr_scheduler.CosineAnnealingWarmRestarts(opt, T_0=1000, eta_min=3e-5)
-    train_mod._warmup(opt, 0, 10)
+    train_mod.apply_warmup(opt, 0, 10)
     seen = [opt.param_groups[0]["lr"]]
     for step in range(1, 15):
         opt.step()
         sched.step()
-        train_mod._warmup(opt, step, 10)
+        train_mod.apply_warmup(opt, step, 10)
         seen.append(opt.param_groups[0]["lr"])
     assert seen[0] == pytest.approx(3e-4)
     assert seen[1] == pytest.approx(2 / 10 * 3e-3, rel=1e-4)
@@ -130,7 +130,7 @@ def test_warmup_after_each_restart():
         if step:
             opt.step()
             sched.step()
-        train_mod._warmup(opt, step, 5, period=20, restart_warmup=0.25)
+        train_mod.apply_warmup(opt, step, 5, period=20, restart_warmup=0.25)
         seen.append(opt.param_groups[0]["lr"])
     assert seen[0] == pytest.approx(1e-3 / 5) and seen[4] == pytest.approx(1e-3 * (1 + math.cos(math.pi * 4 / 20)) / 2)
     assert seen[20] == pytest.approx(1e-3 / 5) and seen[24] == pytest.approx(seen[4])  # 0.25 * 20 = 5 steps

@@ -2,8 +2,11 @@
 
     top train vae [--config FILE] [--out DIR] [--resume] [--epochs N] [--seed S] [--window W] [--latent D]
 
-Reads top to bottom: config -> clips -> statistics -> windows -> epochs (train, validate,
-log, checkpoint) -> vae.pt -> ONNX + metadata -> parity check -> test-set evaluation.
+Reads top to bottom in :func:`train`: config -> clips and windows (:func:`load_data`) -> model,
+optimiser and lr schedule (:func:`build_state`, restored by :func:`restore_checkpoint`) -> epochs
+(:func:`train_epoch`, then :func:`evaluate` on the validation windows, :func:`record_epoch`,
+:func:`save_checkpoint`) -> :func:`publish`: vae.pt -> ONNX + metadata -> parity check -> test-set
+evaluation -> curves, results.md, result.json.
 
 Writes into ``--out`` (default ``models/vae``):
 
@@ -56,6 +59,8 @@ LOG_COLUMNS = ("epoch", "step", "lr", "beta", "train_loss", "train_recon", "trai
                "train_kl", "val_recon", "val_rot", "val_q", "val_dq", "val_kl", "epoch_s", "wall_s")
 # Keys that may differ between a checkpoint's config and a resumed run's.
 RESUMABLE_CHANGES = {("train", "epochs"), ("train", "max_minutes")}
+# the loss terms averaged over an epoch's windows
+LOSS_TERMS = ("total", "recon", "rot", "q", "dq", "kl")
 
 
 @dataclass
@@ -72,6 +77,17 @@ class TrainResult:
 
 
 # ------------------------------------------------------------------ data
+@dataclass
+class RunData:
+    """The clips of one run and the windows cut from them."""
+
+    train_clips: list[ClipArrays]
+    val_clips: list[ClipArrays]
+    train_set: WindowSet
+    val_set: WindowSet | None   # None without validation clips
+    eval_every: int             # source frames between the centres of evaluation windows
+
+
 def _clips(cfg: VaeConfig, train_source: ClipSource | None, val_source: ClipSource | None):
     robot = get_robot(cfg.robot)
     names = robot.upper_joint_names
@@ -80,6 +96,17 @@ def _clips(cfg: VaeConfig, train_source: ClipSource | None, val_source: ClipSour
     if val_source is not None or cfg.data.val:
         return clips, load_source(val_source or source_for(cfg.data.val), names, sp)
     return split_clips(clips, cfg.train.val_fraction, cfg.train.seed)
+
+
+def load_data(cfg: VaeConfig, train_source: ClipSource | None = None, val_source: ClipSource | None = None) -> RunData:
+    """Training and validation clips (``cfg.data`` where a source is not given; without a
+    validation source, ``cfg.train.val_fraction`` of the training clips) and their windows: 2W+1
+    frames one control period apart."""
+    stride = window_stride(cfg.data.control_period, cfg.data.source_period)
+    train_clips, val_clips = _clips(cfg, train_source, val_source)
+    W = cfg.model.window_half
+    return RunData(train_clips, val_clips, WindowSet(train_clips, W, stride),
+                   WindowSet(val_clips, W, stride) if val_clips else None, cfg.train.eval_stride or stride)
 
 
 @torch.no_grad()
@@ -148,9 +175,17 @@ def _fmt(v) -> str:
     return f"{v:.6g}" if isinstance(v, float) else str(v)
 
 
-# ------------------------------------------------------------------ training
-def _warmup(opt: torch.optim.Optimizer, step: int, warmup_steps: int, period: int = 0,
-            restart_warmup: float = 0.0) -> None:
+def write_run_files(cfg: VaeConfig, out_dir: str, command: str, resume: bool) -> None:
+    """config.yaml (the resolved config) and command.txt (appended to when resuming)."""
+    _save_yaml(cfg, os.path.join(out_dir, "config.yaml"))
+    if command:
+        with open(os.path.join(out_dir, "command.txt"), "a" if resume else "w", encoding="utf-8") as f:
+            f.write(("# resumed\n" if resume else "") + command + "\n")
+
+
+# ------------------------------------------------------------------ model, optimiser, schedule
+def apply_warmup(opt: torch.optim.Optimizer, step: int, warmup_steps: int, period: int = 0,
+                 restart_warmup: float = 0.0) -> None:
     """Scale the scheduler's lr linearly: over ``warmup_steps`` from the start, and over
     ``restart_warmup`` of each later restart ``period``. The scheduler sets the lr afresh from its
     closed form every step, so the scaling never accumulates."""
@@ -163,6 +198,155 @@ def _warmup(opt: torch.optim.Optimizer, step: int, warmup_steps: int, period: in
             group["lr"] *= (pos + 1) / length
 
 
+@dataclass(frozen=True)
+class Schedule:
+    """The step budget of a run and its lr restarts."""
+
+    steps_per_epoch: int
+    total_steps: int     # over cfg.train.epochs; the KL cycles and lr restarts span it
+    restart: int         # steps per lr restart: one per KL cycle
+
+    @classmethod
+    def for_run(cls, cfg: VaeConfig, train_set: WindowSet) -> Schedule:
+        n_centres = train_set.centers(cfg.train.center_stride)[0].size
+        steps_per_epoch = math.ceil(n_centres / cfg.train.batch_size)
+        if cfg.train.max_batches_per_epoch:
+            steps_per_epoch = min(steps_per_epoch, cfg.train.max_batches_per_epoch)
+        total_steps = cfg.train.epochs * steps_per_epoch
+        return cls(steps_per_epoch, total_steps, max(1, round(total_steps / cfg.loss.kl_cycles)))
+
+
+@dataclass
+class TrainState:
+    """The model, its optimiser and lr scheduler, and the counters a checkpoint restores."""
+
+    vae: MotionVAE
+    opt: torch.optim.Adam
+    sched: torch.optim.lr_scheduler.CosineAnnealingWarmRestarts
+    epoch: int = 0          # epochs done
+    step: int = 0           # optimiser steps done
+    wall0: float = 0.0      # wall time (s) of the calls before this one (resumed runs)
+    beta: float = 0.0       # KL weight of the last step of this call
+
+    def warmup(self, cfg: VaeConfig, schedule: Schedule) -> None:
+        """Apply the warmup scaling for the current step to the scheduled lr."""
+        apply_warmup(self.opt, self.step, cfg.train.warmup_steps, schedule.restart, cfg.train.restart_warmup)
+
+
+def build_state(cfg: VaeConfig, n_joints: int, train_clips: list[ClipArrays], schedule: Schedule) -> TrainState:
+    """A freshly initialised VAE (normalised by the statistics of ``train_clips``), Adam and the
+    cosine schedule with one warm restart per KL cycle, the lr of step 0 warmed up."""
+    vae = MotionVAE(cfg.model, n_joints)
+    vae.set_statistics(*frame_statistics(train_clips, vae.layout))
+    opt = torch.optim.Adam(vae.parameters(), lr=cfg.train.lr)
+    sched = torch.optim.lr_scheduler.CosineAnnealingWarmRestarts(opt, T_0=schedule.restart, T_mult=1,
+                                                                 eta_min=cfg.train.lr_min)
+    state = TrainState(vae, opt, sched)
+    state.warmup(cfg, schedule)
+    return state
+
+
+# ------------------------------------------------------------------ checkpoints
+def read_checkpoint(path: str, cfg: VaeConfig) -> dict:
+    """The checkpoint at ``path``, refused when its config differs from ``cfg`` in more than
+    :data:`RESUMABLE_CHANGES`."""
+    if not os.path.isfile(path):
+        raise ConfigError(f"--resume: no checkpoint at {path}; start without --resume")
+    ckpt = torch.load(path, map_location="cpu", weights_only=False)
+    # re-read through the dataclass: keys added since the checkpoint take their defaults
+    saved = to_dict(from_dict(VaeConfig, ckpt["config"]))
+    diff = [d for d in _config_diff(saved, to_dict(cfg)) if d not in RESUMABLE_CHANGES]
+    if diff:
+        raise ConfigError(f"--resume: config differs from the checkpoint's in {['.'.join(d) for d in diff]}; "
+                          f"only {sorted('.'.join(d) for d in RESUMABLE_CHANGES)} may change")
+    return ckpt
+
+
+def restore_checkpoint(state: TrainState, ckpt: dict) -> None:
+    """Model, optimiser, scheduler and counters from ``ckpt`` (the statistics travel in the model)."""
+    state.vae.load_state_dict(ckpt["model"])
+    state.opt.load_state_dict(ckpt["optimizer"])
+    state.sched.load_state_dict(ckpt["scheduler"])
+    state.epoch, state.step, state.wall0 = ckpt["epoch"], ckpt["step"], ckpt["wall_s"]
+
+
+def save_checkpoint(state: TrainState, cfg: VaeConfig, out_dir: str, wall: float) -> None:
+    """checkpoints/last.pt (atomically) and the config beside it, after epoch ``state.epoch``."""
+    _atomic_torch_save({"model": state.vae.state_dict(), "optimizer": state.opt.state_dict(),
+                        "scheduler": state.sched.state_dict(), "epoch": state.epoch, "step": state.step,
+                        "wall_s": wall, "config": to_dict(cfg)}, os.path.join(out_dir, "checkpoints", "last.pt"))
+    _save_yaml(cfg, os.path.join(out_dir, "checkpoints", "config.yaml"))
+
+
+# ------------------------------------------------------------------ one epoch
+def train_epoch(state: TrainState, cfg: VaeConfig, train_set: WindowSet, schedule: Schedule, epoch: int,
+                progress: bool = True, interactive: bool = False) -> dict:
+    """One pass over windows centred every ``cfg.train.center_stride`` frames from a random phase,
+    in a random order (both seeded from (seed, epoch)); returns the loss terms averaged over the
+    windows seen. Advances ``state.step`` and ``state.beta``."""
+    from tqdm import tqdm
+
+    vae, opt, sched = state.vae, state.opt, state.sched
+    vae.train()
+    rng = np.random.default_rng([cfg.train.seed, epoch])
+    torch.manual_seed(cfg.train.seed * 100_003 + epoch)
+    g, lo, hi = train_set.centers(cfg.train.center_stride, int(rng.integers(cfg.train.center_stride)))
+    order = rng.permutation(g.size)
+    sums = dict.fromkeys(LOSS_TERMS, 0.0)
+    n_seen = 0
+    bar = tqdm(total=schedule.steps_per_epoch, desc=f"epoch {epoch + 1}/{cfg.train.epochs}", disable=not progress,
+               mininterval=0.5 if interactive else 60.0, leave=interactive, dynamic_ncols=True)
+    for b in range(schedule.steps_per_epoch):
+        sel = order[b * cfg.train.batch_size:(b + 1) * cfg.train.batch_size]
+        if sel.size == 0:
+            break
+        x = torch.from_numpy(train_set.gather(g[sel], lo[sel], hi[sel]))
+        state.beta = cyclical_beta(state.step, schedule.total_steps, cfg.loss.beta_max, cfg.loss.kl_cycles,
+                                   cfg.loss.kl_ratio)
+        out, mu, logvar = vae(x)
+        terms = vae_loss(out, vae.targets(x), mu, logvar, vae.layout, cfg.loss, state.beta)
+        if not torch.isfinite(terms.total):
+            raise FloatingPointError(
+                f"loss is {float(terms.total)} at epoch {epoch + 1} step {state.step} (recon {float(terms.recon)}, "
+                f"kl {float(terms.kl)}): the learning rate {sched.get_last_lr()[0]:.2g} is probably too high, "
+                f"or the data has a joint with zero variance")
+        opt.zero_grad(set_to_none=True)
+        terms.total.backward()
+        opt.step()
+        sched.step()
+        state.step += 1
+        state.warmup(cfg, schedule)
+        items = terms.items()
+        for k in sums:
+            sums[k] += items[k] * x.shape[0]
+        n_seen += x.shape[0]
+        bar.update(1)
+        bar.set_postfix(recon=f"{items['recon']:.4f}", kl=f"{items['kl']:.1f}", beta=f"{state.beta:.4f}",
+                        refresh=False)
+    bar.close()
+    return {k: v / max(n_seen, 1) for k, v in sums.items()}
+
+
+def epoch_row(state: TrainState, train_means: dict, val: dict, epoch_s: float, wall: float) -> dict:
+    """The train_log.csv row (unformatted) of the epoch that ``state`` has just finished."""
+    return {"epoch": state.epoch, "step": state.step, "lr": state.sched.get_last_lr()[0], "beta": state.beta,
+            "train_loss": train_means["total"], "train_recon": train_means["recon"],
+            "train_rot": train_means["rot"], "train_q": train_means["q"], "train_dq": train_means["dq"],
+            "train_kl": train_means["kl"], "val_recon": val["recon"], "val_rot": val["rot"],
+            "val_q": val["q"], "val_dq": val["dq"], "val_kl": val["kl"],
+            "epoch_s": round(epoch_s, 2), "wall_s": round(wall, 1)}
+
+
+def record_epoch(log_path: str, rows: list[dict], last: dict, writer) -> None:
+    """Append ``last`` to ``rows``, rewrite train_log.csv and add the TensorBoard scalars."""
+    rows.append({k: _fmt(v) for k, v in last.items()})
+    _write_log(log_path, rows)
+    for k in ("train_loss", "train_recon", "train_kl", "val_recon", "val_kl", "lr", "beta"):
+        writer.add_scalar(k.replace("_", "/", 1), last[k], last["epoch"])
+    writer.flush()
+
+
+# ------------------------------------------------------------------ the run
 def train(cfg: VaeConfig, out_dir: str = DEFAULT_OUT, *, resume: bool = False,
           train_source: ClipSource | None = None, val_source: ClipSource | None = None,
           test_sources: dict[str, ClipSource] | None = None, command: str = "", progress: bool = True,
@@ -172,137 +356,54 @@ def train(cfg: VaeConfig, out_dir: str = DEFAULT_OUT, *, resume: bool = False,
     ``stop_after``: run at most this many epochs in this call (0: up to ``cfg.train.epochs``); the
     schedule still spans ``cfg.train.epochs``, so a later ``resume`` continues it exactly.
     """
-    from tqdm import tqdm
-
     t_start = time.monotonic()
     torch.set_num_threads(cfg.train.threads)
-    torch.manual_seed(cfg.train.seed)
+    torch.manual_seed(cfg.train.seed)  # NOTE: before build_state, whose initial weights it seeds
     robot = get_robot(cfg.robot)
     os.makedirs(os.path.join(out_dir, "checkpoints"), exist_ok=True)
-    ckpt_path = os.path.join(out_dir, "checkpoints", "last.pt")
+    ckpt = read_checkpoint(os.path.join(out_dir, "checkpoints", "last.pt"), cfg) if resume else None
+    write_run_files(cfg, out_dir, command, resume)
 
-    ckpt = None
-    if resume:
-        if not os.path.isfile(ckpt_path):
-            raise ConfigError(f"--resume: no checkpoint at {ckpt_path}; start without --resume")
-        ckpt = torch.load(ckpt_path, map_location="cpu", weights_only=False)
-        # re-read through the dataclass: keys added since the checkpoint take their defaults
-        saved = to_dict(from_dict(VaeConfig, ckpt["config"]))
-        diff = [d for d in _config_diff(saved, to_dict(cfg)) if d not in RESUMABLE_CHANGES]
-        if diff:
-            raise ConfigError(f"--resume: config differs from the checkpoint's in {['.'.join(d) for d in diff]}; "
-                              f"only {sorted('.'.join(d) for d in RESUMABLE_CHANGES)} may change")
-
-    _save_yaml(cfg, os.path.join(out_dir, "config.yaml"))
-    if command:
-        with open(os.path.join(out_dir, "command.txt"), "a" if resume else "w", encoding="utf-8") as f:
-            f.write(("# resumed\n" if resume else "") + command + "\n")
-
-    # data
-    stride = window_stride(cfg.data.control_period, cfg.data.source_period)
-    eval_every = cfg.train.eval_stride or stride
-    train_clips, val_clips = _clips(cfg, train_source, val_source)
-    W = cfg.model.window_half
-    train_set = WindowSet(train_clips, W, stride)
-    val_set = WindowSet(val_clips, W, stride) if val_clips else None
-
-    # model; statistics come from the training clips (or the checkpoint, when resuming)
-    vae = MotionVAE(cfg.model, len(robot.upper_joint_names))
-    vae.set_statistics(*frame_statistics(train_clips, vae.layout))
-    opt = torch.optim.Adam(vae.parameters(), lr=cfg.train.lr)
-    n_centres = train_set.centers(cfg.train.center_stride)[0].size
-    steps_per_epoch = math.ceil(n_centres / cfg.train.batch_size)
-    if cfg.train.max_batches_per_epoch:
-        steps_per_epoch = min(steps_per_epoch, cfg.train.max_batches_per_epoch)
-    total_steps = cfg.train.epochs * steps_per_epoch
-    restart = max(1, round(total_steps / cfg.loss.kl_cycles))  # one lr restart per KL cycle
-    sched = torch.optim.lr_scheduler.CosineAnnealingWarmRestarts(opt, T_0=restart, T_mult=1,
-                                                                 eta_min=cfg.train.lr_min)
-    _warmup(opt, 0, cfg.train.warmup_steps, restart, cfg.train.restart_warmup)
-    epoch0, step, wall0 = 0, 0, 0.0
+    data = load_data(cfg, train_source, val_source)
+    schedule = Schedule.for_run(cfg, data.train_set)
+    # statistics come from the training clips, or the checkpoint's model when resuming
+    state = build_state(cfg, len(robot.upper_joint_names), data.train_clips, schedule)
     log_path = os.path.join(out_dir, "train_log.csv")
     rows: list[dict] = []
     if ckpt is not None:
-        vae.load_state_dict(ckpt["model"])
-        opt.load_state_dict(ckpt["optimizer"])
-        sched.load_state_dict(ckpt["scheduler"])
-        epoch0, step, wall0 = ckpt["epoch"], ckpt["step"], ckpt["wall_s"]
-        rows = _read_log(log_path, epoch0)
-    n_params = count_parameters(vae)
+        restore_checkpoint(state, ckpt)
+        rows = _read_log(log_path, state.epoch)
+    epoch0 = state.epoch
+    n_params = count_parameters(state.vae)
 
     from torch.utils.tensorboard import SummaryWriter
 
     tb_dir = os.path.join(out_dir, "tb")
     writer = SummaryWriter(tb_dir)
     interactive = sys.stderr.isatty()
-    print(f"[vae] {len(train_clips)} train clips ({train_set.frames.shape[0]} frames), "
-          f"{len(val_clips)} val clips; window 2x{W}+1 frames every {stride} source frames; "
-          f"{n_params} parameters; {cfg.train.epochs} epochs x {steps_per_epoch} steps of {cfg.train.batch_size}"
-          + (f"; resuming after epoch {epoch0}" if ckpt is not None else ""), flush=True)
+    print(f"[vae] {len(data.train_clips)} train clips ({data.train_set.frames.shape[0]} frames), "
+          f"{len(data.val_clips)} val clips; window 2x{cfg.model.window_half}+1 frames every {data.train_set.stride} "
+          f"source frames; {n_params} parameters; {cfg.train.epochs} epochs x {schedule.steps_per_epoch} steps of "
+          f"{cfg.train.batch_size}" + (f"; resuming after epoch {epoch0}" if ckpt is not None else ""), flush=True)
     print(f"[vae] TensorBoard: tensorboard --logdir {tb_dir}", flush=True)
 
     stopped_by_budget = False
-    beta = 0.0
     last: dict = rows[-1] if rows else {}
-    epoch = epoch0
     last_epoch = min(cfg.train.epochs, epoch0 + stop_after) if stop_after else cfg.train.epochs
     for epoch in range(epoch0, last_epoch):
         t_epoch = time.monotonic()
-        vae.train()
-        rng = np.random.default_rng([cfg.train.seed, epoch])
-        torch.manual_seed(cfg.train.seed * 100_003 + epoch)
-        g, lo, hi = train_set.centers(cfg.train.center_stride, int(rng.integers(cfg.train.center_stride)))
-        order = rng.permutation(g.size)
-        sums = {"total": 0.0, "recon": 0.0, "rot": 0.0, "q": 0.0, "dq": 0.0, "kl": 0.0}
-        n_seen = 0
-        bar = tqdm(total=steps_per_epoch, desc=f"epoch {epoch + 1}/{cfg.train.epochs}", disable=not progress,
-                   mininterval=0.5 if interactive else 60.0, leave=interactive, dynamic_ncols=True)
-        for b in range(steps_per_epoch):
-            sel = order[b * cfg.train.batch_size:(b + 1) * cfg.train.batch_size]
-            if sel.size == 0:
-                break
-            x = torch.from_numpy(train_set.gather(g[sel], lo[sel], hi[sel]))
-            beta = cyclical_beta(step, total_steps, cfg.loss.beta_max, cfg.loss.kl_cycles, cfg.loss.kl_ratio)
-            out, mu, logvar = vae(x)
-            terms = vae_loss(out, vae.targets(x), mu, logvar, vae.layout, cfg.loss, beta)
-            if not torch.isfinite(terms.total):
-                raise FloatingPointError(
-                    f"loss is {float(terms.total)} at epoch {epoch + 1} step {step} (recon {float(terms.recon)}, "
-                    f"kl {float(terms.kl)}): the learning rate {sched.get_last_lr()[0]:.2g} is probably too high, "
-                    f"or the data has a joint with zero variance")
-            opt.zero_grad(set_to_none=True)
-            terms.total.backward()
-            opt.step()
-            sched.step()
-            step += 1
-            _warmup(opt, step, cfg.train.warmup_steps, restart, cfg.train.restart_warmup)
-            items = terms.items()
-            for k in sums:
-                sums[k] += items[k] * x.shape[0]
-            n_seen += x.shape[0]
-            bar.update(1)
-            bar.set_postfix(recon=f"{items['recon']:.4f}", kl=f"{items['kl']:.1f}", beta=f"{beta:.4f}", refresh=False)
-        bar.close()
-        train_means = {k: v / max(n_seen, 1) for k, v in sums.items()}
-        val = evaluate(vae, val_set, cfg, eval_every) if val_set is not None else {k: float("nan") for k in sums}
-        wall = wall0 + time.monotonic() - t_start
-        last = {"epoch": epoch + 1, "step": step, "lr": sched.get_last_lr()[0], "beta": beta,
-                "train_loss": train_means["total"], "train_recon": train_means["recon"],
-                "train_rot": train_means["rot"], "train_q": train_means["q"], "train_dq": train_means["dq"],
-                "train_kl": train_means["kl"], "val_recon": val["recon"], "val_rot": val["rot"],
-                "val_q": val["q"], "val_dq": val["dq"], "val_kl": val["kl"],
-                "epoch_s": round(time.monotonic() - t_epoch, 2), "wall_s": round(wall, 1)}
-        rows.append({k: _fmt(v) for k, v in last.items()})
-        _write_log(log_path, rows)
-        for k in ("train_loss", "train_recon", "train_kl", "val_recon", "val_kl", "lr", "beta"):
-            writer.add_scalar(k.replace("_", "/", 1), last[k], epoch + 1)
-        writer.flush()
-        _atomic_torch_save({"model": vae.state_dict(), "optimizer": opt.state_dict(), "scheduler": sched.state_dict(),
-                            "epoch": epoch + 1, "step": step, "wall_s": wall, "config": to_dict(cfg)}, ckpt_path)
-        _save_yaml(cfg, os.path.join(out_dir, "checkpoints", "config.yaml"))
+        train_means = train_epoch(state, cfg, data.train_set, schedule, epoch, progress, interactive)
+        val = evaluate(state.vae, data.val_set, cfg, data.eval_every) if data.val_set is not None else \
+            dict.fromkeys(LOSS_TERMS, float("nan"))
+        state.epoch = epoch + 1
+        wall = state.wall0 + time.monotonic() - t_start
+        last = epoch_row(state, train_means, val, time.monotonic() - t_epoch, wall)
+        record_epoch(log_path, rows, last, writer)
+        save_checkpoint(state, cfg, out_dir, wall)
         print(f"[vae] epoch {epoch + 1}/{cfg.train.epochs}: train recon {last['train_recon']:.5f} kl "
               f"{last['train_kl']:.2f} | val recon {last['val_recon']:.5f} kl {last['val_kl']:.2f} | "
-              f"beta {beta:.4f} lr {last['lr']:.2e} | {last['epoch_s']:.0f} s (total {wall / 60:.1f} min)", flush=True)
+              f"beta {state.beta:.4f} lr {last['lr']:.2e} | {last['epoch_s']:.0f} s (total {wall / 60:.1f} min)",
+              flush=True)
         if cfg.train.max_minutes and wall >= 60.0 * cfg.train.max_minutes:
             stopped_by_budget = epoch + 1 < cfg.train.epochs
             if stopped_by_budget:
@@ -310,23 +411,30 @@ def train(cfg: VaeConfig, out_dir: str = DEFAULT_OUT, *, resume: bool = False,
                       flush=True)
             break
     writer.close()
-    epochs_done = int(last.get("epoch", epoch0))
-    wall = wall0 + time.monotonic() - t_start
-    result = TrainResult(out_dir, epochs_done, step, wall, n_params, stopped_by_budget,
-                         {k: float(v) for k, v in last.items()})
+    result = TrainResult(out_dir, int(last.get("epoch", epoch0)), state.step, state.wall0 + time.monotonic() - t_start,
+                         n_params, stopped_by_budget, {k: float(v) for k, v in last.items()})
+    publish(state.vae, cfg, out_dir, command, result, data, test_sources, export, evaluate_tests)
+    return result
 
+
+# ------------------------------------------------------------------ export and results
+def publish(vae: MotionVAE, cfg: VaeConfig, out_dir: str, command: str, result: TrainResult, data: RunData,
+            test_sources: dict[str, ClipSource] | None = None, export: bool = True,
+            evaluate_tests: bool = True) -> None:
+    """With ``export``: vae.pt, the ONNX pair with its metadata and the parity check
+    (``result.parity``); with ``evaluate_tests``: ``result.evaluation`` on the training windows and
+    the test sets; with ``export`` again: curves.png, results.md and result.json."""
     if export:
-        _finish(vae, cfg, robot, out_dir, command, result, val_set or train_set)
+        _finish(vae, cfg, get_robot(cfg.robot), out_dir, command, result, data.val_set or data.train_set)
     if evaluate_tests:
-        result.evaluation = _evaluate_sets(vae, cfg, train_set, test_sources, eval_every)
+        result.evaluation = _evaluate_sets(vae, cfg, data.train_set, test_sources, data.eval_every)
     if export:
         from top_policies.vae.figures import plot_curves
         from top_policies.vae.results import write_results
 
-        plot_curves(log_path, os.path.join(out_dir, "curves.png"))
+        plot_curves(os.path.join(out_dir, "train_log.csv"), os.path.join(out_dir, "curves.png"))
         write_results(os.path.join(out_dir, "results.md"), cfg, result)
         _save_result(out_dir, result)
-    return result
 
 
 def _save_result(out_dir: str, result: TrainResult) -> None:
@@ -352,16 +460,18 @@ def evaluate_only(out_dir: str = DEFAULT_OUT, test_sources: dict[str, ClipSource
         result = TrainResult(**json.load(f))
     vae = MotionVAE(cfg.model, len(robot.upper_joint_names))
     vae.load_state_dict(torch.load(os.path.join(out_dir, "vae.pt"), map_location="cpu", weights_only=False)["model"])
-    stride = window_stride(cfg.data.control_period, cfg.data.source_period)
-    train_clips, val_clips = _clips(cfg, None, None)
-    train_set = WindowSet(train_clips, cfg.model.window_half, stride)
-    result.evaluation = _evaluate_sets(vae, cfg, train_set, test_sources, cfg.train.eval_stride or stride)
-    probe = WindowSet(val_clips or train_clips, cfg.model.window_half, stride)
-    g, lo, hi = probe.centers(max(1, probe.frames.shape[0] // 256))
-    result.parity = parity_error(vae, out_dir, probe.gather(g[:256], lo[:256], hi[:256]))
+    data = load_data(cfg)
+    result.evaluation = _evaluate_sets(vae, cfg, data.train_set, test_sources, data.eval_every)
+    result.parity = parity_error(vae, out_dir, _parity_probe(data.val_set or data.train_set))
     write_results(os.path.join(out_dir, "results.md"), cfg, result)
     _save_result(out_dir, result)
     return result
+
+
+def _parity_probe(windows: WindowSet) -> np.ndarray:
+    """Up to 256 windows spread over ``windows``, for the ONNX parity check."""
+    g, lo, hi = windows.centers(max(1, windows.frames.shape[0] // 256))
+    return windows.gather(g[:256], lo[:256], hi[:256])
 
 
 def _finish(vae, cfg, robot, out_dir, command, result: TrainResult, windows: WindowSet) -> None:
@@ -370,8 +480,7 @@ def _finish(vae, cfg, robot, out_dir, command, result: TrainResult, windows: Win
     torch.save({"model": vae.state_dict(), "config": to_dict(cfg), "epochs": result.epochs_done,
                 "steps": result.steps, "parameters": result.parameters}, os.path.join(out_dir, "vae.pt"))
     export_model(vae, cfg, robot, out_dir, command)
-    g, lo, hi = windows.centers(max(1, windows.frames.shape[0] // 256))
-    result.parity = parity_error(vae, out_dir, windows.gather(g[:256], lo[:256], hi[:256]))
+    result.parity = parity_error(vae, out_dir, _parity_probe(windows))
 
 
 def _evaluate_sets(vae, cfg: VaeConfig, train_set: WindowSet, test_sources, every: int) -> dict:
