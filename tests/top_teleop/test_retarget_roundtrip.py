@@ -8,14 +8,18 @@ Its shoulder keypoint is the robot's functional shoulder centre (the glenohumera
 analogue, see top_teleop.retarget). The trajectory is 4 s at 100 Hz of smooth random motion of
 all 15 upper joints (waist yaw up to +-0.4 rad, speeds up to ~2 rad/s), inside the limits.
 
-Measured on the dev machine (2 cores shared with a training job), hand-site position error:
+Measured on the dev machine (2 cores shared with a training job; IK: mink + daqp,
+top_teleop.arm_ik), hand-site position error:
 
     per-frame IK, exact keypoints, hand pointing          mean 2.4 mm, max 4.6 mm
     per-frame IK, 2 mm noise, hand pointing               mean 6.2 mm, max 15.3 mm
     per-frame IK, 2 mm noise, hand orientations           mean 4.4 mm, max 10.7 mm
     streamed output (default 30 ms smoothing), 2 mm noise mean 13.2 mm, max 26.8 mm
       ... against the truth 30 ms earlier (i.e. lag only)  mean 4.3 mm, max 8.3 mm
-    retargeting rate (IK + filter, one thread)            270-530 Hz (>= 100 Hz asserted)
+    retargeting rate (IK + filter, one thread)            520-630 Hz, the same in CPU time
+
+The rate is printed here and measured by `make bench` (bench_retargeting), not asserted: a
+test's timing measures the machine's load as much as the code.
 
 The first second (the soft start from the rest pose) is not scored.
 (The streamed error is mostly the filter's ~30 ms lag at up to ~2 rad/s; against the delayed
@@ -28,6 +32,7 @@ hand pointing direction through the short wrist-hand segment; orientations avoid
 """
 
 import time
+from typing import NamedTuple
 
 import mujoco
 import numpy as np
@@ -132,11 +137,12 @@ def run(kin, fk, *, noise, orientations, config=None):
     rt.calibrate([op(rest) for _ in range(20)])
     q_true = trajectory()
     poses = [op(q) for q in q_true]
-    results, elapsed = [], 0.0
+    results, elapsed, cpu = [], 0.0, 0.0
     for pose in poses:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         results.append(rt.step(pose, 0.01))
         elapsed += time.perf_counter() - t0
+        cpu += time.thread_time() - c0
     skip = 100  # the first second ramps from the rest pose (start_ramp_time)
     truth = np.array([fk(q)["hand"] for q in q_true[skip:]])
     ik = np.array([fk(r.ik.q)["hand"] for r in results[skip:]])
@@ -147,19 +153,23 @@ def run(kin, fk, *, noise, orientations, config=None):
     # delayed truth separates smoothing (noise removed) from lag
     all_truth = np.array([fk(q)["hand"] for q in q_true])
     lagged = {k: np.linalg.norm(out - all_truth[skip - k:T - k], axis=2) * 1e3 for k in range(6)}
-    return rt, results, err_ik, err_out, len(poses) / elapsed, lagged
+    return rt, results, err_ik, err_out, Rate(len(poses) / elapsed, len(poses) / cpu), lagged
+
+
+class Rate(NamedTuple):
+    wall: float                        # frames per second of wall-clock time
+    cpu: float                         # frames per second of this thread's CPU time
 
 
 def report(label, err, rate=None):
     print(f"\n{label}: hand error mean {err.mean():.1f} mm, max {err.max():.1f} mm"
-          + (f", {rate:.0f} Hz" if rate else ""))
+          + (f", {rate.wall:.0f} Hz ({rate.cpu:.0f} Hz of CPU time)" if rate else ""))
 
 
 def test_exact_keypoints_retarget_to_millimetres(kin, fk):
     rt, results, err_ik, err_out, rate, _ = run(kin, fk, noise=0.0, orientations=False)
     report("exact keypoints, pointing", err_ik, rate)
     assert err_ik.mean() < 5.0 and err_ik.max() < 12.0
-    assert rate >= 100.0
 
 
 def test_noisy_keypoints_with_and_without_orientations(kin, fk):
@@ -174,7 +184,6 @@ def test_noisy_keypoints_with_and_without_orientations(kin, fk):
     assert err_point.mean() < 10.0 and err_point.max() < 30.0
     assert err_ori.mean() < 7.0 and err_ori.max() < 20.0
     assert err_stream.mean() < 20.0 and err_stream.max() < 50.0
-    assert rate >= 100.0
     assert all(cal is not None for cal in rt.calibration.hand_offsets)
 
 

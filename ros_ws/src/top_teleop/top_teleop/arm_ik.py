@@ -60,11 +60,14 @@ class PointingTask(mink.Task):
 
     k = 3
 
-    def __init__(self, body: int, site: int, cost: float):
+    def __init__(self, model: mujoco.MjModel, body: int, site: int, cost: float):
+        if not (0 <= body < model.nbody and 0 <= site < model.nsite):
+            raise InvalidInputError(f"pointing segment body {body} / site {site}: the model has "
+                                    f"{model.nbody} bodies and {model.nsite} sites")
         super().__init__(cost=np.full(self.k, cost))
         self.body, self.site = body, site
         self.target: np.ndarray | None = None
-        self._jac_body = self._jac_site = None
+        self._jac_body, self._jac_site = np.zeros((3, model.nv)), np.zeros((3, model.nv))
 
     def set_target(self, direction: np.ndarray) -> None:
         """``direction``: (3,) world frame, non-zero (normalised here)."""
@@ -73,27 +76,26 @@ class PointingTask(mink.Task):
             raise InvalidInputError(f"pointing direction {direction!r} has no length")
         self.target = np.asarray(direction, dtype=np.float64) / n
 
-    def _segment(self, configuration: mink.Configuration) -> tuple[np.ndarray, float]:
-        d = configuration.data
-        r = d.site_xpos[self.site] - d.xpos[self.body]
-        n = float(np.linalg.norm(r))
-        return r / n, n
-
-    def compute_error(self, configuration: mink.Configuration) -> np.ndarray:
+    def _error_and_jacobian(self, configuration: mink.Configuration) -> tuple[np.ndarray, np.ndarray]:
         if self.target is None:
             raise mink.TargetNotSet(self.__class__.__name__)
-        a, _ = self._segment(configuration)
-        return a - self.target
-
-    def compute_jacobian(self, configuration: mink.Configuration) -> np.ndarray:
         m, d = configuration.model, configuration.data
-        if self._jac_body is None:
-            self._jac_body, self._jac_site = np.zeros((3, m.nv)), np.zeros((3, m.nv))
+        r = d.site_xpos[self.site] - d.xpos[self.body]
+        n = float(np.linalg.norm(r))
+        a = r / n
         mujoco.mj_jacBody(m, d, self._jac_body, None, self.body)
         mujoco.mj_jacSite(m, d, self._jac_site, None, self.site)
-        a, n = self._segment(configuration)
         jr = (self._jac_site - self._jac_body) / n
-        return jr - np.outer(a, a @ jr)
+        return a - self.target, jr - np.outer(a, a @ jr)
+
+    def compute_error(self, configuration: mink.Configuration) -> np.ndarray:
+        return self._error_and_jacobian(configuration)[0]
+
+    def compute_jacobian(self, configuration: mink.Configuration) -> np.ndarray:
+        return self._error_and_jacobian(configuration)[1]
+
+    def compute_qp_residual(self, configuration: mink.Configuration) -> tuple[np.ndarray, np.ndarray, float]:
+        return self._weighted_residual(*self._error_and_jacobian(configuration))
 
 
 @dataclass(frozen=True)
@@ -107,6 +109,8 @@ class ArmIKResult:
 class ArmIK:
     """Both arms' IK, warm-started from the caller's angles; see the module docstring.
 
+    ``wrist_bodies``, ``elbow_bodies``: (left, right) ids in ``kin.model`` of the bodies whose
+    origins are the wrist and elbow points.
     Weights are relative to the wrist position task's 1 (per m of error): ``elbow_weight`` per
     m, ``orientation_weight`` per rad, ``pointing_weight`` per unit of direction error,
     ``posture_weight`` per rad (``wrist_posture_weight`` on the wrist joints of an arm without
@@ -131,8 +135,7 @@ class ArmIK:
             return mujoco.mj_name2id(model, obj, mujoco.mj_id2name(km, obj, kid))
 
         body, site = mujoco.mjtObj.mjOBJ_BODY, mujoco.mjtObj.mjOBJ_SITE
-        self.arm = [np.asarray(kin.arm[s]) for s in SIDES]                   # indices into the 15 upper joints
-        arm_all = np.concatenate(self.arm)
+        arm_all = np.concatenate([kin.arm[s] for s in SIDES])                 # indices into the 15 upper joints
         jid = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, kin.joint_names[i]) for i in arm_all]
         self._upper = arm_all                                                # upper index of each ...
         self._qadr = model.jnt_qposadr[jid]                                  # ... qpos address
@@ -149,7 +152,7 @@ class ArmIK:
                             for b in self.elbow_body]
         self.hand_tasks = [mink.FrameTask(s, "site", position_cost=0.0, orientation_cost=orientation_weight)
                            for s in self.hand_site]
-        self.pointing_tasks = [PointingTask(w, s, pointing_weight)
+        self.pointing_tasks = [PointingTask(model, w, s, pointing_weight)
                                for w, s in zip(self.wrist_body, self.hand_site, strict=True)]
         self.posture_task = mink.PostureTask(model, cost=posture_weight)
         rest = np.zeros(model.nq)
@@ -163,19 +166,24 @@ class ArmIK:
 
         self.lower = kin.lower + limit_margin
         self.upper = kin.upper - limit_margin
-        self.velocity_limits = kin.velocity_limits
+        # NOTE: mink leaves out parent-child pairs (the torso and the shoulder pitch link). The
+        # shoulder roll link, one joint further, sits in the torso's shoulder recess: against
+        # the torso mesh's convex hull (what MuJoCo measures a mesh by) it reads as touching or
+        # overlapping over most of the shoulder's range, so it is left out too.
+        parent = model.body_parentid
         torso_geoms = self._collision_geoms(lambda b: b == torso)
-        self.collision_pairs = [(self._collision_geoms(lambda b, s=s: self._below(b, s)), torso_geoms)
-                                for s in self._shoulders()]
+        self.collision_pairs = [
+            (self._collision_geoms(lambda b, s=s: self._below(b, s) and parent[parent[b]] != torso), torso_geoms)
+            for s in self._shoulders()]
         self.collision_gain = collision_gain
-        self.limits = [
+        self._collision = mink.CollisionAvoidanceLimit(
+            model, self.collision_pairs, gain=collision_gain, minimum_distance_from_collisions=collision_distance,
+            collision_detection_distance=collision_detection_distance)
+        self.limits: list[mink.Limit] = [
             mink.ConfigurationLimit(model, gain=1.0, min_distance_from_limits=limit_margin),
             mink.VelocityLimit(model, {kin.joint_names[i]: kin.velocity_limits[i] for i in arm_all}),
-            mink.CollisionAvoidanceLimit(model, self.collision_pairs, gain=collision_gain,
-                                         minimum_distance_from_collisions=collision_distance,
-                                         collision_detection_distance=collision_detection_distance),
+            self._collision,
         ]
-        self._collision = self.limits[2]
 
     # ------------------------------------------------------------ model helpers
     def _shoulders(self) -> list[int]:
@@ -212,6 +220,8 @@ class ArmIK:
         limit over ``dt`` (s). ``q`` must lie inside the shrunk limits."""
         if not (0.0 < dt <= 1.0):
             raise InvalidInputError(f"IK dt={dt!r} s is outside (0, 1]")
+        if not (iterations >= 1):
+            raise InvalidInputError(f"IK iterations={iterations!r}: at least 1")
         conf = self.configuration
         self.set_q(q)
         rot = self._torso_rot
@@ -248,14 +258,18 @@ class ArmIK:
         it = 0
         while it < iterations:
             # NOTE: a position-only FrameTask's error is the translation of an SE(3) log: with
-            # the target's rotation equal to the frame's own, it is exactly the position error.
+            # the target's rotation equal to the frame's own, it is exactly the position error
+            # (in the frame's axes).
             for i in range(2):
                 b = self.wrist_body[i]
-                self.wrist_tasks[i].set_target(mink.SE3(wxyz_xyz=np.r_[d.xquat[b], goal_w[i]]))
+                self.wrist_tasks[i].set_target(mink.SE3(wxyz_xyz=np.concatenate((d.xquat[b], goal_w[i]))))
                 if self.elbow_weight > 0:
                     b = self.elbow_body[i]
-                    self.elbow_tasks[i].set_target(mink.SE3(wxyz_xyz=np.r_[d.xquat[b], goal_e[i]]))
-            v = mink.solve_ik(conf, tasks, h, QP_SOLVER, damping=lam, limits=self.limits)
+                    self.elbow_tasks[i].set_target(mink.SE3(wxyz_xyz=np.concatenate((d.xquat[b], goal_e[i]))))
+            try:
+                v = mink.solve_ik(conf, tasks, h, QP_SOLVER, damping=lam, limits=self.limits)
+            except mink.NoSolutionFound as e:
+                raise InvalidInputError(f"IK: {e} (iteration {it + 1} of {iterations})") from e
             it += 1
             conf.integrate_inplace(v, h)
             if float(np.abs(v).max()) * h < step_tolerance:
@@ -265,6 +279,6 @@ class ArmIK:
         wrist_err = float(np.linalg.norm(d.xpos[self.wrist_body] - goal_w, axis=1).max())
         hand_err = 0.0
         for task in hand_tasks:
-            e = task.compute_error(conf)
-            hand_err = max(hand_err, float(np.linalg.norm(e[3:] if isinstance(task, mink.FrameTask) else e)))
+            err = task.compute_error(conf)
+            hand_err = max(hand_err, float(np.linalg.norm(err[3:] if isinstance(task, mink.FrameTask) else err)))
         return ArmIKResult(q=out, wrist_error=wrist_err, hand_error=hand_err, iterations=it)

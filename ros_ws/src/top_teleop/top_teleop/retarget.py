@@ -247,8 +247,6 @@ class Retargeter:
         self.waist = int(kin.torso_joints[0])
         self.torso_body = int(kin.robot_model.torso_body)
         self.arm = [np.array(list(kin.role[s].values())) for s in SIDES]   # chain order, shoulder first
-        self.arm_cols = [kin.dof_adr[a] for a in self.arm]
-        self.wrist_joints = [np.isin(a, kin.wrist[s]) for a, s in zip(self.arm, SIDES, strict=True)]
         self.elbow_body = [self._body_id(b) for b in self.robot.elbow_bodies]
         jb = m.jnt_bodyid
         self.wrist_body = [int(jb[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT,
