@@ -14,8 +14,10 @@
   <exec_depend>top_motion</exec_depend>
   <exec_depend>top_policies</exec_depend>
   <exec_depend>top_sim_bridge</exec_depend>
+  <exec_depend>top_teleop</exec_depend>
   <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>nav_msgs</exec_depend>
+  <!-- pip-only in this workspace (requirements/): foxglove-sdk (the viz node's Foxglove server) -->
   <test_depend>python3-pytest</test_depend>
 
   <export>

@@ -21,7 +21,8 @@ setup(
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-            'top = top_bringup.cli:main'
+            'top = top_bringup.cli:main',
+            'viz = top_bringup.viz_node:main'
         ],
     },
 )

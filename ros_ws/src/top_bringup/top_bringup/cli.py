@@ -35,7 +35,23 @@ def cmd_launch(args) -> int:
     from top_bringup.launcher import Launcher
 
     graph = load_graph(args.graph, _parse_overrides(args.set), controller=args.controller)
-    return Launcher(graph).run()
+    return Launcher(_maybe_viz(graph, args)).run()
+
+
+def _maybe_viz(graph, args):
+    """The graph with the viz node when --viz was given."""
+    if not args.viz:
+        return graph
+    from top_bringup.graph import with_viz
+
+    return with_viz(graph, args.viz_port)
+
+
+def _add_viz_arguments(s) -> None:
+    s.add_argument("--viz", action="store_true",
+                   help="also start the viz node: a Foxglove WebSocket server on 127.0.0.1 (robot in 3D, reference "
+                        "hands, plots of dt, lag, ZML distance and tilt)")
+    s.add_argument("--viz-port", type=int, default=8765, help="port of the --viz Foxglove server")
 
 
 def cmd_demo(args) -> int:
@@ -117,8 +133,8 @@ def cmd_teleop(args) -> int:
             n = NodeSpec(**{**n.__dict__, "terminal": args.source == "keyboard",
                             "ends_graph": args.source.startswith("file:")})
         nodes.append(n)
-    graph = type(graph)(name=graph.name, nodes=tuple(nodes), ready_timeout=graph.ready_timeout,
-                        grace_period=graph.grace_period, controller=graph.controller)
+    graph = _maybe_viz(type(graph)(name=graph.name, nodes=tuple(nodes), ready_timeout=graph.ready_timeout,
+                                   grace_period=graph.grace_period, controller=graph.controller), args)
     print(f"[teleop] source {args.source}, controller {args.controller}, "
           f"{'lockstep sim, frames on /clock' if args.lockstep else 'realtime sim'}, recording to {out}")
     code = Launcher(graph).run()
@@ -226,6 +242,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--set", action="append", metavar="NODE.PARAM=VALUE", help="override a node parameter")
     s.add_argument("--controller", default="", help="the controller the graph's time optimizer and lower body "
                                                     "run (a top eval controller text; default: the graph's own)")
+    _add_viz_arguments(s)
     s.set_defaults(func=cmd_launch)
 
     s = sub.add_parser("demo", help="the main job: run the graph headless and print a summary")
@@ -259,6 +276,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--record", default="", help="bag folder, new or empty ('': runs/teleop/<UTC time>)")
     s.add_argument("--lockstep", action="store_true",
                    help="file sources: lockstep sim, operator frames paced by /clock (results independent of CPU load)")
+    _add_viz_arguments(s)
     s.set_defaults(func=cmd_teleop)
 
     s = sub.add_parser("teleop-session", help="the scripted session: fast_wave through TOP and fixed dt 0.01, compared")

@@ -121,3 +121,18 @@ def load_graph(path_or_name: str, overrides: dict[str, dict] | None = None, cont
         nodes.append(NodeSpec(**{**n.__dict__, "parameters": params}))
     return GraphSpec(name=spec.name, nodes=tuple(nodes), ready_timeout=spec.ready_timeout,
                      grace_period=spec.grace_period, controller=controller)
+
+
+VIZ_NODE = "viz"
+
+
+def with_viz(spec: GraphSpec, port: int) -> GraphSpec:
+    """``spec`` plus the viz node (a Foxglove server on 127.0.0.1:``port``, top_bringup.viz_node),
+    optional: a viewer never stops the graph once it is up."""
+    if any(n.name == VIZ_NODE for n in spec.nodes):
+        raise ConfigError(f"graph {spec.name!r} already has a node named {VIZ_NODE!r}; drop --viz or that node")
+    if not 0 <= port <= 65535:
+        raise ConfigError(f"viz port {port} is outside [0, 65535] (0: any free port)")
+    node = NodeSpec(name=VIZ_NODE, executable="viz", required=False, parameters={"port": port})
+    return GraphSpec(name=spec.name, nodes=(*spec.nodes, node), ready_timeout=spec.ready_timeout,
+                     grace_period=spec.grace_period, controller=spec.controller)

@@ -6,6 +6,12 @@ when recording stops (on shutdown, or after ``max_messages``). Types come from t
 parameter or from the live graph; message definitions from the ``.msg`` files, so that they
 travel in the bag. Received, written and failed counts are in the NodeStatus state and in the
 final log line. Bag writing is top_motion.bag.
+
+With ``tf`` on and /joint_states among the topics, the bag also gets ``/tf`` and
+``/robot_description`` (top_motion.bag.tf), so that Foxglove shows the robot moving in 3D; the
+base pose comes from /sim/ground_truth and /imu, subscribed for this when they are not recorded.
+These derived messages are counted apart: ``max_messages`` and the lost count are about the
+recorded topics only.
 """
 
 from __future__ import annotations
@@ -20,7 +26,10 @@ from rclpy.clock import Clock, ClockType
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from top_core.errors import BagError, ConfigError
+from top_core.link_frames import LinkFrames
+from top_core.robots import get_robot
 from top_motion.bag import AtomicBagWriter
+from top_motion.bag.tf import JOINT_STATES_TOPIC, STATE_TOPICS, TfWriter
 from top_ros.node import TopNode, run
 from top_ros.params import declare, param
 
@@ -34,6 +43,11 @@ class BagRecorderParams:
     compress: bool = param(True, "zstd compression of the MCAP chunks")
     max_messages: int = param(0, "stop after this many messages in all (0: no limit)", 0, 2**31 - 1)
     discovery_timeout: float = param(10.0, "after this many s with a topic type still unknown: warn, and report ready with the topics found", 0.1, 3600.0)
+    tf: bool = param(True, "when /joint_states is recorded, also write /tf and /robot_description (URDF) so that 3D viewers show the robot")
+
+
+# the base-pose topics read for /tf only: a shallow queue, as they are not recorded
+BASE_QOS = QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=50, reliability=ReliabilityPolicy.RELIABLE)
 
 
 def get_message(typename: str):
@@ -74,6 +88,13 @@ class BagRecorder(TopNode):
         out = p.output or str(Path("runs") / "bags" / time.strftime("record_%Y%m%dT%H%M%SZ", time.gmtime()))
         self.writer = AtomicBagWriter(out, compress=p.compress)
         self.output = self.writer.path
+        self.tf: TfWriter | None = None
+        self.tf_failed = 0
+        if p.tf and JOINT_STATES_TOPIC in self.wanted:
+            try:
+                self.tf = TfWriter(self.writer, LinkFrames.for_robot(get_robot()))
+            except Exception as e:  # noqa: BLE001 - without the robot model the recording still works
+                self.get_logger().warning(f"no /tf in this bag: cannot build the robot model ({e})")
         self.connections: dict[str, object] = {}
         self.subscriptions_by_topic: dict[str, object] = {}
         self.received: dict[str, int] = {t: 0 for t in p.topics}
@@ -92,6 +113,12 @@ class BagRecorder(TopNode):
         self.create_timer(1.0, self.publish_counts, clock=steady)
         self.get_logger().info(f"recording {list(p.topics)} to {self.output}")
         self.set_state(f"waiting for the types of {list(p.topics)}", ready=False)
+        if self.tf is not None:
+            # the base pose of the transforms, read (not recorded) when not among the topics
+            for topic, typename in STATE_TOPICS.items():
+                if topic not in self.wanted:
+                    self.create_subscription(get_message(typename), topic,
+                                             lambda data, topic=topic: self.on_state(topic, data), BASE_QOS, raw=True)
         self.on_discover()
 
     # ------------------------------------------------------------ discovery
@@ -158,8 +185,19 @@ class BagRecorder(TopNode):
             return
         self.written[topic] += 1
         self.accept()
+        self.on_state(topic, data)
         if self.params.max_messages and sum(self.written.values()) >= self.params.max_messages:
             self.finish()
+
+    def on_state(self, topic: str, data: bytes) -> None:
+        """Feed the transforms (a robot-state topic, recorded or not)."""
+        if self.tf is None or self.closed:
+            return
+        try:
+            self.tf.feed(topic, data, self.get_clock().now().nanoseconds)
+        except Exception as e:  # noqa: BLE001 - a bad state costs its transforms, never the recording
+            self.tf_failed += 1
+            self.reject(topic, "tf_failed", f"no /tf from this message: {e}")
 
     def _counts_text(self) -> str:
         r, w = sum(self.received.values()), sum(self.written.values())
@@ -185,6 +223,14 @@ class BagRecorder(TopNode):
                 pass
         self.subscriptions_by_topic = {}
         r, w = sum(self.received.values()), sum(self.written.values())
+        tf_text = ""
+        if self.tf is not None:
+            try:
+                self.tf.flush(self.get_clock().now().nanoseconds)
+            except Exception as e:  # noqa: BLE001 - the recorded topics matter more
+                self.tf_failed += 1
+                self.get_logger().warning(f"could not write the last /tf message: {e}")
+            tf_text = f"; /tf {self.tf.written} messages ({self.tf_failed} states without)"
         try:
             path = self.writer.close()
         except Exception as e:  # noqa: BLE001
@@ -193,7 +239,7 @@ class BagRecorder(TopNode):
             self.done = True
             return None
         lost = r - w
-        line = f"bag {path}: received {r}, written {w}, lost {lost}; per topic {self.counts()}"
+        line = f"bag {path}: received {r}, written {w}, lost {lost}; per topic {self.counts()}{tf_text}"
         if self.context.ok():
             self.get_logger().info(line)
         else:  # after Ctrl-C the context is gone and /rosout with it

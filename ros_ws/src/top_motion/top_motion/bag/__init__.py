@@ -6,6 +6,8 @@
   success) and :func:`write_clips`.
 - :mod:`~top_motion.bag.reader`: :class:`MotionBag` (validated frames), :func:`load_clips`, :func:`bag_info`.
 - :mod:`~top_motion.bag.cdr`: the fast MotionFrame decoder the reader uses.
+- :mod:`~top_motion.bag.tf`: /tf and /robot_description of a recorded robot, for 3D viewers (imported
+  on its own: it builds the robot model).
 """
 
 from top_motion.bag.layout import (
