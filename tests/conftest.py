@@ -49,7 +49,9 @@ def tiny_lower_policy(tmp_path_factory):
     from top_policies.lower_body.train import train
 
     out = str(tmp_path_factory.mktemp("tiny_lower"))
-    cfg = LowerBodyTrainConfig(env=LowerBodyEnvConfig(num_envs=4, use_latent=False),
-                               ppo=PPOConfig(iterations=1, num_steps_per_env=4, save_interval=1))
+    cfg = LowerBodyTrainConfig(
+        env=LowerBodyEnvConfig(num_envs=4, use_latent=False),
+        ppo=PPOConfig(iterations=1, num_steps_per_env=4, save_interval=1),
+    )
     train(cfg, out, MotionLibrary.from_clips([SynthClip(i) for i in range(2)]))
     return out

@@ -25,6 +25,11 @@ def test_ruff_is_clean():
     assert r.returncode == 0, r.stdout + r.stderr
 
 
+def test_ruff_format_is_applied():
+    r = _tool("ruff", "format", "--check", "ros_ws/src", "tests")
+    assert r.returncode == 0, "run `ruff format ros_ws/src tests`:\n" + r.stdout + r.stderr
+
+
 def test_mypy_type_checks_the_core_and_the_ros_adapters():
     r = _tool("mypy")  # files and options: [tool.mypy] in pyproject.toml
     assert r.returncode == 0, r.stdout + r.stderr
@@ -66,7 +71,8 @@ def test_core_modules_never_import_ros():
     assert not offenders, (
         "pure modules import ROS (the rule: only files named *_node.py and the packages "
         f"{ROS_PACKAGES} may import rclpy, *_msgs or those packages; put the ROS side in a "
-        "*_node.py and keep the algorithm importable without ROS):\n" + "\n".join(offenders))
+        "*_node.py and keep the algorithm importable without ROS):\n" + "\n".join(offenders)
+    )
 
 
 def test_requirements_pin_versions_not_local_files():
@@ -84,8 +90,11 @@ def test_requirements_pin_versions_not_local_files():
 def _is_ros_dependency(module: str, workspace: set[str]) -> bool:
     """Imports a package.xml must declare: workspace packages and ROS packages (rclpy, rosidl
     interfaces); PyPI libraries come from requirements/."""
-    return module in workspace or module in ("rclpy", "rosgraph_msgs", "builtin_interfaces") or \
-        module.endswith(("_msgs", "_srvs", "_interfaces"))
+    return (
+        module in workspace
+        or module in ("rclpy", "rosgraph_msgs", "builtin_interfaces")
+        or module.endswith(("_msgs", "_srvs", "_interfaces"))
+    )
 
 
 def test_every_cross_package_import_is_declared_in_package_xml():

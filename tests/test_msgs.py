@@ -44,16 +44,35 @@ def test_motion_frame_and_clip_round_trip():
     assert back == c and len(back.z) == 64 and back.frame.source_id == "T/dance/0001"
 
 
-@pytest.mark.parametrize("msg", [
-    JointCommand(joint_names=["a"], position=[1.0], velocity=[0.0], kp=[10.0], kd=[1.0], effort=[0.0]),
-    MotionTarget(mode="top", joint_names=["a"], position=[0.1], velocity=[0.2], playhead=1.5, applied_dt=0.03,
-                 dt_chunk=[0.03] * 10, slow_factor=3.0, lag=0.2, holding=True, hold_reason="starved"),
-    StabilityState(zml_distance=0.05, zmp_inside=True, zmp_valid=True, left_contacts=4),
-    HumanPose(keypoint_names=["left_wrist"], confidence=[0.9]),
-    SimStatus(mode="lockstep", episode_id=3, watchdog_state=SimStatus.WATCHDOG_DAMPING, rejected_non_finite=2,
-              state_hash="00ff"),
-    NodeStatus(node_name="x", ready=True, messages_in=5),
-])
+@pytest.mark.parametrize(
+    "msg",
+    [
+        JointCommand(joint_names=["a"], position=[1.0], velocity=[0.0], kp=[10.0], kd=[1.0], effort=[0.0]),
+        MotionTarget(
+            mode="top",
+            joint_names=["a"],
+            position=[0.1],
+            velocity=[0.2],
+            playhead=1.5,
+            applied_dt=0.03,
+            dt_chunk=[0.03] * 10,
+            slow_factor=3.0,
+            lag=0.2,
+            holding=True,
+            hold_reason="starved",
+        ),
+        StabilityState(zml_distance=0.05, zmp_inside=True, zmp_valid=True, left_contacts=4),
+        HumanPose(keypoint_names=["left_wrist"], confidence=[0.9]),
+        SimStatus(
+            mode="lockstep",
+            episode_id=3,
+            watchdog_state=SimStatus.WATCHDOG_DAMPING,
+            rejected_non_finite=2,
+            state_hash="00ff",
+        ),
+        NodeStatus(node_name="x", ready=True, messages_in=5),
+    ],
+)
 def test_round_trips(msg):
     assert roundtrip(msg) == msg
 

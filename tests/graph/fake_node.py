@@ -42,6 +42,7 @@ class Fake(TopNode):
             self.done = True
             self.exit_code = 4
 
+
 if __name__ == "__main__":
     rclpy.logging.set_logger_level("fake", rclpy.logging.LoggingSeverity.WARN)
     sys.exit(run(Fake))

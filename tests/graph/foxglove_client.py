@@ -31,8 +31,8 @@ class FoxgloveClient:
     def __init__(self, url: str, timeout: float = 10.0):
         # max_size None: the robot's scene is one message of about 20 MB
         self.ws = connect(url, subprotocols=[SUBPROTOCOL], max_size=None, open_timeout=timeout).__enter__()
-        self.channels: dict[str, dict] = {}       # topic -> advertised channel
-        self.messages: dict[str, list] = {}       # topic -> decoded messages, in arrival order
+        self.channels: dict[str, dict] = {}  # topic -> advertised channel
+        self.messages: dict[str, list] = {}  # topic -> decoded messages, in arrival order
         self.log_times: dict[str, list[int]] = {}
         self._decoders: dict[int, tuple[str, Callable]] = {}
         self._next_sub = 1
@@ -82,8 +82,10 @@ class FoxgloveClient:
         deadline = time.monotonic() + timeout
         while not predicate():
             if time.monotonic() >= deadline:
-                raise AssertionError(f"timed out after {timeout} s waiting for {what}; channels "
-                                     f"{sorted(self.channels)}, received {({t: len(m) for t, m in self.messages.items()})}")
+                raise AssertionError(
+                    f"timed out after {timeout} s waiting for {what}; channels "
+                    f"{sorted(self.channels)}, received { ({t: len(m) for t, m in self.messages.items()}) }"
+                )
             self.pump(0.05)
 
     def subscribe(self, topics) -> None:

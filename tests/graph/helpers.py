@@ -15,8 +15,9 @@ FAKE_NODE = os.path.join(HERE, "fake_node.py")
 
 
 def graph(*nodes: dict, name="test", ready_timeout=60.0, grace_period=3.0) -> GraphSpec:
-    return GraphSpec(name=name, nodes=tuple(NodeSpec(**n) for n in nodes), ready_timeout=ready_timeout,
-                     grace_period=grace_period)
+    return GraphSpec(
+        name=name, nodes=tuple(NodeSpec(**n) for n in nodes), ready_timeout=ready_timeout, grace_period=grace_period
+    )
 
 
 @contextlib.contextmanager

@@ -79,9 +79,7 @@ def test_escalates_to_sigkill_for_a_node_that_ignores_sigint_and_sigterm():
 
 def test_cli_ctrl_c_stops_the_graph_with_exit_0(tmp_path):
     gfile = tmp_path / "g.yaml"
-    gfile.write_text(
-        f"name: cli\nnodes:\n  - name: n1\n    executable: {FAKE_NODE}\n    use_sim_time: false\n"
-    )
+    gfile.write_text(f"name: cli\nnodes:\n  - name: n1\n    executable: {FAKE_NODE}\n    use_sim_time: false\n")
     top = os.path.join(os.path.dirname(sys.executable), "top")
     p = subprocess.Popen([top, "launch", str(gfile)], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     lines = []
@@ -100,8 +98,9 @@ def test_an_optional_node_that_is_not_ready_does_not_hold_the_graph_back(monkeyp
 
     monkeypatch.setattr(launcher_module, "OPTIONAL_GRACE", 1.0)
     lines = []
-    launcher = Launcher(graph(fake("core"), fake("extra", "never_ready", required=False), ready_timeout=30.0),
-                        log=lines.append)
+    launcher = Launcher(
+        graph(fake("core"), fake("extra", "never_ready", required=False), ready_timeout=30.0), log=lines.append
+    )
     launcher.start()
     try:
         t0 = time.monotonic()

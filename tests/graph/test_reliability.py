@@ -26,13 +26,25 @@ UPPER = list(ROBOT.upper_joint_names)
 
 def control_graph(model_dir, mode="realtime", required=True):
     return graph(
-        {"name": "sim_bridge", "executable": "sim_bridge", "use_sim_time": False,
-         "parameters": {"mode": mode, "controller": "external", "realtime_factor": 1.0}},
-        {"name": "time_optimizer", "executable": "time_optimizer", "required": required,
-         "parameters": {"use_latent": False}},
+        {
+            "name": "sim_bridge",
+            "executable": "sim_bridge",
+            "use_sim_time": False,
+            "parameters": {"mode": mode, "controller": "external", "realtime_factor": 1.0},
+        },
+        {
+            "name": "time_optimizer",
+            "executable": "time_optimizer",
+            "required": required,
+            "parameters": {"use_latent": False},
+        },
         {"name": "upper_body_tracker", "executable": "upper_body_tracker", "required": required},
-        {"name": "lower_body_policy", "executable": "lower_body_policy", "required": required,
-         "parameters": {"model_dir": model_dir}},
+        {
+            "name": "lower_body_policy",
+            "executable": "lower_body_policy",
+            "required": required,
+            "parameters": {"model_dir": model_dir},
+        },
         grace_period=3.0,
     )
 
@@ -43,8 +55,9 @@ class Watcher(Probe):
         self.status = {}
         self.sim = []
         for n in nodes:
-            self.node.create_subscription(NodeStatus, f"/{n}/status", lambda m, n=n: self.status.__setitem__(n, m),
-                                          qos.STATUS)
+            self.node.create_subscription(
+                NodeStatus, f"/{n}/status", lambda m, n=n: self.status.__setitem__(n, m), qos.STATUS
+            )
         self.node.create_subscription(SimStatus, "/sim/status", self.sim.append, qos.CONTROL)
 
 
@@ -60,7 +73,9 @@ def bad_messages():
             JointCommand(joint_names=["ghost_joint"], position=[0.0]),
         ],
         ("/reference/motion", MotionFrame): [
-            MotionFrame(source_id="bad", frame_index=0, joint_names=UPPER, position=[math.nan] * 15, velocity=[0.0] * 15),
+            MotionFrame(
+                source_id="bad", frame_index=0, joint_names=UPPER, position=[math.nan] * 15, velocity=[0.0] * 15
+            ),
             MotionFrame(source_id="bad", frame_index=0, joint_names=UPPER, position=[0.0] * 3, velocity=[0.0] * 3),
             MotionFrame(source_id="bad", frame_index=0, joint_names=["ghost"], position=[0.0], velocity=[0.0]),
         ],
@@ -77,19 +92,34 @@ def bad_messages():
 def test_every_node_rejects_bad_input_counts_it_and_keeps_running(tiny_lower_policy):
     nodes = ["sim_bridge", "time_optimizer", "upper_body_tracker", "lower_body_policy"]
     with Watcher(nodes) as w, running(control_graph(tiny_lower_policy)) as launcher:
-        pubs = {key: w.node.create_publisher(key[1], key[0], qos.CONTROL if key[0] != "/reference/motion" else qos.REFERENCE)
-                for key in bad_messages()}
+        pubs = {
+            key: w.node.create_publisher(
+                key[1], key[0], qos.CONTROL if key[0] != "/reference/motion" else qos.REFERENCE
+            )
+            for key in bad_messages()
+        }
         # every subscriber of each input, not just the first one that matches
         expected = {"/joint_command": 1, "/reference/motion": 1, "/top/target": 2, "/joint_states": 2, "/imu": 2}
-        w.wait(lambda: all(p.get_subscription_count() >= expected[k[0]] for k, p in pubs.items()), timeout=60,
-               what="matching of every input")
+        w.wait(
+            lambda: all(p.get_subscription_count() >= expected[k[0]] for k, p in pubs.items()),
+            timeout=60,
+            what="matching of every input",
+        )
+
         def counted():
             sim = w.sim[-1] if w.sim else None
-            return (sim is not None and sim.rejected_non_finite >= 1 and sim.rejected_unknown_joint >= 1
-                    and sim.rejected_length_mismatch >= 1
-                    and all(n in w.status and w.status[n].messages_rejected >= 2
-                            for n in ("time_optimizer", "upper_body_tracker"))
-                    and "lower_body_policy" in w.status and w.status["lower_body_policy"].messages_rejected >= 1)
+            return (
+                sim is not None
+                and sim.rejected_non_finite >= 1
+                and sim.rejected_unknown_joint >= 1
+                and sim.rejected_length_mismatch >= 1
+                and all(
+                    n in w.status and w.status[n].messages_rejected >= 2
+                    for n in ("time_optimizer", "upper_body_tracker")
+                )
+                and "lower_body_policy" in w.status
+                and w.status["lower_body_policy"].messages_rejected >= 1
+            )
 
         # NOTE: a writer can see a reader before the reader has matched the writer; volatile samples
         # sent in that window are lost, so the bad batch is re-sent until every node has counted it.
@@ -121,8 +151,10 @@ def test_kill_9_a_commander_sends_the_sim_to_safe_mode_and_the_launcher_names_it
         launcher.wait_ready()
         t = threading.Thread(target=lambda: code.setdefault("rc", launcher.supervise()), daemon=True)
         t.start()
-        w.wait(lambda: w.sim and w.sim[-1].watchdog_state == SimStatus.WATCHDOG_OK and w.sim[-1].command_age >= 0,
-               what="commands flowing")
+        w.wait(
+            lambda: w.sim and w.sim[-1].watchdog_state == SimStatus.WATCHDOG_OK and w.sim[-1].command_age >= 0,
+            what="commands flowing",
+        )
         os.kill(launcher.procs[victim].popen.pid, signal.SIGKILL)
         t.join(timeout=30)
     assert code.get("rc") == 1
@@ -132,8 +164,10 @@ def test_kill_9_a_commander_sends_the_sim_to_safe_mode_and_the_launcher_names_it
 def test_sim_enters_damping_within_the_watchdog_period_when_its_commanders_die(tiny_lower_policy):
     spec = control_graph(tiny_lower_policy, required=False)
     with Watcher([]) as w, running(spec) as launcher:
-        w.wait(lambda: w.sim and w.sim[-1].command_age >= 0 and w.sim[-1].watchdog_state == SimStatus.WATCHDOG_OK,
-               what="commands flowing")
+        w.wait(
+            lambda: w.sim and w.sim[-1].command_age >= 0 and w.sim[-1].watchdog_state == SimStatus.WATCHDOG_OK,
+            what="commands flowing",
+        )
         for name in ("upper_body_tracker", "lower_body_policy"):
             os.kill(launcher.procs[name].popen.pid, signal.SIGKILL)
         w.wait(lambda: w.sim[-1].watchdog_state == SimStatus.WATCHDOG_DAMPING, timeout=10, what="damping")

@@ -115,9 +115,15 @@ def test_watchdog_rejections_and_reset_through_topics():
             ]
             for m in bad:
                 pub.publish(m)
-            rec.wait(lambda: rec.status and rec.status[-1].rejected_non_finite == 1
-                     and rec.status[-1].rejected_unknown_joint == 1 and rec.status[-1].rejected_length_mismatch == 1,
-                     what="rejection counters")
+            rec.wait(
+                lambda: (
+                    rec.status
+                    and rec.status[-1].rejected_non_finite == 1
+                    and rec.status[-1].rejected_unknown_joint == 1
+                    and rec.status[-1].rejected_length_mismatch == 1
+                ),
+                what="rejection counters",
+            )
             pub.publish(JointCommand(joint_names=names, position=good))
             rec.wait(lambda: rec.status[-1].command_age >= 0.0, what="command accepted")
             t_accept = next(s.sim_time - s.command_age for s in rec.status if s.command_age >= 0.0)

@@ -29,9 +29,23 @@ def test_five_lockstep_sessions_of_one_file_end_in_the_same_state(tmp_path):
     try:
         for i in range(5):
             bag = tmp_path / f"session_{i}"
-            r = subprocess.run([top, "teleop", "--source", f"file:{ROOT}/bags/teleop/fast_wave.npz", "--lockstep",
-                                "--controller", "top", "--record", str(bag)], capture_output=True, text=True, timeout=300,
-                               cwd=ROOT)
+            r = subprocess.run(
+                [
+                    top,
+                    "teleop",
+                    "--source",
+                    f"file:{ROOT}/bags/teleop/fast_wave.npz",
+                    "--lockstep",
+                    "--controller",
+                    "top",
+                    "--record",
+                    str(bag),
+                ],
+                capture_output=True,
+                text=True,
+                timeout=300,
+                cwd=ROOT,
+            )
             assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
             with open(bag / "session.json", encoding="utf-8") as f:  # every top teleop run writes one
                 summaries.append(json.load(f))

@@ -53,8 +53,10 @@ def _world(tf):
     for t in tf.transforms:
         r, p = world[t.parent_frame_id]
         q = t.rotation
-        world[t.child_frame_id] = (r @ quat_wxyz_to_matrix(np.array([q.w, q.x, q.y, q.z])),
-                                   p + r @ np.array([t.translation.x, t.translation.y, t.translation.z]))
+        world[t.child_frame_id] = (
+            r @ quat_wxyz_to_matrix(np.array([q.w, q.x, q.y, q.z])),
+            p + r @ np.array([t.translation.x, t.translation.y, t.translation.z]),
+        )
     return world
 
 
@@ -63,13 +65,15 @@ class Source:
 
     def __init__(self, probe):
         n = probe.node
-        self.pubs = {"/joint_states": n.create_publisher(JointState, "/joint_states", qos.CONTROL),
-                     "/imu": n.create_publisher(Imu, "/imu", qos.CONTROL),
-                     "/sim/ground_truth": n.create_publisher(Odometry, "/sim/ground_truth", qos.CONTROL),
-                     "/top/target": n.create_publisher(MotionTarget, "/top/target", qos.CONTROL),
-                     "/reference/motion": n.create_publisher(MotionFrame, "/reference/motion", qos.REFERENCE),
-                     "/sim/stability": n.create_publisher(StabilityState, "/sim/stability", qos.CONTROL),
-                     "/sim/status": n.create_publisher(SimStatus, "/sim/status", qos.CONTROL)}
+        self.pubs = {
+            "/joint_states": n.create_publisher(JointState, "/joint_states", qos.CONTROL),
+            "/imu": n.create_publisher(Imu, "/imu", qos.CONTROL),
+            "/sim/ground_truth": n.create_publisher(Odometry, "/sim/ground_truth", qos.CONTROL),
+            "/top/target": n.create_publisher(MotionTarget, "/top/target", qos.CONTROL),
+            "/reference/motion": n.create_publisher(MotionFrame, "/reference/motion", qos.REFERENCE),
+            "/sim/stability": n.create_publisher(StabilityState, "/sim/stability", qos.CONTROL),
+            "/sim/status": n.create_publisher(SimStatus, "/sim/status", qos.CONTROL),
+        }
 
     def matched(self) -> bool:
         return all(p.get_subscription_count() >= 1 for p in self.pubs.values())
@@ -90,16 +94,24 @@ class Source:
         p.x, p.y, p.z = map(float, BASE_POS)
         o.w, o.x, o.y, o.z = map(float, BASE_QUAT)
         self.pubs["/sim/ground_truth"].publish(gt)
-        target = MotionTarget(joint_names=list(ROBOT.upper_joint_names), position=Q_TARGET.tolist(),
-                              applied_dt=0.03, slow_factor=3.0, lag=0.25, playhead=1.2)
+        target = MotionTarget(
+            joint_names=list(ROBOT.upper_joint_names),
+            position=Q_TARGET.tolist(),
+            applied_dt=0.03,
+            slow_factor=3.0,
+            lag=0.25,
+            playhead=1.2,
+        )
         target.header.stamp = stamp
         self.pubs["/top/target"].publish(target)
-        frame = MotionFrame(joint_names=list(ROBOT.upper_joint_names), position=Q_SOURCE.tolist(),
-                            velocity=[0.0] * len(Q_SOURCE))
+        frame = MotionFrame(
+            joint_names=list(ROBOT.upper_joint_names), position=Q_SOURCE.tolist(), velocity=[0.0] * len(Q_SOURCE)
+        )
         frame.header.stamp = stamp
         self.pubs["/reference/motion"].publish(frame)
-        stab = StabilityState(zmp_valid=zmp_valid, zml_distance=0.05 if zmp_valid else float("nan"), com_margin=0.04,
-                              zmp_inside=zmp_valid)
+        stab = StabilityState(
+            zmp_valid=zmp_valid, zml_distance=0.05 if zmp_valid else float("nan"), com_margin=0.04, zmp_inside=zmp_valid
+        )
         stab.header.stamp = stamp
         self.pubs["/sim/stability"].publish(stab)
         status = SimStatus(deadline_misses=3)
@@ -139,11 +151,18 @@ def test_viz_streams_links_scene_reference_hands_and_plots():
                 for k in range(200):
                     source.tick(1_000_000_000 + k * 20_000_000, zmp_valid=k % 2 == 1)
                     client.pump(0.05)
-                    if _last(client, "/tf", base_from_ground_truth) is not None and stability(True) and \
-                            stability(False) and all(t in client.messages for t in CHANNELS):
+                    if (
+                        _last(client, "/tf", base_from_ground_truth) is not None
+                        and stability(True)
+                        and stability(False)
+                        and all(t in client.messages for t in CHANNELS)
+                    ):
                         break
-                client.wait(lambda: _last(client, "/reference/hands", lambda m: len(m.entities) == 2) is not None,
-                            10, "both reference hands")
+                client.wait(
+                    lambda: _last(client, "/reference/hands", lambda m: len(m.entities) == 2) is not None,
+                    10,
+                    "both reference hands",
+                )
 
     # the links: every body, world -> base from the ground truth, each pose as MuJoCo computes it
     tf = _last(client, "/tf", base_from_ground_truth)

@@ -19,14 +19,19 @@ def spec(lower_dir: str) -> ControllerSpec:
 
 def test_use_latent_follows_the_committed_lower_policies():
     assert node_parameters(spec(os.path.join(ROOT, "models", "lower_body")))["time_optimizer"]["use_latent"] is True
-    assert node_parameters(spec(os.path.join(ROOT, "models", "lower_body_no_prior")))["time_optimizer"][
-        "use_latent"] is False
+    assert (
+        node_parameters(spec(os.path.join(ROOT, "models", "lower_body_no_prior")))["time_optimizer"]["use_latent"]
+        is False
+    )
 
 
 def test_a_tampered_lower_policy_is_refused(tmp_path):
     d = tmp_path / "lower"
-    shutil.copytree(os.path.join(ROOT, "models", "lower_body_no_prior"), d,
-                    ignore=shutil.ignore_patterns("*.pt", "*.png", "*.log", "*.csv"))
+    shutil.copytree(
+        os.path.join(ROOT, "models", "lower_body_no_prior"),
+        d,
+        ignore=shutil.ignore_patterns("*.pt", "*.png", "*.log", "*.csv"),
+    )
     meta = json.loads((d / "policy.json").read_text())
     (d / "policy.json").write_text(json.dumps(meta | {"kind": "top_policy"}))
     with pytest.raises(ModelMetadataError, match="policy.json: metadata 'kind' is 'top_policy'"):

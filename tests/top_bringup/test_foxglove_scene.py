@@ -51,7 +51,7 @@ def test_robot_scene_is_one_frame_locked_entity_per_link(frames):
     msg = _decode(SceneUpdate, fx.robot_scene(geoms, 5))
     assert sorted(e.id for e in msg.entities) == sorted(fx.SCENE_PREFIX + b for b in {g.body for g in geoms})
     for e in msg.entities:
-        assert e.frame_id == e.id[len(fx.SCENE_PREFIX):] and e.frame_locked
+        assert e.frame_id == e.id[len(fx.SCENE_PREFIX) :] and e.frame_locked
         assert e.models and all(m.media_type == "model/stl" and len(m.data) > 84 for m in e.models)
     meshes = sum(len(e.models) for e in msg.entities)
     assert meshes == len(geoms)
@@ -59,11 +59,19 @@ def test_robot_scene_is_one_frame_locked_entity_per_link(frames):
 
 def test_primitives_become_cubes_spheres_and_cylinders():
     def geom(shape, size):
-        return VisualGeom(body="b", shape=shape, position=np.zeros(3), orientation=np.array([1.0, 0, 0, 0]),
-                          size=np.array(size), rgba=np.array([1.0, 0.0, 0.0, 1.0]))
+        return VisualGeom(
+            body="b",
+            shape=shape,
+            position=np.zeros(3),
+            orientation=np.array([1.0, 0, 0, 0]),
+            size=np.array(size),
+            rgba=np.array([1.0, 0.0, 0.0, 1.0]),
+        )
 
-    msg = _decode(SceneUpdate, fx.robot_scene([geom("box", [0.1, 0.2, 0.3]), geom("sphere", [0.05, 0, 0]),
-                                                 geom("capsule", [0.02, 0.1, 0])]))
+    msg = _decode(
+        SceneUpdate,
+        fx.robot_scene([geom("box", [0.1, 0.2, 0.3]), geom("sphere", [0.05, 0, 0]), geom("capsule", [0.02, 0.1, 0])]),
+    )
     (e,) = msg.entities
     assert (e.cubes[0].size.x, e.cubes[0].size.y, e.cubes[0].size.z) == pytest.approx((0.2, 0.4, 0.6))
     assert len(e.spheres) == 3 and len(e.cylinders) == 1  # the sphere and the capsule's two caps
@@ -84,10 +92,13 @@ def test_hand_markers_are_two_spheres_per_kind(frames):
 
 
 def test_plot_rows_are_valid_json_with_null_for_nan():
-    row = fx.plot_row("/plots/stability", 1_500_000_001, zml_distance=float("nan"), com_margin=0.04,
-                      zmp_inside=False)
+    row = fx.plot_row("/plots/stability", 1_500_000_001, zml_distance=float("nan"), com_margin=0.04, zmp_inside=False)
     assert json.loads(json.dumps(row, allow_nan=False)) == {
-        "timestamp": {"sec": 1, "nsec": 500_000_001}, "zml_distance": None, "com_margin": 0.04, "zmp_inside": False}
+        "timestamp": {"sec": 1, "nsec": 500_000_001},
+        "zml_distance": None,
+        "com_margin": 0.04,
+        "zmp_inside": False,
+    }
     with pytest.raises(ValueError, match="expected"):
         fx.plot_row("/plots/stability", 0, zml_distance=0.0)
     for topic, (title, fields) in fx.PLOTS.items():

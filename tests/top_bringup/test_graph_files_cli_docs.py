@@ -23,7 +23,9 @@ def test_builtin_graphs_load_and_name_real_executables():
 
 def test_overrides_are_validated():
     assert _parse_overrides(["time_optimizer.fixed_dt=0.03", "sim_bridge.mode=realtime"]) == {
-        "time_optimizer": {"fixed_dt": 0.03}, "sim_bridge": {"mode": "realtime"}}
+        "time_optimizer": {"fixed_dt": 0.03},
+        "sim_bridge": {"mode": "realtime"},
+    }
     with pytest.raises(ConfigError, match="node.param=value"):
         _parse_overrides(["fixed_dt=0.03"])
     g = load_graph("pipeline", {"time_optimizer": {"fixed_dt": 0.05}})
@@ -68,8 +70,10 @@ def test_graphs_run_the_default_controller_and_a_named_one():
     g = {n.name: n.parameters for n in load_graph("pipeline", controller="stiff_stance+speed_limit:1.2").nodes}
     assert g["time_optimizer"]["mode"] == "speed_limit" and g["time_optimizer"]["speed_limit"] == 1.2
     assert g["lower_body_policy"]["controller"] == "stiff_stance"
-    g = {n.name: n.parameters for n in load_graph("pipeline", {"time_optimizer": {"fixed_dt": 0.03}},
-                                                  controller="fixed:0.05").nodes}
+    g = {
+        n.name: n.parameters
+        for n in load_graph("pipeline", {"time_optimizer": {"fixed_dt": 0.03}}, controller="fixed:0.05").nodes
+    }
     assert g["time_optimizer"]["fixed_dt"] == 0.03  # the command line's overrides win
 
 
@@ -83,10 +87,12 @@ def test_a_misspelt_node_parameter_is_refused_before_anything_starts():
     assert {"sim_bridge", "time_optimizer", "lower_body_policy", "teleop", "bag_player"} <= set(schemas)
     graph = load_graph("pipeline", {"lower_body_policy": {"controler": "hold"}})  # codespell:ignore controler
     launcher = Launcher(graph, log=lambda _: None)
-    with pytest.raises(ConfigError, match=r"lower_body_policy.*unknown parameter\(s\) \['controler'\].*valid: .*controller"):  # codespell:ignore controler
+    with pytest.raises(
+        ConfigError, match=r"lower_body_policy.*unknown parameter\(s\) \['controler'\].*valid: .*controller"
+    ):  # codespell:ignore controler
         launcher.start()
-    assert launcher.procs == {}   # nothing was started
-    for name in ("pipeline", "teleop", "sim_hold"):   # the built-in graphs are clean
+    assert launcher.procs == {}  # nothing was started
+    for name in ("pipeline", "teleop", "sim_hold"):  # the built-in graphs are clean
         Launcher(load_graph(name), log=lambda _: None).check()
 
 

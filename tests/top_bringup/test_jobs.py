@@ -45,8 +45,11 @@ def test_rows_without_trained_models_are_named(tmp_path):
 
 
 def test_baseline_rows_need_only_the_models_they_run(tmp_path):
-    dirs = {"lower_dir": str(tmp_path / "lower_body"), "top_dir": str(tmp_path / "top"),
-            "encoder_dir": str(tmp_path / "vae")}
+    dirs = {
+        "lower_dir": str(tmp_path / "lower_body"),
+        "top_dir": str(tmp_path / "top"),
+        "encoder_dir": str(tmp_path / "vae"),
+    }
     assert jobs.missing_models("stiff_stance+speed_limit:1.0", dirs) == []  # no learning anywhere
     assert set(jobs.missing_models("speed_limit:1.0", dirs)) == {dirs["lower_dir"], dirs["encoder_dir"]}
 
@@ -124,8 +127,15 @@ def test_planned_jobs_start_from_the_cached_whole_bag_job_or_a_cached_prefix(tmp
     with open(first, "w") as f:
         json.dump({"agg": {}, "rows": [row(0, True)]}, f)
     a, b = jobs.plan_jobs(out, "T", "T", ["fixed:0.01", "fixed:0.03"], "bag", all_clips[:2], all_clips, dirs)
-    assert a == jobs.Job("T", "fixed:0.01", "bag", 2, dirs,
-                         jobs.job_path(out, "T", jobs.cache_key("T", "fixed:0.01", all_ids[:2], dirs)), None)
+    assert a == jobs.Job(
+        "T",
+        "fixed:0.01",
+        "bag",
+        2,
+        dirs,
+        jobs.job_path(out, "T", jobs.cache_key("T", "fixed:0.01", all_ids[:2], dirs)),
+        None,
+    )
     assert jobs.read_job(a.cache)[1] == [row(0, True), row(1, True)]  # written from the whole-bag job
     assert (b.prefix, b.key) == (first, ("T", "fixed:0.03"))
     done = jobs.run_jobs([a], workers=1)  # cached: read back, nothing runs
@@ -147,11 +157,15 @@ def test_the_job_key_follows_the_resolved_controller_settings(monkeypatch):
     assert jobs.cache_key("T", "top", ids, dirs) == before  # stable
     fixed, no_chunk = (jobs.cache_key("T", t, ids, dirs) for t in ("fixed:0.01", "no_chunk"))
     parse = ControllerSpec.parse.__func__
-    monkeypatch.setattr(ControllerSpec, "parse",
-                        classmethod(lambda cls, text, **d: dataclasses.replace(parse(cls, text, **d), k=3.0)))
+    monkeypatch.setattr(
+        ControllerSpec, "parse", classmethod(lambda cls, text, **d: dataclasses.replace(parse(cls, text, **d), k=3.0))
+    )
     assert jobs.cache_key("T", "top", ids, dirs) != before  # a new default k is a new job
     # ... but not for the rows that blend no chunks
-    assert (jobs.cache_key("T", "fixed:0.01", ids, dirs), jobs.cache_key("T", "no_chunk", ids, dirs)) == (fixed, no_chunk)
+    assert (jobs.cache_key("T", "fixed:0.01", ids, dirs), jobs.cache_key("T", "no_chunk", ids, dirs)) == (
+        fixed,
+        no_chunk,
+    )
 
 
 def test_a_payload_is_part_of_the_job_key_and_nominal_keys_are_unchanged():
@@ -164,9 +178,18 @@ def test_a_payload_is_part_of_the_job_key_and_nominal_keys_are_unchanged():
 
 def test_baseline_job_keys_leave_the_cached_rows_keys_alone():
     ids, dirs = ["T/x/test-0000"], {}
-    keys = {t: jobs.cache_key("T", t, ids, dirs) for t in (
-        "fixed:0.05", "stiff_stance+fixed:0.05", "speed_limit:0.8", "speed_limit:1.0", "zmp_preview:0.02",
-        "zmp_preview:0.04", "stiff_stance+speed_limit:0.8")}
+    keys = {
+        t: jobs.cache_key("T", t, ids, dirs)
+        for t in (
+            "fixed:0.05",
+            "stiff_stance+fixed:0.05",
+            "speed_limit:0.8",
+            "speed_limit:1.0",
+            "zmp_preview:0.02",
+            "zmp_preview:0.04",
+            "stiff_stance+speed_limit:0.8",
+        )
+    }
     assert len(set(keys.values())) == len(keys)  # every baseline setting is its own job
     # rows without a re-timer or a stiff stance are keyed by the five-entry settings list alone
     assert jobs.controller_settings(ControllerSpec.parse("fixed:0.05")) == ["fixed", 0.05, None, None, None]

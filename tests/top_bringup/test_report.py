@@ -14,17 +14,21 @@ from top_policies.evaluation.runner import ControllerSpec
 
 
 def test_best_k_prefers_success_then_time_cost():
-    res = {"top:k=0.5:oldest_first": {"success": 90.0, "time_cost": 20.0},
-           "top:k=3.0:newest_first": {"success": 95.0, "time_cost": 30.0},
-           "top:k=0.2:newest_first": {"success": 95.0, "time_cost": 25.0},
-           "fixed:0.01": {"success": 100.0, "time_cost": 15.0}}  # not a k row
+    res = {
+        "top:k=0.5:oldest_first": {"success": 90.0, "time_cost": 20.0},
+        "top:k=3.0:newest_first": {"success": 95.0, "time_cost": 30.0},
+        "top:k=0.2:newest_first": {"success": 95.0, "time_cost": 25.0},
+        "fixed:0.01": {"success": 100.0, "time_cost": 15.0},
+    }  # not a k row
     assert report.best_k(res) == (0.2, "newest_first")
     assert report.best_k({"top": {"success": 1.0, "time_cost": 1.0}}) is None
 
 
 def test_timeseries_clip_is_one_that_top_saves():
-    per = {"fixed:0.01": [{"success": True}, {"success": False}, {"success": False}],
-           "top": [{"success": True}, {"success": False}, {"success": True}]}
+    per = {
+        "fixed:0.01": [{"success": True}, {"success": False}, {"success": False}],
+        "top": [{"success": True}, {"success": False}, {"success": True}],
+    }
     assert report.pick_timeseries_clip(per) == 2
     assert report.pick_timeseries_clip({"fixed:0.01": [{"success": True}]}) == 0
     # the figure's clip: one TOP saves on T first, then on M, else the first clip of T
@@ -60,18 +64,35 @@ def test_k_study_controller_names():
 def test_baseline_controller_names():
     dirs = {"lower_dir": "/m/lower_body", "top_dir": "/m/top", "encoder_dir": "/m/vae"}
     s = ControllerSpec.parse("speed_limit:0.8", **dirs)
-    assert (s.mode, s.speed_limit, s.uses_retimer, s.blends, s.uses_lower_policy) == ("speed_limit", 0.8, True, True, True)
+    assert (s.mode, s.speed_limit, s.uses_retimer, s.blends, s.uses_lower_policy) == (
+        "speed_limit",
+        0.8,
+        True,
+        True,
+        True,
+    )
     z = ControllerSpec.parse("zmp_preview", **dirs)
     assert (z.mode, z.zmp_margin) == ("zmp_preview", 0.02)
     assert ControllerSpec.parse("zmp_preview:0.05", **dirs).zmp_margin == 0.05
     st = ControllerSpec.parse("stiff_stance+speed_limit:1.2", **dirs)
     assert (st.lower, st.mode, st.speed_limit, st.name, st.uses_lower_policy) == (
-        "stiff_stance", "speed_limit", 1.2, "stiff_stance+speed_limit:1.2", False)
+        "stiff_stance",
+        "speed_limit",
+        1.2,
+        "stiff_stance+speed_limit:1.2",
+        False,
+    )
     assert ControllerSpec.parse("stiff_stance+fixed:0.05", **dirs).time_optimizer_mode == "fixed"
-    st_top = ControllerSpec.parse("stiff_stance+top", **dirs)   # TOP trained on the stiff stance, without z
+    st_top = ControllerSpec.parse("stiff_stance+top", **dirs)  # TOP trained on the stiff stance, without z
     assert (st_top.top_dir, st_top.uses_latent, st_top.uses_lower_policy) == ("/m/top_stiff", False, False)
-    for bad, why in (("speed_limit:fast", "not a number"), ("speed_limit:0", "outside"), ("zmp_preview:1", "outside"),
-                     ("stiff_stance+no_chunk", "pairs with"), ("fixed:0.5", "outside"), ("speed", "is not one of")):
+    for bad, why in (
+        ("speed_limit:fast", "not a number"),
+        ("speed_limit:0", "outside"),
+        ("zmp_preview:1", "outside"),
+        ("stiff_stance+no_chunk", "pairs with"),
+        ("fixed:0.5", "outside"),
+        ("speed", "is not one of"),
+    ):
         with pytest.raises(ConfigError, match=why):
             ControllerSpec.parse(bad, **dirs)
 
@@ -80,15 +101,26 @@ def test_sweep_pick_is_the_fastest_setting_that_stands_and_its_neighbours_are_ev
     from top_bringup import baselines
 
     fam = "speed_limit"
-    t = {f"speed_limit:{v}": {"success": s, "time_cost": c} for v, s, c in (
-        (0.5, 100.0, 90.0), (0.65, 100.0, 80.0), (0.8, 96.0, 70.0), (1.0, 90.0, 60.0), (1.2, 80.0, 50.0),
-        (1.5, 60.0, 40.0))}
+    t = {
+        f"speed_limit:{v}": {"success": s, "time_cost": c}
+        for v, s, c in (
+            (0.5, 100.0, 90.0),
+            (0.65, 100.0, 80.0),
+            (0.8, 96.0, 70.0),
+            (1.0, 90.0, 60.0),
+            (1.2, 80.0, 50.0),
+            (1.5, 60.0, 40.0),
+        )
+    }
     m = {k: {"success": 100.0, "time_cost": 15.0} for k in t}
     assert baselines.pick(fam, {"T": t, "M": m}) == "speed_limit:0.8"
-    assert baselines.evaluated_settings(fam, "speed_limit:0.8") == ["speed_limit:1.0", "speed_limit:0.8",
-                                                                     "speed_limit:0.65"]
+    assert baselines.evaluated_settings(fam, "speed_limit:0.8") == [
+        "speed_limit:1.0",
+        "speed_limit:0.8",
+        "speed_limit:0.65",
+    ]
     assert baselines.evaluated_settings(fam, "speed_limit:1.5") == ["speed_limit:1.5", "speed_limit:1.2"]
-    m["speed_limit:0.8"] = {"success": 97.0, "time_cost": 20.0}   # M must stand everywhere too
+    m["speed_limit:0.8"] = {"success": 97.0, "time_cost": 20.0}  # M must stand everywhere too
     assert baselines.pick(fam, {"T": t, "M": m}) == "speed_limit:0.65"
     none = {k: {"success": 10.0 * i, "time_cost": 1.0} for i, k in enumerate(baselines.FAMILIES["zmp_preview"])}
     assert baselines.pick("zmp_preview", {"T": none, "M": none}) == "zmp_preview:0.06"  # most successes
@@ -97,8 +129,12 @@ def test_sweep_pick_is_the_fastest_setting_that_stands_and_its_neighbours_are_ev
 def test_dominance_needs_as_many_successes_in_no_more_time():
     from top_bringup import baselines
 
-    res = {"a": {"success": 90.0, "time_cost": 50.0}, "b": {"success": 90.0, "time_cost": 40.0},
-           "c": {"success": 95.0, "time_cost": 60.0}, "d": {"success": 90.0, "time_cost": 50.0}}
+    res = {
+        "a": {"success": 90.0, "time_cost": 50.0},
+        "b": {"success": 90.0, "time_cost": 40.0},
+        "c": {"success": 95.0, "time_cost": 60.0},
+        "d": {"success": 90.0, "time_cost": 50.0},
+    }
     assert baselines.dominated_by("a", res) == ["b"]  # d ties a: not a domination
     assert baselines.dominated_by("c", res) == [] and baselines.dominated_by("b", res) == []
 
@@ -111,7 +147,7 @@ def test_the_oracle_takes_the_smallest_standing_dt_per_clip_and_runs_only_what_i
             self.source_id = f"c{i}"
 
     clips = [Clip(i) for i in range(3)]
-    stands_from = {"c0": 0.01, "c1": 0.02, "c2": 1.0}   # c2 never stands
+    stands_from = {"c0": 0.01, "c1": 0.02, "c2": 1.0}  # c2 never stands
 
     def row(dt, c):
         return {"source_id": c.source_id, "success": dt >= stands_from[c.source_id], "time_cost": 1500 * dt}
@@ -127,7 +163,7 @@ def test_the_oracle_takes_the_smallest_standing_dt_per_clip_and_runs_only_what_i
     assert dts == [0.01, 0.02, 0.1] and [r["success"] for r in rows] == [True, True, False]
     assert ran == [(0.015, "c1"), (0.02, "c1"), (0.015, "c2"), (0.02, "c2"), (0.07, "c2"), (0.1, "c2")]
     with pytest.raises(ValueError, match="expected"):
-        baselines.oracle_rows(clips[1:], cached, run_clip)   # cached rows of other clips
+        baselines.oracle_rows(clips[1:], cached, run_clip)  # cached rows of other clips
 
 
 def test_graph_clips_include_a_top_fall_and_successes():
@@ -149,8 +185,10 @@ def test_the_robustness_table_sets_each_payload_beside_the_nominal_rows_on_the_s
 
     clips = {"T": [object()] * 2}
     per = {"T": {"fixed:0.05": [row(0, True), row(1, True), row(2, False)]}}  # nominal: 3 clips run
-    done = {("T_payload0.5", "fixed:0.05"): ({"success": 50.0, "time_cost": 75.0}, []),
-            ("T_payload1", "fixed:0.05"): ({"success": 0.0, "time_cost": 20.0}, [])}
+    done = {
+        ("T_payload0.5", "fixed:0.05"): ({"success": 50.0, "time_cost": 75.0}, []),
+        ("T_payload1", "fixed:0.05"): ({"success": 0.0, "time_cost": 20.0}, []),
+    }
     table = report.robustness_table(["fixed:0.05"], ("T",), clips, done, per)
     assert "| controller | T 0 kg | T 0.5 kg | T 1 kg |" in table
     assert "| `fixed:0.05` | 100.0 / 1.0 | 50.0 / 75.0 | 0.0 / 20.0 |" in table  # nominal: the first 2 clips only
@@ -159,12 +197,20 @@ def test_the_robustness_table_sets_each_payload_beside_the_nominal_rows_on_the_s
 def test_the_robustness_rows_are_the_learned_stack_its_rivals_and_the_baseline_picks():
     from top_bringup.controllers import DEFAULT_CONTROLLER
 
-    rows = ["fixed:0.01", "fixed:0.05", "top", "stiff_stance+fixed:0.05", "speed_limit:0.8", "speed_limit:0.65",
-            DEFAULT_CONTROLLER]
-    got = report.robustness_rows(rows + ["stiff_stance+speed_limit:1.2"],
-                                 ["speed_limit:0.65", "stiff_stance+speed_limit:1.2", "zmp_preview:0.06"])
+    rows = [
+        "fixed:0.01",
+        "fixed:0.05",
+        "top",
+        "stiff_stance+fixed:0.05",
+        "speed_limit:0.8",
+        "speed_limit:0.65",
+        DEFAULT_CONTROLLER,
+    ]
+    got = report.robustness_rows(
+        rows + ["stiff_stance+speed_limit:1.2"],
+        ["speed_limit:0.65", "stiff_stance+speed_limit:1.2", "zmp_preview:0.06"],
+    )
     assert got == ["fixed:0.05", "stiff_stance+fixed:0.05", "top", DEFAULT_CONTROLLER, "speed_limit:0.65"]
-
 
 
 def test_the_k_study_runs_each_controller_once_and_starts_the_default_from_the_top_row(tmp_path):
@@ -179,8 +225,12 @@ def test_the_k_study_runs_each_controller_once_and_starts_the_default_from_the_t
             self.positions = np.zeros((1001, 15))
 
     def row(i):
-        return {**{f.name: 1.0 for f in fields(EpisodeMetrics)}, "source_id": f"T/x/test-{i:04d}",
-                "success": True, "completed": True}
+        return {
+            **{f.name: 1.0 for f in fields(EpisodeMetrics)},
+            "source_id": f"T/x/test-{i:04d}",
+            "success": True,
+            "completed": True,
+        }
 
     (tmp_path / "jobs").mkdir()
     out, dirs, clips = str(tmp_path), {"top_dir": str(tmp_path / "top")}, [Clip(i) for i in range(3)]

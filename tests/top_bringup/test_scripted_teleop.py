@@ -23,18 +23,35 @@ def write_session(path, dts, lags, fallen_at=None, repeated=()):
             play += 0.02 * 0.01 / dt
             ns = (i + 1) * 20_000_000
             hdr = Header(stamp=Time(sec=ns // 10**9, nanosec=ns % 10**9), frame_id="")
-            m = T(header=hdr, source_id="teleop/live", mode="top", joint_names=[], position=np.zeros(0),
-                  velocity=np.zeros(0), base_orientation_6d=np.zeros(6), z=np.zeros(0), playhead=play,
-                  applied_dt=dt, dt_chunk=np.zeros(0), slow_factor=dt / 0.01, lag=lag, holding=False,
-                  hold_reason="", motion_complete=False)
+            m = T(
+                header=hdr,
+                source_id="teleop/live",
+                mode="top",
+                joint_names=[],
+                position=np.zeros(0),
+                velocity=np.zeros(0),
+                base_orientation_6d=np.zeros(6),
+                z=np.zeros(0),
+                playhead=play,
+                applied_dt=dt,
+                dt_chunk=np.zeros(0),
+                slow_factor=dt / 0.01,
+                lag=lag,
+                holding=False,
+                hold_reason="",
+                motion_complete=False,
+            )
             w.write(tgt, ns, store.serialize_cdr(m, T.__msgtype__))
             if i in repeated:  # the same answer again, for a state the sim repeated
                 w.write(tgt, ns + 1000, store.serialize_cdr(m, T.__msgtype__))
             vals = {}
             for name, f in S.__dataclass_fields__.items():  # every SimStatus field, zero-valued
                 typ = str(f.type)
-                vals[name] = hdr if name == "header" else (False if "bool" in typ else "" if "str" in typ
-                                                           else 0.0 if "float" in typ else 0)
+                vals[name] = (
+                    hdr
+                    if name == "header"
+                    else (False if "bool" in typ else "" if "str" in typ else 0.0 if "float" in typ else 0)
+                )
             vals["fallen"] = fallen_at is not None and i >= fallen_at
             vals["control_ticks"] = i + 1
             w.write(st, ns, store.serialize_cdr(S(**vals), S.__msgtype__))

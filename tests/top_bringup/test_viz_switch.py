@@ -15,8 +15,13 @@ def test_no_graph_starts_viz_unless_asked():
     assert not args.viz and _maybe_viz(load_graph("sim_hold"), args) == load_graph("sim_hold")
 
 
-@pytest.mark.parametrize("argv", [["launch", "sim_hold", "--viz", "--viz-port", "9001"],
-                                  ["teleop", "--source", "udp", "--viz", "--viz-port", "9001"]])
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["launch", "sim_hold", "--viz", "--viz-port", "9001"],
+        ["teleop", "--source", "udp", "--viz", "--viz-port", "9001"],
+    ],
+)
 def test_the_viz_flag_adds_an_optional_viz_node(argv):
     args = build_parser().parse_args(argv)
     graph = _maybe_viz(load_graph("sim_hold"), args)

@@ -24,9 +24,9 @@ def test_above_the_bound_dt_ramps_below_original_speed_without_jumps():
     c = CatchUp()
     cfg = c.config
     out = [c.step(1.2, 0.05, speed=0.0, period=PERIOD) for _ in range(200)]
-    assert out[0] < 0.05 and out[0] > 0.045                      # no jump at engagement
+    assert out[0] < 0.05 and out[0] > 0.045  # no jump at engagement
     logs = np.abs(np.diff(np.log(np.r_[0.05, out])))
-    assert logs.max() <= cfg.max_log_rate * PERIOD + 1e-12        # rate-limited in log space
+    assert logs.max() <= cfg.max_log_rate * PERIOD + 1e-12  # rate-limited in log space
     assert min(out) == pytest.approx(cfg.dt_floor) and min(out) < 0.01
     assert all(cfg.dt_floor <= d <= 0.05 for d in out)
 
@@ -45,7 +45,7 @@ def test_a_fast_stretch_past_the_bound_is_never_played_faster_than_the_operator(
     the motion plays at the operator's speed (no more lag added), never faster; the lag that
     built up stays (nothing can be compressed)."""
     c = CatchUp(CatchUpConfig(max_lag=1.0))
-    lags, dts, speeds = simulate(c, seconds=20.0, fast=(0.0, 5.0))   # 2 rad/s throughout
+    lags, dts, speeds = simulate(c, seconds=20.0, fast=(0.0, 5.0))  # 2 rad/s throughout
     assert np.all(dts >= c.config.dt_original - 1e-12)
     assert 0.5 < lags[-1] <= c.config.max_lag and np.ptp(lags[-100:]) < 1e-9
     # entering motion from a compressed still stretch: the first fast tick is at the operator's speed
@@ -72,9 +72,9 @@ def test_hysteresis_releases_below_the_release_level_and_ramps_back():
     for _ in range(100):
         c.step(1.5, 0.03, 0.0)
     assert c.engaged
-    assert c.step(0.6, 0.03, 0.0) < 0.03 and c.engaged            # still catching up above release
+    assert c.step(0.6, 0.03, 0.0) < 0.03 and c.engaged  # still catching up above release
     first = c.step(0.4, 0.03, 0.0)
-    assert not c.engaged and first < 0.03                         # released, ratio ramps back
+    assert not c.engaged and first < 0.03  # released, ratio ramps back
     out = [c.step(0.4, 0.03, 0.0) for _ in range(200)]
     assert out[-1] == 0.03 and np.all(np.diff(out) >= -1e-15)
 
@@ -102,14 +102,14 @@ def simulate(catchup: CatchUp | None, seconds=30.0, fast=(0.0, 3.0), policy_fast
 
 def test_closed_loop_lag_stays_near_the_bound_and_compression_lands_on_static_stretches():
     lags, _, _ = simulate(None)
-    assert lags.max() > 5.0                                       # without catch-up: unbounded
+    assert lags.max() > 5.0  # without catch-up: unbounded
     c = CatchUp(CatchUpConfig(max_lag=1.0))
     lags, dts, speeds = simulate(c)
-    assert lags.max() < 1.02 * c.config.max_lag                   # the ramp ends at the bound
-    gained = np.maximum(0.01 / dts - 1.0, 0.0) * PERIOD           # source s caught up per tick
+    assert lags.max() < 1.02 * c.config.max_lag  # the ramp ends at the bound
+    gained = np.maximum(0.01 / dts - 1.0, 0.0) * PERIOD  # source s caught up per tick
     static = speeds < 1.0
     assert gained.sum() > 1.0 and dts.min() < 0.006
-    assert gained[static].sum() > 0.8 * gained.sum()              # compression lands on static parts
+    assert gained[static].sum() > 0.8 * gained.sum()  # compression lands on static parts
     logs = np.abs(np.diff(np.log(dts)))
     # every change beyond the policy's own switch is rate-limited
     switch = np.abs(np.diff(speeds)) > 0
@@ -126,10 +126,18 @@ def test_a_policy_that_jumps_to_a_slow_dt_does_not_push_the_lag_past_the_bound(p
     assert np.any(dts > 0.012)  # the policy's slow-downs still reach the robot
 
 
-@pytest.mark.parametrize("args", [
-    (math.nan, 0.02, 0.0), (-1.0, 0.02, 0.0), (0.5, 0.005, 0.0), (0.5, 0.2, 0.0), (0.5, math.nan, 0.0),
-    (0.5, 0.02, -1.0), (0.5, 0.02, math.inf),
-])
+@pytest.mark.parametrize(
+    "args",
+    [
+        (math.nan, 0.02, 0.0),
+        (-1.0, 0.02, 0.0),
+        (0.5, 0.005, 0.0),
+        (0.5, 0.2, 0.0),
+        (0.5, math.nan, 0.0),
+        (0.5, 0.02, -1.0),
+        (0.5, 0.02, math.inf),
+    ],
+)
 def test_bad_inputs_raise_with_the_value(args):
     with pytest.raises(InvalidInputError):
         CatchUp().step(*args)

@@ -95,7 +95,11 @@ def test_standing_base_puts_the_feet_on_the_floor(frames):
     rm = frames.rm
     data = mujoco.MjData(rm.model)
     data.qpos[:] = rm.model.qpos0
-    data.qpos[0:3], data.qpos[3:7], data.qpos[rm.qpos_idx] = tilted.position, tilted.orientation, robot.default_positions
+    data.qpos[0:3], data.qpos[3:7], data.qpos[rm.qpos_idx] = (
+        tilted.position,
+        tilted.orientation,
+        robot.default_positions,
+    )
     mujoco.mj_kinematics(rm.model, data)
     lowest = min(data.geom_xpos[g][2] - rm.model.geom_size[g][0] for g in rm.foot_geoms)
     assert abs(lowest) < 1e-9
@@ -119,7 +123,7 @@ def test_a_joint_state_waits_for_the_ground_truth_of_its_stamp(frames):
     assert sync.joint_state(10, Q0) != []  # nothing seen yet: standing, at once
     assert sync.ground_truth(10, GT_POS, YAW) == []
     assert sync.joint_state(20, Q0) == []  # the ground truth of 20 is still to come
-    assert sync.imu(20, YAW) == []         # ground truth is fresh: the IMU does not answer for it
+    assert sync.imu(20, YAW) == []  # ground truth is fresh: the IMU does not answer for it
     (s,) = sync.ground_truth(20, GT_POS + 1.0, YAW)
     assert (s.stamp_ns, s.base.source) == (20, "ground_truth")
     np.testing.assert_array_equal(s.base.position, GT_POS + 1.0)
@@ -129,7 +133,7 @@ def test_a_joint_state_whose_base_never_comes_goes_out_with_the_next_one(frames)
     sync = BaseSync(frames)
     sync.ground_truth(10, GT_POS, YAW)
     assert sync.joint_state(20, Q0) == []
-    (s,) = sync.joint_state(30, Q0)        # 20 with the newest ground truth (10); 30 waits
+    (s,) = sync.joint_state(30, Q0)  # 20 with the newest ground truth (10); 30 waits
     assert s.stamp_ns == 20 and s.base.source == "ground_truth"
     (last,) = sync.flush()
     assert last.stamp_ns == 30 and sync.flush() == []

@@ -37,8 +37,8 @@ def buffer_of(speeds, joint=3, n=None, final=True):
 def test_speed_limit_dt_is_the_ratio_of_the_fastest_joint_to_the_limit():
     sl = SpeedLimit(1.0, horizon=3, lookahead=0.0)
     b = buffer_of([0.5] * 50 + [3.0] * 50)
-    assert sl.chunk(b, 0.0) == pytest.approx([0.01] * 3)   # below the limit: the original speed
-    assert sl.chunk(b, 0.6) == pytest.approx([0.03] * 3)   # 3 rad/s against 1 rad/s: three times slower
+    assert sl.chunk(b, 0.0) == pytest.approx([0.01] * 3)  # below the limit: the original speed
+    assert sl.chunk(b, 0.6) == pytest.approx([0.03] * 3)  # 3 rad/s against 1 rad/s: three times slower
     assert SpeedLimit(0.3, horizon=1, lookahead=0.0).chunk(b, 0.6)[0] == pytest.approx(0.1)  # clamped to DT_MAX
 
 
@@ -67,7 +67,7 @@ def test_live_buffers_grow_and_the_newest_frame_is_recomputed():
     assert sl.chunk(b, 0.0)[0] == pytest.approx(0.01)
     dq = np.zeros(15)
     dq[3] = 4.0
-    b.append(b.positions[-1], dq)   # a fast frame arrives: the next chunk sees it
+    b.append(b.positions[-1], dq)  # a fast frame arrives: the next chunk sees it
     assert sl.chunk(b, 0.0)[0] == pytest.approx(0.04)
 
 
@@ -98,15 +98,15 @@ def test_centroidal_model_matches_mujoco_com_and_support_polygon(centroidal):
     assert centroidal.com(upper) == pytest.approx(d.subtree_com[0] - base_shift, abs=1e-6)
     assert centroidal.mass == pytest.approx(float(sim.model.body_mass.sum()), rel=1e-9)
     poly = centroidal.support_polygon
-    assert len(poly) == 4 and poly[:, 1].min() < -0.1 < 0.1 < poly[:, 1].max()   # both feet, ~0.3 m apart
+    assert len(poly) == 4 and poly[:, 1].min() < -0.1 < 0.1 < poly[:, 1].max()  # both feet, ~0.3 m apart
     assert centroidal.margin(np.zeros(2)) > 0.05 > centroidal.margin(np.array([0.09, 0.0]))
 
 
 def test_zmp_offset_scales_with_the_square_of_the_playback_rate(centroidal):
     q = ROBOT.default_positions[UP]
     dq, ddq = np.zeros(15), np.zeros(15)
-    dq[ROLL] = (2.0, -2.0)     # both shoulders rolling out
-    ddq[PITCH] = (8.0, 8.0)    # both arms swinging forward
+    dq[ROLL] = (2.0, -2.0)  # both shoulders rolling out
+    ddq[PITCH] = (8.0, 8.0)  # both arms swinging forward
     s1 = centroidal.sample(q, dq, ddq)
     s2 = centroidal.sample(q, 2 * dq, 4 * ddq)
     assert np.linalg.norm(s1.offset) > 1e-3

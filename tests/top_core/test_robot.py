@@ -92,8 +92,11 @@ JOINT_NAME_HOMES = {
 def _joint_name_literals(path: pathlib.Path, names: set[str]) -> list[tuple[int, str]]:
     """(line, name) of every string literal in ``path`` that is exactly a joint name."""
     tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
-    return sorted((node.lineno, node.value) for node in ast.walk(tree)
-                  if isinstance(node, ast.Constant) and isinstance(node.value, str) and node.value in names)
+    return sorted(
+        (node.lineno, node.value)
+        for node in ast.walk(tree)
+        if isinstance(node, ast.Constant) and isinstance(node.value, str) and node.value in names
+    )
 
 
 def _robot_joint_names() -> set[str]:
@@ -115,9 +118,10 @@ def test_no_file_spells_a_joint_name(root):
         if rel in JOINT_NAME_HOMES:
             continue
         offenders += [f"{rel}:{line}: {name!r}" for line, name in _joint_name_literals(path, names)]
-    assert not offenders, ("joint names spelled outside the robot module (derive them from get_robot(): "
-                           "joint_names, leg_joint_names, upper_joint_names, mirror, plot_joints):\n"
-                           + "\n".join(offenders))
+    assert not offenders, (
+        "joint names spelled outside the robot module (derive them from get_robot(): "
+        "joint_names, leg_joint_names, upper_joint_names, mirror, plot_joints):\n" + "\n".join(offenders)
+    )
 
 
 def test_the_joint_name_scan_sees_literals_and_its_exemptions_exist(root, tmp_path):

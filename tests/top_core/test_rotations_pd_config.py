@@ -42,8 +42,16 @@ def test_projected_gravity_and_tilt():
 
 
 def test_pd_clamps_to_torque_limit():
-    tau = pd_torque(np.zeros(3), np.zeros(3), np.array([0.1, 1.0, -1.0]), np.zeros(3),
-                    np.full(3, 100.0), np.full(3, 2.0), np.array([0.0, 0.0, -5.0]), np.full(3, 25.0))
+    tau = pd_torque(
+        np.zeros(3),
+        np.zeros(3),
+        np.array([0.1, 1.0, -1.0]),
+        np.zeros(3),
+        np.full(3, 100.0),
+        np.full(3, 2.0),
+        np.array([0.0, 0.0, -5.0]),
+        np.full(3, 25.0),
+    )
     np.testing.assert_allclose(tau, [10.0, 25.0, -25.0])
 
 

@@ -14,9 +14,16 @@ def test_hull_is_ccw_and_drops_interior_points():
     assert area == pytest.approx(1.0)  # positive: counter-clockwise
 
 
-@pytest.mark.parametrize("point,expected", [
-    ((0.5, 0.5), 0.5), ((0.1, 0.5), 0.1), ((1.5, 0.5), -0.5), ((2.0, 2.0), -np.sqrt(2)), ((1.0, 0.5), 0.0),
-])
+@pytest.mark.parametrize(
+    "point,expected",
+    [
+        ((0.5, 0.5), 0.5),
+        ((0.1, 0.5), 0.1),
+        ((1.5, 0.5), -0.5),
+        ((2.0, 2.0), -np.sqrt(2)),
+        ((1.0, 0.5), 0.0),
+    ],
+)
 def test_signed_distance(point, expected):
     assert signed_distance_to_polygon(point, SQUARE) == pytest.approx(expected)
 

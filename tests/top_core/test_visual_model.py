@@ -38,7 +38,7 @@ def _origin(el):
 def _binary_stl_vertices(path):
     data = open(path, "rb").read()
     n = int(np.frombuffer(data[80:84], "<u4")[0])
-    rec = np.frombuffer(data[84:84 + 50 * n], dtype=np.dtype([("n", "<f4", 3), ("v", "<f4", (3, 3)), ("a", "<u2")]))
+    rec = np.frombuffer(data[84 : 84 + 50 * n], dtype=np.dtype([("n", "<f4", 3), ("v", "<f4", (3, 3)), ("a", "<u2")]))
     return rec["v"].reshape(-1, 3).astype(np.float64)
 
 
@@ -65,8 +65,12 @@ def test_urdf_links_and_joints_match_the_transforms(frames, urdf):
         lim = j.find("limit")
         assert (float(lim.get("lower")), float(lim.get("upper"))) == pytest.approx((spec.lower, spec.upper))
     # at q = 0 each joint's origin is its child's transform in the parent frame
-    tree = {t.child: t for t in frames.transforms(np.zeros(robot.num_joints),
-                                                  BasePose(np.zeros(3), np.array([1.0, 0, 0, 0]), "default"))}
+    tree = {
+        t.child: t
+        for t in frames.transforms(
+            np.zeros(robot.num_joints), BasePose(np.zeros(3), np.array([1.0, 0, 0, 0]), "default")
+        )
+    }
     assert len(joints) == len(tree) - 1  # every link but the base hangs on a joint
     for j in joints:
         child = j.find("child").get("link")
@@ -84,13 +88,13 @@ def test_urdf_meshes_are_the_model_files_placed_where_the_model_draws_them(frame
         if visual is None:
             continue
         url = visual.find("geometry/mesh").get("filename")
-        assert url.startswith("file://") and os.path.isfile(url[len("file://"):])
+        assert url.startswith("file://") and os.path.isfile(url[len("file://") :])
         g = geoms[link.get("name")]
         if not url.endswith(f"/{g.mesh}.STL") or checked >= 3:
             continue
         # the file's vertices placed by the URDF origin = the compiled vertices placed by the geom pose
         xyz, rot = _origin(visual)
-        from_file = _binary_stl_vertices(url[len("file://"):]) @ rot.T + xyz
+        from_file = _binary_stl_vertices(url[len("file://") :]) @ rot.T + xyz
         from_model = g.vertices.astype(np.float64) @ quat_wxyz_to_matrix(g.orientation).T + g.position
         lo, hi = from_model.min(axis=0), from_model.max(axis=0)
         np.testing.assert_allclose(from_file.min(axis=0), lo, atol=1e-5)
@@ -101,5 +105,6 @@ def test_urdf_meshes_are_the_model_files_placed_where_the_model_draws_them(frame
 
 def test_quat_mul_composes_rotations():
     a, b = np.array([np.cos(0.3), np.sin(0.3), 0, 0]), np.array([np.cos(0.2), 0, 0, np.sin(0.2)])
-    np.testing.assert_allclose(quat_wxyz_to_matrix(quat_mul(a, b)), quat_wxyz_to_matrix(a) @ quat_wxyz_to_matrix(b),
-                               atol=1e-12)
+    np.testing.assert_allclose(
+        quat_wxyz_to_matrix(quat_mul(a, b)), quat_wxyz_to_matrix(a) @ quat_wxyz_to_matrix(b), atol=1e-12
+    )

@@ -29,7 +29,7 @@ from top_ros.conversions import ns_to_stamp
 
 ROBOT = get_robot()
 DOMAIN = int(os.environ.setdefault("ROS_DOMAIN_ID", str(100 + os.getpid() % 100)))
-JAZZY = get_typestore(Stores.ROS2_JAZZY)   # what any ROS 2 tool reads the bag with
+JAZZY = get_typestore(Stores.ROS2_JAZZY)  # what any ROS 2 tool reads the bag with
 BASE_POS = np.array([0.2, 0.1, 0.77])
 BASE_QUAT = np.array([np.cos(0.25), 0.0, 0.0, np.sin(0.25)])
 
@@ -75,8 +75,10 @@ def _check_tf(frames, tf, q, base_pos, base_quat):
     for t in tf.transforms:
         r, p = world[t.header.frame_id]
         rot, tr = t.transform.rotation, t.transform.translation
-        world[t.child_frame_id] = (r @ quat_wxyz_to_matrix(np.array([rot.w, rot.x, rot.y, rot.z])),
-                                   p + r @ np.array([tr.x, tr.y, tr.z]))
+        world[t.child_frame_id] = (
+            r @ quat_wxyz_to_matrix(np.array([rot.w, rot.x, rot.y, rot.z])),
+            p + r @ np.array([tr.x, tr.y, tr.z]),
+        )
     assert [t.child_frame_id for t in tf.transforms] == list(frames.links)
     for b in range(1, rm.model.nbody):
         np.testing.assert_allclose(world[rm.model.body(b).name][1], data.xpos[b], atol=1e-9)
@@ -86,13 +88,14 @@ def _check_description(msg, frames):
     urdf = ET.fromstring(msg.data)
     assert [link.get("name") for link in urdf.findall("link")] == list(frames.links)
     meshes = [m.get("filename") for m in urdf.iter("mesh")]
-    assert meshes and all(os.path.isfile(m[len("file://"):]) for m in meshes)
+    assert meshes and all(os.path.isfile(m[len("file://") :]) for m in meshes)
 
 
 def _header(store, ns):
     T = store.types
-    return T["std_msgs/msg/Header"](stamp=T["builtin_interfaces/msg/Time"](sec=ns // 10**9, nanosec=ns % 10**9),
-                                    frame_id="world")
+    return T["std_msgs/msg/Header"](
+        stamp=T["builtin_interfaces/msg/Time"](sec=ns // 10**9, nanosec=ns % 10**9), frame_id="world"
+    )
 
 
 def test_tf_writer_turns_states_into_transforms_and_a_description(tmp_path, frames):
@@ -107,19 +110,30 @@ def test_tf_writer_turns_states_into_transforms_and_a_description(tmp_path, fram
         def gt(ns):
             pose = T["geometry_msgs/msg/Pose"](
                 position=T["geometry_msgs/msg/Point"](x=BASE_POS[0], y=BASE_POS[1], z=BASE_POS[2]),
-                orientation=T["geometry_msgs/msg/Quaternion"](w=BASE_QUAT[0], x=BASE_QUAT[1], y=BASE_QUAT[2],
-                                                              z=BASE_QUAT[3]))
-            twist = T["geometry_msgs/msg/Twist"](linear=T["geometry_msgs/msg/Vector3"](x=0, y=0, z=0),
-                                                 angular=T["geometry_msgs/msg/Vector3"](x=0, y=0, z=0))
+                orientation=T["geometry_msgs/msg/Quaternion"](
+                    w=BASE_QUAT[0], x=BASE_QUAT[1], y=BASE_QUAT[2], z=BASE_QUAT[3]
+                ),
+            )
+            twist = T["geometry_msgs/msg/Twist"](
+                linear=T["geometry_msgs/msg/Vector3"](x=0, y=0, z=0),
+                angular=T["geometry_msgs/msg/Vector3"](x=0, y=0, z=0),
+            )
             msg = T["nav_msgs/msg/Odometry"](
-                header=_header(store, ns), child_frame_id=ROBOT.base_body,
+                header=_header(store, ns),
+                child_frame_id=ROBOT.base_body,
                 pose=T["geometry_msgs/msg/PoseWithCovariance"](pose=pose, covariance=np.zeros(36)),
-                twist=T["geometry_msgs/msg/TwistWithCovariance"](twist=twist, covariance=np.zeros(36)))
+                twist=T["geometry_msgs/msg/TwistWithCovariance"](twist=twist, covariance=np.zeros(36)),
+            )
             return cdr(msg, "nav_msgs/msg/Odometry")
 
         def js(ns, q):
-            msg = T["sensor_msgs/msg/JointState"](header=_header(store, ns), name=list(ROBOT.joint_names),
-                                                  position=q, velocity=np.zeros(0), effort=np.zeros(0))
+            msg = T["sensor_msgs/msg/JointState"](
+                header=_header(store, ns),
+                name=list(ROBOT.joint_names),
+                position=q,
+                velocity=np.zeros(0),
+                effort=np.zeros(0),
+            )
             return cdr(msg, "sensor_msgs/msg/JointState")
 
         n = tf.feed(GROUND_TRUTH_TOPIC, gt(980_000_000), 0)  # a base pose seen before the first state
@@ -134,11 +148,12 @@ def test_tf_writer_turns_states_into_transforms_and_a_description(tmp_path, fram
     assert conns[TF_TOPIC].msgtype == "tf2_msgs/msg/TFMessage"
     assert conns[DESCRIPTION_TOPIC].msgtype == "std_msgs/msg/String"
     assert _mcap_schemas(tmp_path / "bag") == {"tf2_msgs/msg/TFMessage": "ros2msg", "std_msgs/msg/String": "ros2msg"}
-    (desc_t, desc), = msgs[DESCRIPTION_TOPIC]
+    ((desc_t, desc),) = msgs[DESCRIPTION_TOPIC]
     assert desc_t <= msgs[TF_TOPIC][0][0]  # the description comes first
     _check_description(desc, frames)
-    stamps = [m.transforms[0].header.stamp.sec * 10**9 + m.transforms[0].header.stamp.nanosec
-              for _, m in msgs[TF_TOPIC]]
+    stamps = [
+        m.transforms[0].header.stamp.sec * 10**9 + m.transforms[0].header.stamp.nanosec for _, m in msgs[TF_TOPIC]
+    ]
     assert stamps == [10**9 + k * 20_000_000 for k in range(5)]
     for k, (_, m) in enumerate(msgs[TF_TOPIC]):
         _check_tf(frames, m, _pose(k), BASE_POS, BASE_QUAT)
@@ -150,8 +165,9 @@ def test_tf_writer_rejects_a_state_it_cannot_place(tmp_path, frames):
     T = JAZZY.types
     with AtomicBagWriter(tmp_path / "bag") as w:
         tf = TfWriter(w, frames)
-        bad = T["sensor_msgs/msg/JointState"](header=_header(w.store, 0), name=["elbow"], position=np.zeros(1),
-                                              velocity=np.zeros(0), effort=np.zeros(0))
+        bad = T["sensor_msgs/msg/JointState"](
+            header=_header(w.store, 0), name=["elbow"], position=np.zeros(1), velocity=np.zeros(0), effort=np.zeros(0)
+        )
         with pytest.raises(InvalidInputError, match="unknown joint name"):
             tf.feed(JOINT_STATES_TOPIC, bytes(w.store.serialize_cdr(bad, "sensor_msgs/msg/JointState")), 0)
         assert tf.written == 0
@@ -177,9 +193,11 @@ def _recorder(ctx, out, topics, **params):
 def _record(ctx, out, ticks: int, **params):
     """A recorder of /joint_states (and an IMU it does not record) fed `ticks` simulator ticks."""
     src = rclpy.create_node("state_source", context=ctx)
-    pubs = {JOINT_STATES_TOPIC: src.create_publisher(JointState, JOINT_STATES_TOPIC, qos.CONTROL),
-            IMU_TOPIC: src.create_publisher(Imu, IMU_TOPIC, qos.CONTROL),
-            GROUND_TRUTH_TOPIC: src.create_publisher(Odometry, GROUND_TRUTH_TOPIC, qos.CONTROL)}
+    pubs = {
+        JOINT_STATES_TOPIC: src.create_publisher(JointState, JOINT_STATES_TOPIC, qos.CONTROL),
+        IMU_TOPIC: src.create_publisher(Imu, IMU_TOPIC, qos.CONTROL),
+        GROUND_TRUTH_TOPIC: src.create_publisher(Odometry, GROUND_TRUTH_TOPIC, qos.CONTROL),
+    }
     rec = _recorder(ctx, out, [JOINT_STATES_TOPIC], types="sensor_msgs/msg/JointState", **params)
     ex = SingleThreadedExecutor(context=ctx)
     ex.add_node(rec)
@@ -197,6 +215,7 @@ def _record(ctx, out, ticks: int, **params):
         while not all(p.get_subscription_count() >= 1 for p in wanted.values()):
             assert time.monotonic() < deadline, "the recorder never subscribed"
             time.sleep(0.005)  # polling a condition, not a fixed wait
+
         def ground_truth(ns):
             gt = Odometry()
             gt.header.stamp = ns_to_stamp(ns)

@@ -113,8 +113,9 @@ def test_an_existing_bag_is_not_overwritten(tmp_path):
 def test_joints_in_another_order_are_reordered(tmp_path):
     c = sine_clip("X/wave/00", 40)
     perm = np.random.default_rng(0).permutation(len(UPPER))
-    shuffled = type(c)(c.source_id, c.category, tuple(UPPER[i] for i in perm), c.positions[:, perm],
-                       c.velocities[:, perm])
+    shuffled = type(c)(
+        c.source_id, c.category, tuple(UPPER[i] for i in perm), c.positions[:, perm], c.velocities[:, perm]
+    )
     write_clips(tmp_path / "bag", [shuffled])
     (back,) = load_clips(tmp_path / "bag")
     assert back.joint_names == UPPER and np.array_equal(back.positions, c.positions)
@@ -191,8 +192,17 @@ def test_non_finite_values(tmp_path):
         conn = w.add_topic(MOTION_TOPIC, MOTION_TYPE)
         pos = np.zeros(len(UPPER))
         pos[3] = np.nan
-        msg = frame_message(store, stamp_ns=1, source_id="X/wave/00", frame_index=0, source_time=0.0,
-                            last_frame=True, joint_names=UPPER, position=pos, velocity=np.zeros(len(UPPER)))
+        msg = frame_message(
+            store,
+            stamp_ns=1,
+            source_id="X/wave/00",
+            frame_index=0,
+            source_time=0.0,
+            last_frame=True,
+            joint_names=UPPER,
+            position=pos,
+            velocity=np.zeros(len(UPPER)),
+        )
         w.write(conn, 1, store.serialize_cdr(msg, MOTION_TYPE))
     assert_bag_error(tmp_path / "bag", "NaN")
 
@@ -210,8 +220,11 @@ def test_a_clip_cut_short_is_detected(tmp_path):
     with MotionBag(tmp_path / "full") as bag, AtomicBagWriter(tmp_path / "cut") as w:
         info = bag.clip_infos()
         conn_info = w.add_topic(CLIP_INFO_TOPIC, STRING_TYPE)
-        w.write(conn_info, bag.start_ns, store.serialize_cdr(store.types[STRING_TYPE](data=json.dumps(info[0])),
-                                                             STRING_TYPE))
+        w.write(
+            conn_info,
+            bag.start_ns,
+            store.serialize_cdr(store.types[STRING_TYPE](data=json.dumps(info[0])), STRING_TYPE),
+        )
         conn = w.add_topic(MOTION_TOPIC, MOTION_TYPE)
         for f in list(bag.frames(keep_raw=True))[:40]:
             w.write(conn, f.timestamp_ns, f.raw)
@@ -250,7 +263,7 @@ def test_fast_frame_decoder_agrees_with_rosbags(tmp_path):
 
 
 def test_an_empty_folder_is_a_place_to_write_a_bag(tmp_path):
-    (tmp_path / "empty").mkdir()   # what `mktemp -d` hands a user
+    (tmp_path / "empty").mkdir()  # what `mktemp -d` hands a user
     small_bag(tmp_path / "empty")
     assert len(load_clips(tmp_path / "empty")) == 2
     (tmp_path / "full").mkdir()

@@ -28,8 +28,9 @@ def parser():
 
 def test_register_adds_generate_and_info(tmp_path, capsys):
     out = tmp_path / "bag"
-    args = parser().parse_args(["dataset", "generate", "--set", "T", "--out", str(out), "--clips", "2",
-                                "--seed", "5", "--split", "val"])
+    args = parser().parse_args(
+        ["dataset", "generate", "--set", "T", "--out", str(out), "--clips", "2", "--seed", "5", "--split", "val"]
+    )
     assert args.func(args) == 0
     assert "wrote" in capsys.readouterr().out
     info = bag_info(out)

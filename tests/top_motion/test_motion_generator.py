@@ -162,7 +162,12 @@ def test_bad_arguments_are_refused(gens):
         gens["M"].clip(0, 0, "training")
     with pytest.raises(UnknownNameError):
         gens["M"].clip(0, 0, "val", category="dance")
-    for bad in ({"min_duration": math.nan}, {"min_duration": 9.0, "max_duration": 8.0}, {"max_duration": 20.0},
-                {"velocity_fraction": math.nan}, {"collision_margin": -0.1}):
+    for bad in (
+        {"min_duration": math.nan},
+        {"min_duration": 9.0, "max_duration": 8.0},
+        {"max_duration": 20.0},
+        {"velocity_fraction": math.nan},
+        {"collision_margin": -0.1},
+    ):
         with pytest.raises(ConfigError):
             GeneratorConfig(**bad)

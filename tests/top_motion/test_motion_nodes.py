@@ -59,10 +59,12 @@ class Listener:
         self.infos: list[str] = []
         self.states: list[str] = []
         self.node.create_subscription(MotionFrame, topic, self.frames.append, qos.REFERENCE)
-        self.node.create_subscription(String, "/reference/clip_info", lambda m: self.infos.append(m.data),
-                                      qos.REFERENCE)
-        self.node.create_subscription(NodeStatus, "/bag_player/status", lambda m: self.states.append(m.state),
-                                      qos.STATUS)
+        self.node.create_subscription(
+            String, "/reference/clip_info", lambda m: self.infos.append(m.data), qos.REFERENCE
+        )
+        self.node.create_subscription(
+            NodeStatus, "/bag_player/status", lambda m: self.states.append(m.state), qos.STATUS
+        )
 
 
 def player(ctx, bag, **params):
@@ -117,8 +119,9 @@ def test_player_in_a_lockstep_graph_stays_lead_time_ahead_of_sim_time(ctx, tmp_p
         now[0] = 0.1 * k
         sec, ns = divmod(round(now[0] * 1e9), 1_000_000_000)
         clock_pub.publish(Clock(clock=rclpy.time.Time(seconds=sec, nanoseconds=ns).to_msg()))
-        assert spin_until(ex, lambda: len(listen.frames) == allowed(now[0]), check=never_ahead), \
+        assert spin_until(ex, lambda: len(listen.frames) == allowed(now[0]), check=never_ahead), (
             f"{len(listen.frames)} frames at sim time {now[0]}, expected {allowed(now[0])}"
+        )
     assert spin_until(ex, lambda: "end_of_bag" in listen.states)
     assert [f.frame_index for f in listen.frames] == list(range(150))
     ex.shutdown()
@@ -138,8 +141,13 @@ def test_player_refuses_bad_bags_and_parameters(ctx, tmp_path):
 
 def test_player_executable_exits_with_a_clear_error(tmp_path):
     exe = os.path.join(os.path.dirname(sys.executable), "bag_player")
-    r = subprocess.run([exe, "--ros-args", "-p", f"bag:={tmp_path / 'nope'}"], capture_output=True, text=True,
-                       timeout=60, env={**os.environ, "ROS_DOMAIN_ID": str(DOMAIN)})
+    r = subprocess.run(
+        [exe, "--ros-args", "-p", f"bag:={tmp_path / 'nope'}"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        env={**os.environ, "ROS_DOMAIN_ID": str(DOMAIN)},
+    )
     assert r.returncode == 2
     assert "does not exist" in r.stderr and "nope" in r.stderr
 
@@ -171,7 +179,9 @@ def test_recorder_writes_exactly_what_was_published_under_load(ctx, tmp_path):
     spinner.start()
     try:
         deadline = time.monotonic() + 20
-        while (pub.get_subscription_count() < 1 or pub_text.get_subscription_count() < 1) and time.monotonic() < deadline:
+        while (
+            pub.get_subscription_count() < 1 or pub_text.get_subscription_count() < 1
+        ) and time.monotonic() < deadline:
             time.sleep(0.005)  # polling a condition, not a fixed wait
         assert pub.get_subscription_count() >= 1 and pub_text.get_subscription_count() >= 1
 
@@ -199,8 +209,10 @@ def test_recorder_writes_exactly_what_was_published_under_load(ctx, tmp_path):
     finally:
         stop.set()
         spinner.join()
-    assert rec.counts() == {"/reference/motion": {"received": n_frames, "written": n_frames, "failed": 0},
-                            "/test/text": {"received": n_text, "written": n_text, "failed": 0}}
+    assert rec.counts() == {
+        "/reference/motion": {"received": n_frames, "written": n_frames, "failed": 0},
+        "/test/text": {"received": n_text, "written": n_text, "failed": 0},
+    }
     path = rec.finish()
     assert path == tmp_path / "rec" and not any(p.name.startswith(".") for p in tmp_path.iterdir())
     assert rec.state.startswith("closed: received 4000, written 4000, lost 0")
@@ -222,8 +234,7 @@ def test_recorder_writes_exactly_what_was_published_under_load(ctx, tmp_path):
 def test_player_to_recorder_round_trip(ctx, tmp_path):
     clips = [sine_clip("X/wave/00", 90), sine_clip("X/wave/01", 60, amplitude=0.4)]
     write_clips(tmp_path / "src", clips)
-    rec = recorder(ctx, tmp_path / "rec", ["/reference/motion"], types="top_msgs/msg/MotionFrame",
-                   max_messages=150)
+    rec = recorder(ctx, tmp_path / "rec", ["/reference/motion"], types="top_msgs/msg/MotionFrame", max_messages=150)
     play = player(ctx, tmp_path / "src", rate=20.0)
     ex = SingleThreadedExecutor(context=ctx)
     ex.add_node(rec)
@@ -256,9 +267,14 @@ def test_recorder_process_closes_its_bag_on_ctrl_c(ctx, tmp_path):
     n = 500
     exe = os.path.join(os.path.dirname(sys.executable), "bag_recorder")
     out = tmp_path / "rec"
-    proc = subprocess.Popen([exe, "--ros-args", "-p", "topics:=[/reference/motion]", "-p", f"output:={out}"],
-                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, start_new_session=True,
-                            env={**os.environ, "ROS_DOMAIN_ID": str(DOMAIN)})
+    proc = subprocess.Popen(
+        [exe, "--ros-args", "-p", "topics:=[/reference/motion]", "-p", f"output:={out}"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        start_new_session=True,
+        env={**os.environ, "ROS_DOMAIN_ID": str(DOMAIN)},
+    )
     try:
         src = rclpy.create_node("test_source", context=ctx)
         pub = src.create_publisher(MotionFrame, "/reference/motion", qos.REFERENCE)
@@ -269,9 +285,15 @@ def test_recorder_process_closes_its_bag_on_ctrl_c(ctx, tmp_path):
         assert spin_until(ex, lambda: pub.get_subscription_count() >= 1, timeout=30), "recorder never subscribed"
         c = sine_clip("X/test/00", n)
         for i in range(n):
-            m = MotionFrame(source_id="X/test/00", frame_index=i, source_time=i * 0.01, last_frame=i == n - 1,
-                            joint_names=list(UPPER), position=c.positions[i].tolist(),
-                            velocity=c.velocities[i].tolist())
+            m = MotionFrame(
+                source_id="X/test/00",
+                frame_index=i,
+                source_time=i * 0.01,
+                last_frame=i == n - 1,
+                joint_names=list(UPPER),
+                position=c.positions[i].tolist(),
+                velocity=c.velocities[i].tolist(),
+            )
             pub.publish(m)
         assert spin_until(ex, lambda: any(f"written {n}," in s for s in states), timeout=30), states[-3:]
         proc.send_signal(signal.SIGINT)
@@ -325,8 +347,13 @@ def test_player_gives_up_naming_the_topic_when_its_subscribers_never_match(ctx, 
 def test_an_out_of_range_or_mistyped_parameter_is_one_clear_line(tmp_path):
     exe = os.path.join(os.path.dirname(sys.executable), "bag_player")
     for value, words in (("-5.0", "out of range"), ("fast", "expecting type 'DOUBLE'")):
-        r = subprocess.run([exe, "--ros-args", "-p", f"rate:={value}", "-p", f"bag:={tmp_path}"], capture_output=True,
-                           text=True, timeout=60, env={**os.environ, "ROS_DOMAIN_ID": str(DOMAIN)})
+        r = subprocess.run(
+            [exe, "--ros-args", "-p", f"rate:={value}", "-p", f"bag:={tmp_path}"],
+            capture_output=True,
+            text=True,
+            timeout=60,
+            env={**os.environ, "ROS_DOMAIN_ID": str(DOMAIN)},
+        )
         lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
         assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
         assert len(lines) == 1 and words in lines[0] and "rate" in lines[0], r.stderr

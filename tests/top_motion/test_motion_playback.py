@@ -19,8 +19,19 @@ def frames_from(start_ns: int):
     for i in range(N):
         t = T0 + i * 10_000_000
         if t >= start_ns:
-            yield Frame(t, "X/test/0", i, i * 0.01, False, i == N - 1, ("j",), np.zeros(1), np.zeros(1),
-                        np.zeros(6), np.zeros(3))
+            yield Frame(
+                t,
+                "X/test/0",
+                i,
+                i * 0.01,
+                False,
+                i == N - 1,
+                ("j",),
+                np.zeros(1),
+                np.zeros(1),
+                np.zeros(6),
+                np.zeros(3),
+            )
 
 
 def make(**kw) -> Playback:
@@ -49,7 +60,7 @@ def test_frames_come_lead_time_ahead_and_in_order():
 def test_rate_scales_the_playhead_and_the_lead():
     pb = make(rate=2.0, lead_time=0.5, max_burst=10_000)
     assert len(drain(pb)) == 101  # lead of 1.0 s of source
-    pb.advance(0.5)                # 1.0 s of source
+    pb.advance(0.5)  # 1.0 s of source
     assert pb.playhead == pytest.approx(1.0)
     assert len(drain(pb)) == 100
 
@@ -78,14 +89,14 @@ def test_loop_continues_the_timeline():
         pb.advance(0.01)
         out += drain(pb)
     idx = [f.frame_index for _, f in out]
-    assert idx[:N] == list(range(N)) and idx[N:2 * N] == list(range(N))
+    assert idx[:N] == list(range(N)) and idx[N : 2 * N] == list(range(N))
     times = [t for t, _ in out]
     assert np.all(np.diff(times) > 0) and pb.loops == 2 and not pb.finished
 
 
 def test_start_offset_skips_the_beginning():
     pb = make(start_offset=1.0, lead_time=0.0)
-    (t, f), = pb.due()
+    ((t, f),) = pb.due()
     assert f.frame_index == 100 and t == pytest.approx(0.0)
 
 

@@ -35,7 +35,9 @@ def slow_clip(seconds=6.0, peak=0.25):
 
 @pytest.mark.parametrize("controller", ["top", "stiff_stance+top"])
 def test_a_reference_that_barely_moves_is_never_slowed(controller):
-    dirs = {k: os.path.join(ROOT, os.path.relpath(v, os.environ.get("TOP_ROOT", "."))) for k, v in default_dirs().items()}
+    dirs = {
+        k: os.path.join(ROOT, os.path.relpath(v, os.environ.get("TOP_ROOT", "."))) for k, v in default_dirs().items()
+    }
     spec = ControllerSpec.parse(controller, **dirs)
     if not os.path.exists(os.path.join(spec.top_dir, "policy.onnx")):
         pytest.fail(f"{spec.top_dir} has no committed policy")

@@ -60,9 +60,18 @@ def frames(n=11, source="clip/0", nan_at=None):
         pos[3] = 0.01 * k  # left elbow moves at 1 rad/s of source time
         if k == nan_at:
             pos[3] = math.nan
-        out.append(MotionFrame(source_id=source, frame_index=k, source_time=0.01 * k, joint_names=list(ROBOT.upper_joint_names),
-                               position=pos, velocity=[0.0] * 3 + [1.0] + [0.0] * 11,
-                               base_orientation_6d=[1.0, 0.0, 0.0, 0.0, 1.0, 0.0], last_frame=k == n - 1))
+        out.append(
+            MotionFrame(
+                source_id=source,
+                frame_index=k,
+                source_time=0.01 * k,
+                joint_names=list(ROBOT.upper_joint_names),
+                position=pos,
+                velocity=[0.0] * 3 + [1.0] + [0.0] * 11,
+                base_orientation_6d=[1.0, 0.0, 0.0, 0.0, 1.0, 0.0],
+                last_frame=k == n - 1,
+            )
+        )
     return out
 
 
@@ -71,8 +80,10 @@ def time_optimizer_io(ctx, **params):
     target list, reference and state publishers, matched."""
     from top_policies.time_optimizer_node import TimeOptimizer
 
-    node = TimeOptimizer(context=ctx, parameter_overrides=[Parameter("use_latent", value=False)] + [
-        Parameter(k, value=v) for k, v in params.items()])
+    node = TimeOptimizer(
+        context=ctx,
+        parameter_overrides=[Parameter("use_latent", value=False)] + [Parameter(k, value=v) for k, v in params.items()],
+    )
     h = Harness(ctx, node)
     targets = []
     h.io.create_subscription(MotionTarget, "/top/target", targets.append, qos.CONTROL)
@@ -83,8 +94,12 @@ def time_optimizer_io(ctx, **params):
 
 
 def joint_state(t):
-    return JointState(header=Header(stamp=seconds_to_stamp(t)), name=list(ROBOT.joint_names),
-                      position=ROBOT.default_positions.tolist(), velocity=[0.0] * 27)
+    return JointState(
+        header=Header(stamp=seconds_to_stamp(t)),
+        name=list(ROBOT.joint_names),
+        position=ROBOT.default_positions.tolist(),
+        velocity=[0.0] * 27,
+    )
 
 
 def test_time_optimizer_answers_each_tick_once_and_holds_at_the_end(ctx):
@@ -125,8 +140,14 @@ def test_upper_body_tracker_turns_targets_into_upper_commands(ctx):
         pub = h.io.create_publisher(MotionTarget, "/top/target", qos.CONTROL)
         h.spin_until(lambda: pub.get_subscription_count(), what="matching")
         names = list(reversed(ROBOT.upper_joint_names))  # any order, by name
-        pub.publish(MotionTarget(header=Header(stamp=seconds_to_stamp(0.04)), joint_names=names,
-                                 position=[float(i) * 0.01 for i in range(15)], velocity=[0.0] * 15))
+        pub.publish(
+            MotionTarget(
+                header=Header(stamp=seconds_to_stamp(0.04)),
+                joint_names=names,
+                position=[float(i) * 0.01 for i in range(15)],
+                velocity=[0.0] * 15,
+            )
+        )
         pub.publish(MotionTarget(joint_names=names, position=[math.nan] * 15, velocity=[0.0] * 15))
         h.spin_until(lambda: cmds and node.messages_rejected == 1, what="command and rejection")
         c = cmds[0]
@@ -153,15 +174,24 @@ def test_lower_body_policy_commands_legs_and_holds_on_bad_input(ctx, tiny_lower_
         js = h.io.create_publisher(JointState, "/joint_states", qos.CONTROL)
         ip = h.io.create_publisher(Imu, "/imu", qos.CONTROL)
         tp = h.io.create_publisher(MotionTarget, "/top/target", qos.CONTROL)
-        h.spin_until(lambda: js.get_subscription_count() and ip.get_subscription_count() and tp.get_subscription_count(),
-                     what="matching")
+        h.spin_until(
+            lambda: js.get_subscription_count() and ip.get_subscription_count() and tp.get_subscription_count(),
+            what="matching",
+        )
         up = ROBOT.default_positions[12:].tolist()
         for i in range(3):
             t = 0.02 * i
             js.publish(joint_state(t))
             ip.publish(imu(t))
-            tp.publish(MotionTarget(header=Header(stamp=seconds_to_stamp(t)), joint_names=list(ROBOT.upper_joint_names),
-                                    position=up, velocity=[0.0] * 15, base_orientation_6d=[1.0, 0, 0, 0, 1.0, 0]))
+            tp.publish(
+                MotionTarget(
+                    header=Header(stamp=seconds_to_stamp(t)),
+                    joint_names=list(ROBOT.upper_joint_names),
+                    position=up,
+                    velocity=[0.0] * 15,
+                    base_orientation_6d=[1.0, 0, 0, 0, 1.0, 0],
+                )
+            )
             h.spin_until(lambda i=i: len(cmds) == i + 1, what=f"leg command {i}")
         assert list(cmds[0].joint_names) == list(ROBOT.leg_joint_names)
         assert len(cmds[0].kp) == 0  # the policy in control: the robot module's default gains
@@ -170,8 +200,15 @@ def test_lower_body_policy_commands_legs_and_holds_on_bad_input(ctx, tiny_lower_
         bad.position[0] = math.nan
         js.publish(bad)
         ip.publish(imu(0.06))
-        tp.publish(MotionTarget(header=Header(stamp=seconds_to_stamp(0.06)), joint_names=list(ROBOT.upper_joint_names),
-                                position=up, velocity=[0.0] * 15, base_orientation_6d=[1.0, 0, 0, 0, 1.0, 0]))
+        tp.publish(
+            MotionTarget(
+                header=Header(stamp=seconds_to_stamp(0.06)),
+                joint_names=list(ROBOT.upper_joint_names),
+                position=up,
+                velocity=[0.0] * 15,
+                base_orientation_6d=[1.0, 0, 0, 0, 1.0, 0],
+            )
+        )
         h.spin_until(lambda: len(cmds) == 4, what="hold command")
         assert cmds[-1].position == pytest.approx(ROBOT.default_positions[:12].tolist())
         # holding stands by PD alone: the stiff hold gains, not the policy's
@@ -194,13 +231,16 @@ def test_lower_body_policy_refuses_a_policy_for_another_robot(ctx, tiny_lower_po
         LowerBodyPolicy(context=ctx, parameter_overrides=[Parameter("model_dir", value=str(bad))])
 
 
-
-
 def test_lower_body_stiff_stance_answers_every_tick_with_the_stance_at_hold_gains(ctx):
     from top_policies.lower_body_policy_node import LowerBodyPolicy
 
-    node = LowerBodyPolicy(context=ctx, parameter_overrides=[Parameter("controller", value="stiff_stance"),
-                                                             Parameter("model_dir", value="/nonexistent")])
+    node = LowerBodyPolicy(
+        context=ctx,
+        parameter_overrides=[
+            Parameter("controller", value="stiff_stance"),
+            Parameter("model_dir", value="/nonexistent"),
+        ],
+    )
     h = Harness(ctx, node)
     try:
         cmds = []

@@ -12,12 +12,23 @@ def log(n=50, fell_at=None, err=0.0, tilt=0.0):
     q = np.zeros((n, 27))
     q[:, UP] = err
     return EpisodeLog(
-        "x", source_duration=0.5, control_period=0.02, t=list(0.02 * np.arange(1, n + 1)), q=list(q),
-        target_upper=list(np.zeros((n, 15))), leg_command=list(np.zeros((n, 12))),
-        hand_pos=list(np.zeros((n, 2, 3)) + [0.0, 0.0, 0.01]), hand_rot=[eye] * n,
-        ref_hand_pos=list(np.zeros((n, 2, 3))), ref_hand_rot=[eye] * n,
-        gravity_xy=[np.array([np.sin(tilt), 0.0])] * n, zml=[0.05] * n, zmp_inside=[True] * n,
-        applied_dt=[0.02] * n, fell_at=fell_at, completed=fell_at is None,
+        "x",
+        source_duration=0.5,
+        control_period=0.02,
+        t=list(0.02 * np.arange(1, n + 1)),
+        q=list(q),
+        target_upper=list(np.zeros((n, 15))),
+        leg_command=list(np.zeros((n, 12))),
+        hand_pos=list(np.zeros((n, 2, 3)) + [0.0, 0.0, 0.01]),
+        hand_rot=[eye] * n,
+        ref_hand_pos=list(np.zeros((n, 2, 3))),
+        ref_hand_rot=[eye] * n,
+        gravity_xy=[np.array([np.sin(tilt), 0.0])] * n,
+        zml=[0.05] * n,
+        zmp_inside=[True] * n,
+        applied_dt=[0.02] * n,
+        fell_at=fell_at,
+        completed=fell_at is None,
     )
 
 
@@ -95,12 +106,14 @@ def test_the_stiff_stance_and_the_speed_limit_run_in_the_fast_evaluator():
     dq = np.zeros_like(q)
     j = list(robot.upper_joint_names).index("left_shoulder_pitch_joint")
     q[:, j] += 0.8 * np.sin(2 * np.pi * 1.0 * t)
-    dq[:, j] = 0.8 * 2 * np.pi * np.cos(2 * np.pi * 1.0 * t)   # up to 5 rad/s
+    dq[:, j] = 0.8 * 2 * np.pi * np.cos(2 * np.pi * 1.0 * t)  # up to 5 rad/s
     clip = Clip("test/swing/0", "swing", tuple(robot.upper_joint_names), q, dq)
-    logs = {text: Evaluator(ControllerSpec.parse(text, lower_dir="", top_dir="", encoder_dir="")).run_clip(clip)
-            for text in ("stiff_stance+fixed:0.01", "stiff_stance+speed_limit:1.0")}
+    logs = {
+        text: Evaluator(ControllerSpec.parse(text, lower_dir="", top_dir="", encoder_dir="")).run_clip(clip)
+        for text in ("stiff_stance+fixed:0.01", "stiff_stance+speed_limit:1.0")
+    }
     fixed, limited = logs["stiff_stance+fixed:0.01"], logs["stiff_stance+speed_limit:1.0"]
     assert max(fixed.applied_dt) == pytest.approx(0.01)
-    assert max(limited.applied_dt) > 0.04 and limited.completed   # about 5x slower at the peaks
+    assert max(limited.applied_dt) > 0.04 and limited.completed  # about 5x slower at the peaks
     legs = np.asarray(limited.leg_command)
     assert legs == pytest.approx(np.tile(robot.default_positions[robot.leg_indices], (len(legs), 1)))

@@ -13,8 +13,18 @@ ROBOT = get_robot()
 def _tick(rec, sim, t, target):
     d, rm = sim.data, sim.robot_model
     st = sim.state()
-    rec.record(t, st.q, target, np.zeros(12), d.site_xpos[rm.hand_sites].copy(),
-               d.site_xmat[rm.hand_sites].reshape(2, 3, 3).copy(), st.base_quat, 0.05, True, 0.01)
+    rec.record(
+        t,
+        st.q,
+        target,
+        np.zeros(12),
+        d.site_xpos[rm.hand_sites].copy(),
+        d.site_xmat[rm.hand_sites].reshape(2, 3, 3).copy(),
+        st.base_quat,
+        0.05,
+        True,
+        0.01,
+    )
 
 
 def test_a_standing_robot_at_its_target_has_its_reference_hands_where_its_own_are():

@@ -25,18 +25,33 @@ ROBOT = get_robot()
 
 def library(n=3, latent_dim=0):
     clips = [SynthClip(i) for i in range(n)]
-    lat = [np.random.default_rng(i).normal(size=(600, latent_dim)).astype(np.float32) for i in range(n)] if latent_dim else None
+    lat = (
+        [np.random.default_rng(i).normal(size=(600, latent_dim)).astype(np.float32) for i in range(n)]
+        if latent_dim
+        else None
+    )
     return MotionLibrary.from_clips(clips, lat)
 
 
 def standing_inputs(b=2):
     return R.RewardInputs(
-        base_height=np.full(b, 0.78), nominal_height=0.78, projected_gravity=np.tile([0.0, 0.0, -1.0], (b, 1)),
-        base_lin_vel=np.zeros((b, 3)), base_ang_vel=np.zeros((b, 3)), feet_vel=np.zeros((b, 2, 3)),
-        feet_height=np.zeros((b, 2)), leg_q=np.tile(ROBOT.default_positions[:12], (b, 1)),
-        leg_q_default=ROBOT.default_positions[:12], action=np.zeros((b, 12)), last_action=np.zeros((b, 12)),
-        leg_qacc=np.zeros((b, 12)), leg_torque=np.zeros((b, 12)), fallen=np.zeros(b, dtype=bool),
-        prev_base_lin_vel=np.zeros((b, 3)), prev_action=np.zeros((b, 12)), leg_dq=np.zeros((b, 12)),
+        base_height=np.full(b, 0.78),
+        nominal_height=0.78,
+        projected_gravity=np.tile([0.0, 0.0, -1.0], (b, 1)),
+        base_lin_vel=np.zeros((b, 3)),
+        base_ang_vel=np.zeros((b, 3)),
+        feet_vel=np.zeros((b, 2, 3)),
+        feet_height=np.zeros((b, 2)),
+        leg_q=np.tile(ROBOT.default_positions[:12], (b, 1)),
+        leg_q_default=ROBOT.default_positions[:12],
+        action=np.zeros((b, 12)),
+        last_action=np.zeros((b, 12)),
+        leg_qacc=np.zeros((b, 12)),
+        leg_torque=np.zeros((b, 12)),
+        fallen=np.zeros(b, dtype=bool),
+        prev_base_lin_vel=np.zeros((b, 3)),
+        prev_action=np.zeros((b, 12)),
+        leg_dq=np.zeros((b, 12)),
     )
 
 
@@ -49,7 +64,7 @@ def test_rewards_on_hand_built_states():
     x.base_height[1] = 0.73
     x.feet_height[1] = [0.05, 0.0]
     x.fallen[1] = True
-    assert R.upright(x)[1] == pytest.approx(np.exp(-np.sin(0.1) ** 2 / 0.01))
+    assert R.upright(x)[1] == pytest.approx(np.exp(-(np.sin(0.1) ** 2) / 0.01))
     assert R.base_height(x)[1] == pytest.approx(np.exp(-1.0))
     assert R.feet_air(x).tolist() == [0.0, 1.0]
     total, parts = R.compute(x, LEGACY_LOWER_REWARDS)
@@ -63,16 +78,16 @@ def test_paper_reward_terms_as_read():
     assert R.lin_vel_xy(x) == pytest.approx([1.0] * 3) and R.stand_still(x) == pytest.approx([1.0] * 3)
     assert R.feet_contact(x) == pytest.approx([2.0] * 3) and R.base_acc(x) == pytest.approx([1.0] * 3)
     x.base_lin_vel[1] = [0.5, 0.0, 0.2]
-    x.feet_height[1] = [0.05, 0.0]           # the left foot lifted
-    x.feet_vel[1, 1] = [0.04, 0.0, 0.0]      # the right one sliding
+    x.feet_height[1] = [0.05, 0.0]  # the left foot lifted
+    x.feet_vel[1, 1] = [0.04, 0.0, 0.0]  # the right one sliding
     x.leg_q[2] += 0.1
     x.action[2], x.last_action[2], x.prev_action[2] = 0.3, 0.1, 0.0
     assert R.lin_vel_xy(x)[1] == pytest.approx(np.exp(-1.0)) and R.lin_vel_z(x)[1] == pytest.approx(0.04)
     assert R.base_acc(x)[1] == pytest.approx(np.exp(-3.0 * np.hypot(0.5, 0.2)))
     assert R.feet_contact(x)[1] == 1.0 and R.feet_contact_slip(x)[1] == pytest.approx(0.2)
     assert R.stand_still(x)[2] == pytest.approx(np.exp(-10.0 * 0.1 * np.sqrt(12)))
-    assert R.action_acc(x)[2] == pytest.approx(12 * 0.1 ** 2)
-    total, parts = R.compute(x, RewardWeights())   # the paper's table is the default
+    assert R.action_acc(x)[2] == pytest.approx(12 * 0.1**2)
+    total, parts = R.compute(x, RewardWeights())  # the paper's table is the default
     assert total[0] > total[1] and total[0] > total[2] and "termination" not in parts
 
 
@@ -112,11 +127,11 @@ def test_observation_parity_env_against_node_path():
     q = s[1 + env.robot_model.qpos_idx]
     dq = s[1 + env.model.nq + env.robot_model.dof_idx]
     quat = s[4:8]
-    gyro = s[1 + env.model.nq + 3:1 + env.model.nq + 6]
+    gyro = s[1 + env.model.nq + 3 : 1 + env.model.nq + 6]
     q_up, dq_up, z = env._reference()
     ctrl.last_action = env.action[0].copy()
     node_obs = ctrl.observation(q, dq, quat, gyro, q_up[0], dq_up[0], [1, 0, 0, 0, 1, 0], z[0])
-    np.testing.assert_allclose(node_obs[0, :72 + 36 + 64], env_obs[0, :72 + 36 + 64], atol=1e-6)
+    np.testing.assert_allclose(node_obs[0, : 72 + 36 + 64], env_obs[0, : 72 + 36 + 64], atol=1e-6)
 
 
 @pytest.fixture(scope="module")
@@ -124,8 +139,10 @@ def trained(tmp_path_factory):
     from top_policies.lower_body.train import train
 
     out = str(tmp_path_factory.mktemp("lower"))
-    cfg = LowerBodyTrainConfig(env=LowerBodyEnvConfig(num_envs=4, use_latent=False),
-                               ppo=PPOConfig(iterations=2, num_steps_per_env=8, save_interval=1))
+    cfg = LowerBodyTrainConfig(
+        env=LowerBodyEnvConfig(num_envs=4, use_latent=False),
+        ppo=PPOConfig(iterations=2, num_steps_per_env=8, save_interval=1),
+    )
     meta = train(cfg, out, library())
     return out, cfg, meta
 

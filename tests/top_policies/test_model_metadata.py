@@ -28,8 +28,15 @@ from top_policies.model_metadata import (
 )
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-POLICY_META = {"kind": "lower_body_policy", "robot": "unitree_g1", "control_period": 0.02, "obs_dim": 3,
-               "latent_dim": 0, "use_latent": False, "joint_names": ["a", "b"]}
+POLICY_META = {
+    "kind": "lower_body_policy",
+    "robot": "unitree_g1",
+    "control_period": 0.02,
+    "obs_dim": 3,
+    "latent_dim": 0,
+    "use_latent": False,
+    "joint_names": ["a", "b"],
+}
 
 
 def named(path: str, problem: str) -> str:
@@ -104,8 +111,10 @@ def test_verify_hash_names_the_model_file_the_metadata_file_and_both_hashes(poli
         verify_hash(str(path), meta, str(meta_path), key="decoder_sha256")
     path.write_bytes(path.read_bytes() + b"x")
     digest = sha256_file(str(path))
-    with pytest.raises(ModelIntegrityError, match=named(path, f"sha256 {digest} does not match "
-                                                              f"{re.escape(str(meta_path))} \\(sha256: {meta['sha256']}\\)")):
+    with pytest.raises(
+        ModelIntegrityError,
+        match=named(path, f"sha256 {digest} does not match {re.escape(str(meta_path))} \\(sha256: {meta['sha256']}\\)"),
+    ):
         verify_hash(str(path), meta, str(meta_path))
     with pytest.raises(ModelFileError, match=named(policy_dir / "gone.onnx", "does not exist")):
         verify_hash(str(policy_dir / "gone.onnx"), meta, str(meta_path))
@@ -114,8 +123,9 @@ def test_verify_hash_names_the_model_file_the_metadata_file_and_both_hashes(poli
 def test_check_expected_names_the_file_the_key_and_both_values():
     meta = {"robot": "unitree_h1", "joint_names": ["a", "b"]}
     check_expected(meta, {"joint_names": ("a", "b")}, "m.json")  # a tuple matches its JSON list
-    with pytest.raises(ModelMetadataError, match="m.json: metadata 'robot' is 'unitree_h1', this robot/node "
-                                                 "needs 'unitree_g1'"):
+    with pytest.raises(
+        ModelMetadataError, match="m.json: metadata 'robot' is 'unitree_h1', this robot/node needs 'unitree_g1'"
+    ):
         check_expected(meta, {"robot": "unitree_g1"}, "m.json")
     with pytest.raises(ModelMetadataError, match="m.json: metadata has no 'horizon'; this robot/node needs 10"):
         check_expected(meta, {"horizon": 10}, "m.json")
@@ -143,8 +153,11 @@ def test_session_props_agree_with_the_json_or_name_the_key():
     meta = {"window_half": 4, "joint_names": ["a", "b"], "robot": "g1"}
     as_json = {k: prop_value(v, "json") for k, v in meta.items()} | {"extra": "1"}  # keys the JSON lacks: ignored
     check_session_props(session_with(as_json), meta, "enc.onnx", "metadata.json", required=("window_half",))
-    with pytest.raises(ModelMetadataError, match=r"enc.onnx: metadata_props\['window_half'\] = 5 disagrees with "
-                                                 r"metadata.json \(4\)"):
+    with pytest.raises(
+        ModelMetadataError,
+        match=r"enc.onnx: metadata_props\['window_half'\] = 5 disagrees with "
+        r"metadata.json \(4\)",
+    ):
         check_session_props(session_with(as_json | {"window_half": "5"}), meta, "enc.onnx", "metadata.json")
     with pytest.raises(ModelMetadataError, match=r"enc.onnx: metadata_props\['robot'\] = g1 is not JSON"):
         check_session_props(session_with(as_json | {"robot": "g1"}), meta, "enc.onnx", "metadata.json")
@@ -157,8 +170,11 @@ def test_str_encoded_session_props_compare_as_text():
     props = {k: prop_value(v, "str") for k, v in meta.items()}
     assert props == {"kind": "top_policy", "horizon": "10", "control_period": "0.02"}
     check_session_props(session_with(props), meta, "m/policy.onnx", encoding="str")
-    with pytest.raises(ModelMetadataError, match=r"m/policy.onnx: metadata_props\['horizon'\] = 1 disagrees with "
-                                                 r"m/policy.json \(10\)"):
+    with pytest.raises(
+        ModelMetadataError,
+        match=r"m/policy.onnx: metadata_props\['horizon'\] = 1 disagrees with "
+        r"m/policy.json \(10\)",
+    ):
         check_session_props(session_with(props | {"horizon": "1"}), meta, "m/policy.onnx", encoding="str")
 
 

@@ -66,8 +66,9 @@ class Harness:
         self.executor = SingleThreadedExecutor(context=self.ctx)
         self.executor.add_node(self.node)
         self.executor.add_node(self.probe)
-        self.spin_until(lambda: self.pub.get_subscription_count() >= 1 and self.node.pub.get_subscription_count() >= 1,
-                        "discovery")
+        self.spin_until(
+            lambda: self.pub.get_subscription_count() >= 1 and self.node.pub.get_subscription_count() >= 1, "discovery"
+        )
 
     def spin_until(self, cond, what: str, timeout: float = 15.0) -> None:
         deadline = time.monotonic() + timeout
@@ -116,8 +117,11 @@ def test_one_clip_per_frame_in_order_with_bad_frames_rejected(model_dir, clip):
         h.spin_until(lambda: len(h.clips) >= n and h.node.messages_rejected >= 3, "all clips")
         assert [c.frame.frame_index for c in h.clips] == list(range(n))
         assert h.node.messages_in == n and h.node.messages_rejected == 3
-        assert set(h.node.rejections) == {"/reference/motion:non_finite", "/reference/motion:length_mismatch",
-                                          "/reference/motion:unknown_joint"}
+        assert set(h.node.rejections) == {
+            "/reference/motion:non_finite",
+            "/reference/motion:length_mismatch",
+            "/reference/motion:unknown_joint",
+        }
         rt = EncoderRuntime(model_dir)
         expected = rt.encode(clip_windows(build_frames(q, dq, ROOT), W, 2))
         got = np.array([c.z for c in h.clips])

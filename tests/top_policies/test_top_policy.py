@@ -43,26 +43,47 @@ def test_batch_blender_matches_the_nodes_blender(order):
 
 
 def test_reward_terms():
-    x = R.TopRewardInputs(dt=np.array([0.01, 0.1]), projected_gravity=np.tile([0.0, 0.0, -1.0], (2, 1)),
-                          base_ang_vel=np.zeros((2, 3)), upper_q=np.zeros((2, 15)), upper_target=np.zeros((2, 15)),
-                          chunk=np.full((2, 10), 0.01), last_chunk=np.full((2, 10), 0.01),
-                          fallen=np.array([False, True]), feet_center=np.zeros((2, 2)), com=np.zeros((2, 2)))
+    x = R.TopRewardInputs(
+        dt=np.array([0.01, 0.1]),
+        projected_gravity=np.tile([0.0, 0.0, -1.0], (2, 1)),
+        base_ang_vel=np.zeros((2, 3)),
+        upper_q=np.zeros((2, 15)),
+        upper_target=np.zeros((2, 15)),
+        chunk=np.full((2, 10), 0.01),
+        last_chunk=np.full((2, 10), 0.01),
+        fallen=np.array([False, True]),
+        feet_center=np.zeros((2, 2)),
+        com=np.zeros((2, 2)),
+    )
     assert R.time(x) == pytest.approx([0.0, -1.0])  # slowing costs, linearly in dt
     assert R.upright(x) == pytest.approx([1.0, 1.0]) and R.tracking(x) == pytest.approx([1.0, 1.0])
     total, parts = R.compute(x, LEGACY_TOP_REWARDS)
-    assert total[0] > total[1] and set(parts) == {"time", "upright", "base_ang_vel", "tracking", "dt_smooth",
-                                                   "termination"}
+    assert total[0] > total[1] and set(parts) == {
+        "time",
+        "upright",
+        "base_ang_vel",
+        "tracking",
+        "dt_smooth",
+        "termination",
+    }
 
 
 def test_paper_reward_terms_as_read():
     tilt = np.array([[0.0, 0.0, -1.0], [0.1, 0.0, -0.995], [0.6, 0.0, -0.8]])
     slow = np.full(10, 0.1)
     ramp = np.linspace(0.01, 0.1, 10)
-    x = R.TopRewardInputs(dt=np.full(3, 0.01), projected_gravity=tilt, base_ang_vel=np.zeros((3, 3)),
-                          upper_q=np.zeros((3, 15)), upper_target=np.zeros((3, 15)),
-                          chunk=np.stack([np.full(10, 0.01), slow, ramp]), last_chunk=np.full((3, 10), 0.01),
-                          fallen=np.zeros(3, bool), feet_center=np.zeros((3, 2)),
-                          com=np.array([[0.0, 0.0], [0.03, 0.04], [1.0, 0.0]]))
+    x = R.TopRewardInputs(
+        dt=np.full(3, 0.01),
+        projected_gravity=tilt,
+        base_ang_vel=np.zeros((3, 3)),
+        upper_q=np.zeros((3, 15)),
+        upper_target=np.zeros((3, 15)),
+        chunk=np.stack([np.full(10, 0.01), slow, ramp]),
+        last_chunk=np.full((3, 10), 0.01),
+        fallen=np.zeros(3, bool),
+        feet_center=np.zeros((3, 2)),
+        com=np.array([[0.0, 0.0], [0.03, 0.04], [1.0, 0.0]]),
+    )
     assert R.gravity_projection(x) == pytest.approx([1.0, np.exp(-2.0), np.exp(-12.0)])
     assert R.balance_penalty(x) == pytest.approx([0.0, np.exp(2.0) - 1, np.exp(5.0) - 1])  # capped at 0.25
     assert R.support_constraint(x) == pytest.approx([0.0, np.log10(1.35), np.log10(8.0)])
@@ -70,9 +91,15 @@ def test_paper_reward_terms_as_read():
     assert small[0] == pytest.approx(10 * np.exp(-0.0002)) and small[1] == pytest.approx(10 * np.exp(-0.02))
     assert R.dt_chunk_smooth(x) == pytest.approx([0.0, 0.0, 0.09])
     assert R.dt_norm(x)[1] == pytest.approx(1.0)
-    total, parts = R.compute(x, TopRewardWeights())   # the paper's table is the default
-    assert set(parts) == {"gravity_projection", "balance_penalty", "support_constraint", "small_dt",
-                          "dt_chunk_smooth", "dt_norm"}
+    total, parts = R.compute(x, TopRewardWeights())  # the paper's table is the default
+    assert set(parts) == {
+        "gravity_projection",
+        "balance_penalty",
+        "support_constraint",
+        "small_dt",
+        "dt_chunk_smooth",
+        "dt_norm",
+    }
     assert total[0] > total[1] > total[2]
 
 
@@ -102,7 +129,8 @@ def test_the_speed_limit_guide_matches_the_node_retimer_and_maps_residuals():
             buf.append(clips[c].positions[i], clips[c].velocities[i], last=i == len(clips[c].positions) - 1)
         assert batch[k] == pytest.approx(SpeedLimit(0.8, 10, 0.02, 0.3).chunk(buf, t))
     assert residual_to_dt(np.array([0.0, 1.0, -1.0, 0.5]), np.full(4, 0.02)) == pytest.approx(
-        [0.02, 0.1, 0.01, 0.02 * 10 ** 0.5])
+        [0.02, 0.1, 0.01, 0.02 * 10**0.5]
+    )
     assert parse_guide("original") is None and parse_guide("speed_limit:0.8") == 0.8
     for bad in ("speed_limit:x", "speed_limit:0", "fast"):
         with pytest.raises(ConfigError, match="guide"):
@@ -136,7 +164,8 @@ def test_supervised_term_is_the_nll_of_the_initial_guess_and_skips_masked_sample
     assert term.mirror_loss_coeff == pytest.approx(0.1 / 0.5)
     # the option: NLL per predicted dt, the joint NLL over the chunk divided by its length
     per_dt = SupervisedTimingTerm(coeff=0.2, num_actions=2, reduction="mean").compute_loss(
-        actor, Batch([1.0, 1.0, 0.0]), 3)
+        actor, Batch([1.0, 1.0, 0.0]), 3
+    )
     assert float(per_dt) == pytest.approx(float(loss) / 2)
     with pytest.raises(UnknownNameError, match="supervised_reduction"):
         SupervisedTimingTerm(coeff=0.2, num_actions=2, reduction="max")
@@ -162,8 +191,14 @@ def test_replay_keeps_exactly_the_ticks_of_episodes_that_end_standing():
     """env 0 falls at tick 1 then runs on; env 1 times out at tick 2; nothing else finishes."""
     rp = StandingEpisodeReplay(capacity=100, max_episode_ticks=10)
     no = torch.tensor([False, False])
-    for t, (done, fell) in enumerate([(no, no), (torch.tensor([True, False]), torch.tensor([True, False])),
-                                      (torch.tensor([False, True]), no), (no, no)]):
+    for t, (done, fell) in enumerate(
+        [
+            (no, no),
+            (torch.tensor([True, False]), torch.tensor([True, False])),
+            (torch.tensor([False, True]), no),
+            (no, no),
+        ]
+    ):
         obs = torch.tensor([[10.0 + t], [20.0 + t]])  # env 0: 10, 11, ...; env 1: 20, 21, ...
         rp.record(obs, done, fell)
     assert rp.size == 3 and sorted(rp.buffer[:3, 0].tolist()) == [20.0, 21.0, 22.0]
@@ -176,7 +211,7 @@ def test_replay_is_a_ring_and_long_episodes_keep_their_newest_ticks():
     rp = StandingEpisodeReplay(capacity=4, max_episode_ticks=3)
     for t in range(5):  # one env, an episode of 5 ticks, stored as its newest 3 (ticks 2, 3, 4)
         rp.record(torch.tensor([[float(t)]]), torch.tensor([t == 4]), torch.tensor([False]))
-    assert sorted(rp.buffer[:rp.size, 0].tolist()) == [2.0, 3.0, 4.0]
+    assert sorted(rp.buffer[: rp.size, 0].tolist()) == [2.0, 3.0, 4.0]
     for t in range(2):  # a second episode overwrites the oldest rows of the ring
         rp.record(torch.tensor([[100.0 + t]]), torch.tensor([t == 1]), torch.tensor([False]))
     assert rp.size == 4 and sorted(rp.buffer[:, 0].tolist()) == [3.0, 4.0, 100.0, 101.0]
@@ -244,8 +279,11 @@ def trained_top(tiny_lower_policy, tmp_path_factory):
 
     out = str(tmp_path_factory.mktemp("top"))
     policy, _ = lower_policy_fn(tiny_lower_policy, ROBOT, 0.02)
-    cfg = TopTrainConfig(env=TopEnvConfig(lower=LowerBodyEnvConfig(num_envs=4, use_latent=False, episode_length=1.0)),
-                         ppo=PPOConfig(iterations=2, num_steps_per_env=16), lower_policy=tiny_lower_policy)
+    cfg = TopTrainConfig(
+        env=TopEnvConfig(lower=LowerBodyEnvConfig(num_envs=4, use_latent=False, episode_length=1.0)),
+        ppo=PPOConfig(iterations=2, num_steps_per_env=16),
+        lower_policy=tiny_lower_policy,
+    )
     meta = train(cfg, out, MotionLibrary.from_clips([SynthClip(i) for i in range(2)]), policy)
     return out, meta
 
@@ -257,8 +295,9 @@ def test_training_smoke_and_runtime(trained_top):
     assert meta["horizon"] == 10 and meta["iteration"] == 2 and meta["kind"] == "top_policy"
     rt = TopPolicyRuntime(out, ROBOT, 0.02)
     up = ROBOT.default_positions[12:]
-    obs = rt.observation(ROBOT.default_positions, np.zeros(27), [1, 0, 0, 0], np.zeros(3), up, np.zeros(15),
-                         [1, 0, 0, 0, 1, 0], None)
+    obs = rt.observation(
+        ROBOT.default_positions, np.zeros(27), [1, 0, 0, 0], np.zeros(3), up, np.zeros(15), [1, 0, 0, 0, 1, 0], None
+    )
     assert obs.shape == (1, meta["obs_dim"])
     chunk = rt.chunk(obs)
     assert chunk.shape == (10,) and np.all((chunk >= 0.01) & (chunk <= 0.1))
@@ -287,15 +326,17 @@ def test_constant_dt_diagnostic_counts_the_episodes_that_end(tiny_lower_policy):
 
     policy, _ = lower_policy_fn(tiny_lower_policy, ROBOT, 0.02)
     cfg = TopEnvConfig(lower=LowerBodyEnvConfig(num_envs=3, use_latent=False, episode_length=0.4))
-    rates = constant_dt_fall_rates(cfg, MotionLibrary.from_clips([SynthClip(i) for i in range(2)]), policy,
-                                   [0.01, 0.1], ticks=45)
+    rates = constant_dt_fall_rates(
+        cfg, MotionLibrary.from_clips([SynthClip(i) for i in range(2)]), policy, [0.01, 0.1], ticks=45
+    )
     assert [r.dt for r in rates] == [0.01, 0.1]
     for r in rates:  # 45 ticks of 20-tick episodes: every env ended at least twice
         assert r.ticks == 45 and r.episodes >= 6 and 0 <= r.falls <= r.episodes and 0.0 <= r.rate <= 1.0
     # a guided recipe's config still plays the constant itself, not the guide's chunk scaled by it
     guided = dataclasses.replace(cfg, guide="speed_limit:0.5")
-    rates = constant_dt_fall_rates(guided, MotionLibrary.from_clips([SynthClip(i) for i in range(2)]), policy,
-                                   [0.01, 0.1], ticks=45)
+    rates = constant_dt_fall_rates(
+        guided, MotionLibrary.from_clips([SynthClip(i) for i in range(2)]), policy, [0.01, 0.1], ticks=45
+    )
     assert [round(r.applied_dt, 6) for r in rates] == [0.01, 0.1]
 
 
@@ -334,8 +375,13 @@ def test_the_supervised_settings_travel_in_the_runner_config_not_in_class_attrib
     cfg = TopTrainConfig(supervised_coef=0.3, supervised_masking="episode")
     sup = rsl_rl_config(cfg)["algorithm"]["supervised"]
     assert SupervisedSettings(**sup) == SupervisedSettings(
-        coef=0.3, rl_coef=cfg.rl_coef, reduction=cfg.supervised_reduction, masking="episode",
-        std_grad=cfg.supervised_std_grad, replay_capacity=cfg.supervised_replay,
+        coef=0.3,
+        rl_coef=cfg.rl_coef,
+        reduction=cfg.supervised_reduction,
+        masking="episode",
+        std_grad=cfg.supervised_std_grad,
+        replay_capacity=cfg.supervised_replay,
         max_episode_ticks=int(round(cfg.env.lower.episode_length / cfg.env.lower.control_period)) + 1,
-        guess_action=sup["guess_action"])
+        guess_action=sup["guess_action"],
+    )
     assert not hasattr(TopPPO, "supervised_coef")  # nothing configured through globals

@@ -15,8 +15,10 @@ from top_motion.clip import Clip
 @pytest.fixture(scope="module")
 def dataset(tmp_path_factory):
     path = str(tmp_path_factory.mktemp("cli") / "bag")
-    clips = [Clip(s.source_id, "synthetic", s.joint_names, s.positions, s.velocities)
-             for s in (SynthClip(i, frames=300) for i in range(2))]
+    clips = [
+        Clip(s.source_id, "synthetic", s.joint_names, s.positions, s.velocities)
+        for s in (SynthClip(i, frames=300) for i in range(2))
+    ]
     write_clips(path, clips, dataset={"purpose": "trainer CLI test"})
     return path
 
@@ -25,8 +27,10 @@ def test_train_lower_cli_without_latent(dataset, tmp_path):
     from top_policies.lower_body.train import main
 
     out = str(tmp_path / "lower")
-    assert main(["--out", out, "--no-latent", "--iterations", "1", "--num-envs", "2", "--seed", "3",
-                 "--dataset", dataset]) == 0
+    assert (
+        main(["--out", out, "--no-latent", "--iterations", "1", "--num-envs", "2", "--seed", "3", "--dataset", dataset])
+        == 0
+    )
     meta = json.loads(open(os.path.join(out, "policy.json")).read())
     assert meta["use_latent"] is False and meta["iteration"] == 1
     assert "--dataset" in open(os.path.join(out, "command.txt")).read()
@@ -36,21 +40,51 @@ def test_train_top_cli_pairs_with_its_lower_policy(dataset, tiny_lower_policy, t
     from top_policies.top_policy.train import main
 
     out = str(tmp_path / "top")
-    assert main(["--out", out, "--no-latent", "--lower", tiny_lower_policy, "--iterations", "1",
-                 "--num-envs", "2", "--dataset", dataset]) == 0
+    assert (
+        main(
+            [
+                "--out",
+                out,
+                "--no-latent",
+                "--lower",
+                tiny_lower_policy,
+                "--iterations",
+                "1",
+                "--num-envs",
+                "2",
+                "--dataset",
+                dataset,
+            ]
+        )
+        == 0
+    )
     meta = json.loads(open(os.path.join(out, "policy.json")).read())
     assert meta["kind"] == "top_policy" and meta["use_latent"] is False
     # the tiny lower policy has no latent: a full (with-prior) TOP run refuses to pair with it
     with pytest.raises(ModelMetadataError, match="use_latent"):
-        main(["--out", str(tmp_path / "bad"), "--lower", tiny_lower_policy, "--iterations", "1",
-              "--num-envs", "2", "--dataset", dataset])
+        main(
+            [
+                "--out",
+                str(tmp_path / "bad"),
+                "--lower",
+                tiny_lower_policy,
+                "--iterations",
+                "1",
+                "--num-envs",
+                "2",
+                "--dataset",
+                dataset,
+            ]
+        )
 
 
 @pytest.fixture(scope="module")
 def second_dataset(tmp_path_factory):
     path = str(tmp_path_factory.mktemp("cli2") / "bag")
-    clips = [Clip(s.source_id, "synthetic", s.joint_names, s.positions, s.velocities)
-             for s in (SynthClip(i, frames=300) for i in range(2, 5))]
+    clips = [
+        Clip(s.source_id, "synthetic", s.joint_names, s.positions, s.velocities)
+        for s in (SynthClip(i, frames=300) for i in range(2, 5))
+    ]
     write_clips(path, clips, dataset={"purpose": "trainer CLI test, second bag"})
     return path
 
@@ -66,8 +100,15 @@ def test_train_lower_resume_takes_config_overrides_and_several_bags(dataset, sec
     out = str(tmp_path / "lower")
     assert main(["--out", out, "--no-latent", "--iterations", "1", "--num-envs", "2", "--dataset", dataset]) == 0
     over = tmp_path / "over.yaml"
-    over.write_text(yaml.safe_dump({"dataset": f"{dataset},{second_dataset}", "ppo": {"iterations": 2},
-                                    "env": {"randomization": {"push_velocity": 0.3}}}))
+    over.write_text(
+        yaml.safe_dump(
+            {
+                "dataset": f"{dataset},{second_dataset}",
+                "ppo": {"iterations": 2},
+                "env": {"randomization": {"push_velocity": 0.3}},
+            }
+        )
+    )
     assert main(["--out", out, "--resume", "--config", str(over)]) == 0
     cfg = yaml.safe_load(open(os.path.join(out, "config.yaml")))
     assert cfg["dataset"] == f"{dataset},{second_dataset}"
@@ -78,9 +119,11 @@ def test_train_lower_resume_takes_config_overrides_and_several_bags(dataset, sec
     with open(os.path.join(out, "train_log.csv")) as f:
         assert [r.split(",")[0] for r in f.read().split()[1:]] == ["1", "2"]
     # a bag listed twice, an empty entry, an unknown key: named errors, nothing trained
-    for bad, match in (({"dataset": f"{dataset},{dataset}"}, "more than once"),
-                       ({"dataset": f"{dataset},"}, "no empty entries"),
-                       ({"env": {"randomization": {"push_speed": 1.0}}}, "push_speed")):
+    for bad, match in (
+        ({"dataset": f"{dataset},{dataset}"}, "more than once"),
+        ({"dataset": f"{dataset},"}, "no empty entries"),
+        ({"env": {"randomization": {"push_speed": 1.0}}}, "push_speed"),
+    ):
         over.write_text(yaml.safe_dump({**bad, "ppo": {"iterations": 3}}))
         with pytest.raises(ConfigError, match=match):
             main(["--out", out, "--resume", "--config", str(over)])

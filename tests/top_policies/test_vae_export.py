@@ -36,8 +36,10 @@ def exported(tmp_path_factory):
     vae = MotionVAE(ModelConfig(window_half=W, latent_dim=16, channels=(16, 16, 16, 16)))
     from top_policies.vae.data import as_clip_arrays
 
-    clips = [as_clip_arrays(c, ROBOT.upper_joint_names)
-             for c in synthetic_clips(ROBOT.upper_joint_names, ROBOT.default_positions[ROBOT.upper_indices], 3, 60)]
+    clips = [
+        as_clip_arrays(c, ROBOT.upper_joint_names)
+        for c in synthetic_clips(ROBOT.upper_joint_names, ROBOT.default_positions[ROBOT.upper_indices], 3, 60)
+    ]
     vae.set_statistics(*frame_statistics(clips, vae.layout))
     d = str(tmp_path_factory.mktemp("model"))
     meta = export_model(vae, VaeConfig(model=vae.cfg), ROBOT, d, command="top train vae --test")
@@ -147,11 +149,13 @@ def test_refuses_other_mismatches(exported, tmp_path):
 
 
 def test_runtime_does_not_import_torch(exported):
-    code = ("import sys, numpy as np\n"
-            "from top_policies.vae.runtime import EncoderRuntime\n"
-            f"rt = EncoderRuntime({exported[1]!r})\n"
-            f"z = rt.encode(np.tile(np.r_[np.zeros(3), 1, 0, 0, 0, 1, 0, np.zeros(30)], ({2 * W + 1}, 1)))\n"
-            "assert z.shape == (16,)\n"
-            "assert 'torch' not in sys.modules, 'runtime imported torch'\n")
+    code = (
+        "import sys, numpy as np\n"
+        "from top_policies.vae.runtime import EncoderRuntime\n"
+        f"rt = EncoderRuntime({exported[1]!r})\n"
+        f"z = rt.encode(np.tile(np.r_[np.zeros(3), 1, 0, 0, 0, 1, 0, np.zeros(30)], ({2 * W + 1}, 1)))\n"
+        "assert z.shape == (16,)\n"
+        "assert 'torch' not in sys.modules, 'runtime imported torch'\n"
+    )
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stderr

@@ -84,7 +84,7 @@ def test_joint_terms_and_weights():
     target = torch.zeros(1, 3, LAYOUT.out_dim)
     target[..., :6] = torch.tensor(IDENTITY_6D)
     pred = target.clone()
-    pred[..., LAYOUT.out_q] += 2.0   # squared error 4 on q
+    pred[..., LAYOUT.out_q] += 2.0  # squared error 4 on q
     pred[..., LAYOUT.out_dq] += 1.0  # squared error 1 on dq
     cfg = LossConfig(w_rot=1.0, w_q=1.0, w_dq=0.5)
     mu, logvar = torch.zeros(1, 8), torch.zeros(1, 8)

@@ -49,8 +49,9 @@ def test_a_new_clip_flushes_the_previous_one_in_order():
     a = frames(10, "M/a/0")[:-1]  # cut short: no last_frame
     b = frames(10, "M/b/1", offset=1000.0)
     out = feed(asm, a + b)
-    assert [(r.frame.source_id, r.frame.frame_index) for r in out] == \
-        [("M/a/0", i) for i in range(9)] + [("M/b/1", i) for i in range(10)]
+    assert [(r.frame.source_id, r.frame.frame_index) for r in out] == [("M/a/0", i) for i in range(9)] + [
+        ("M/b/1", i) for i in range(10)
+    ]
     assert asm.clips_cut == 1 and asm.clips_started == 2
     assert out[12].window.min() >= 1000.0  # no frame of clip a leaks into clip b's windows
 

@@ -22,8 +22,20 @@ TINY = {
     "train": {"epochs": 4, "batch_size": 32, "threads": 1, "max_batches_per_epoch": 3},
     "data": {"train": "synthetic:6/120/0", "test": {"M": "synthetic:2/120/1", "T": "synthetic:2/120/2/2.0"}},
 }
-OUTPUTS = ("vae.pt", "encoder.onnx", "decoder.onnx", "metadata.json", "train_log.csv", "config.yaml",
-           "command.txt", "curves.png", "results.md", "result.json", "checkpoints/last.pt", "checkpoints/config.yaml")
+OUTPUTS = (
+    "vae.pt",
+    "encoder.onnx",
+    "decoder.onnx",
+    "metadata.json",
+    "train_log.csv",
+    "config.yaml",
+    "command.txt",
+    "curves.png",
+    "results.md",
+    "result.json",
+    "checkpoints/last.pt",
+    "checkpoints/config.yaml",
+)
 
 
 def tiny(**train) -> VaeConfig:

@@ -66,15 +66,18 @@ def test_the_papers_premise_fast_arms_topple_a_stiff_stance():
     assert fast.fallen and fast.time < 6.0, "the same swing at 1 Hz must topple the PD stance"
 
 
-@pytest.mark.parametrize("kwargs,reason", [
-    ({"names": ["left_knee_joint"], "position": [float("nan")]}, "non_finite"),
-    ({"names": ["left_knee_joint"], "position": [0.3], "velocity": [float("inf")]}, "non_finite"),
-    ({"names": ["left_knee"], "position": [0.3]}, "unknown_joint"),
-    ({"names": ["left_knee_joint"], "position": [0.3, 0.1]}, "length_mismatch"),
-    ({"names": ["left_knee_joint"], "position": [0.3], "kp": [1.0, 2.0]}, "length_mismatch"),
-    ({"names": ["left_knee_joint", "left_knee_joint"], "position": [0.3, 0.3]}, "length_mismatch"),
-    ({"names": ["left_knee_joint"], "position": [0.3], "kp": [-1.0]}, "out_of_range"),
-])
+@pytest.mark.parametrize(
+    "kwargs,reason",
+    [
+        ({"names": ["left_knee_joint"], "position": [float("nan")]}, "non_finite"),
+        ({"names": ["left_knee_joint"], "position": [0.3], "velocity": [float("inf")]}, "non_finite"),
+        ({"names": ["left_knee"], "position": [0.3]}, "unknown_joint"),
+        ({"names": ["left_knee_joint"], "position": [0.3, 0.1]}, "length_mismatch"),
+        ({"names": ["left_knee_joint"], "position": [0.3], "kp": [1.0, 2.0]}, "length_mismatch"),
+        ({"names": ["left_knee_joint", "left_knee_joint"], "position": [0.3, 0.3]}, "length_mismatch"),
+        ({"names": ["left_knee_joint"], "position": [0.3], "kp": [-1.0]}, "out_of_range"),
+    ],
+)
 def test_bad_commands_are_rejected_and_counted(kwargs, reason):
     sim = Simulator()
     before = sim.data.qpos.copy()
@@ -123,7 +126,9 @@ def test_watchdog_entry_and_recovery(stale_mode, expected):
         sim._update_fall()
         tau = sim._torques()
         dq = sim.data.qvel[sim.robot_model.dof_idx]
-        np.testing.assert_allclose(tau, np.clip(-sim.config.damping_kd * dq, -sim.robot.torque_limits, sim.robot.torque_limits))
+        np.testing.assert_allclose(
+            tau, np.clip(-sim.config.damping_kd * dq, -sim.robot.torque_limits, sim.robot.torque_limits)
+        )
     sim.set_command(names, sim.robot.default_positions)
     assert sim.watchdog_state() == WATCHDOG_RECOVERING
     # mid-ramp torque lies between the safe law and the command law
@@ -171,7 +176,11 @@ def test_same_inputs_same_trajectory_bit_for_bit():
     for _ in range(2):
         sim = Simulator()
         names = list(sim.robot.upper_joint_names)
-        run(sim, 1.0, each=lambda s, names=names: s.set_command(names, s.robot.default_positions[12:] + 0.2 * np.sin(s.time)))
+        run(
+            sim,
+            1.0,
+            each=lambda s, names=names: s.set_command(names, s.robot.default_positions[12:] + 0.2 * np.sin(s.time)),
+        )
         hashes.append(sim.state_hash())
     assert hashes[0] == hashes[1]
 

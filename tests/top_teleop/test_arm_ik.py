@@ -50,7 +50,7 @@ def ik_points(ik, q):
 
 def test_arm_model_matches_the_full_model_in_the_torso_frame(rt):
     ik = rt.ik
-    assert ik.model.nv == 14 and ik.model.nq == 14   # the arms only: no base, legs or waist
+    assert ik.model.nv == 14 and ik.model.nq == 14  # the arms only: no base, legs or waist
     for q in random_poses(rt, 20):
         np.testing.assert_allclose(ik_points(ik, q), torso_frame_points(rt, q), atol=1e-9)
     jid = [mujoco.mj_name2id(ik.model, mujoco.mjtObj.mjOBJ_JOINT, rt.joint_names[i]) for i in ik._upper]
@@ -95,7 +95,7 @@ def test_reachable_targets_are_reached_and_errors_reported(rt_exact):
     for q in random_poses(rt, 60, seed=5):
         q[rt.waist] = rt.rest[rt.waist]
         if arm_torso_distance(rt.ik, q) < 0.03:
-            continue                       # through or against the torso: the collision limit's case
+            continue  # through or against the torso: the collision limit's case
         tried += 1
         start = np.clip(q + 0.05, rt.lower, rt.upper)
         sol = rt.solve(targets_of(rt, q), q_init=start, iterations=30, dt=1.0)
@@ -108,12 +108,12 @@ def test_reachable_targets_are_reached_and_errors_reported(rt_exact):
 def test_one_frame_moves_no_joint_faster_than_its_velocity_limit(rt, rt_exact):
     q_far = rt.rest.copy()
     for s in SIDES:
-        q_far[rt.kin.role[s]["shoulder_pitch"]] = -1.5        # arms forward, 1.7 rad from rest
+        q_far[rt.kin.role[s]["shoulder_pitch"]] = -1.5  # arms forward, 1.7 rad from rest
     dt = 0.01
     sol = rt.solve(targets_of(rt, q_far), q_init=rt.rest, dt=dt)
     step = np.abs(sol.q - rt.rest)
     assert np.all(step <= rt.kin.velocity_limits * dt + 1e-9)
-    assert step.max() > 0.5 * (rt.kin.velocity_limits * dt).min()     # it does move, at the bound
+    assert step.max() > 0.5 * (rt.kin.velocity_limits * dt).min()  # it does move, at the bound
     # given the time, the same targets are reached
     assert rt_exact.solve(targets_of(rt, q_far), q_init=rt.rest, iterations=40, dt=1.0).wrist_error < 1e-4
 
@@ -145,14 +145,14 @@ def test_arms_keep_their_distance_from_the_torso(rt):
     wrist = np.array([chest + [0.0, 0.03, 0.0], chest - [0.0, 0.03, 0.0]])
     goal = ArmTargets(rest_targets.waist, rest_targets.elbow, wrist, (None, None), (None, None))
     q, closest = rt.rest.copy(), []
-    for _ in range(100):                                       # one second of frames, warm-started
+    for _ in range(100):  # one second of frames, warm-started
         q = rt.solve(goal, q_init=q).q
         closest.append(arm_torso_distance(ik, q))
     # NOTE: the limit is linearised on mesh hulls: a large first step may overshoot by a few mm
     # before the next frames hold the distance.
     dmin = rt.config.collision_distance
     assert min(closest) > 0.5 * dmin
-    assert all(dmin - 1e-3 <= c <= dmin + 5e-3 for c in closest[10:])          # pressed against the limit
+    assert all(dmin - 1e-3 <= c <= dmin + 5e-3 for c in closest[10:])  # pressed against the limit
 
 
 def test_config_rejects_a_detection_distance_inside_the_collision_distance():

@@ -23,7 +23,7 @@ def test_jog_moves_the_active_hand_and_stays_reachable():
     assert jog.handle("\t") == "active right" and jog.handle("e") == "right -z"
     np.testing.assert_allclose(jog.targets["right"] - start["right"], [0, 0, -0.02], atol=1e-12)
     assert jog.handle("?") is None
-    for _ in range(200):                                   # far beyond reach: pulled onto the shell
+    for _ in range(200):  # far beyond reach: pulled onto the shell
         jog.handle("d")
     sk = jog.skeleton
     reach = np.linalg.norm(jog.targets["right"] - sk.shoulder("right", jog.yaw))
@@ -42,8 +42,14 @@ def test_jog_moves_the_active_hand_and_stays_reachable():
 
 
 def test_terminal_app_refuses_without_a_tty():
-    r = subprocess.run([sys.executable, "-m", "top_teleop.keyboard"], stdin=subprocess.DEVNULL,
-                       capture_output=True, text=True, timeout=60, cwd=ROOT)
+    r = subprocess.run(
+        [sys.executable, "-m", "top_teleop.keyboard"],
+        stdin=subprocess.DEVNULL,
+        capture_output=True,
+        text=True,
+        timeout=60,
+        cwd=ROOT,
+    )
     assert r.returncode == 2 and "needs a terminal" in r.stderr
 
 
@@ -77,16 +83,24 @@ class Tmux:
     def targets(self, text: str) -> list[tuple]:
         out = []
         for m in TARGETS.finditer(text):
-            out.append((m.group(1), float(m.group(2)), float(m.group(3)),
-                        np.array([float(x) for x in m.group(4).split(",")]),
-                        np.array([float(x) for x in m.group(5).split(",")])))
+            out.append(
+                (
+                    m.group(1),
+                    float(m.group(2)),
+                    float(m.group(3)),
+                    np.array([float(x) for x in m.group(4).split(",")]),
+                    np.array([float(x) for x in m.group(5).split(",")]),
+                )
+            )
         return out
 
 
 def test_keyboard_app_in_a_real_terminal():
     tm = Tmux("kb")
-    cmd = (f"cd {ROOT} && {sys.executable} -m top_teleop.keyboard --print-targets; echo EXIT=$?; "
-           "stty -a | tr ' ;' '\\n\\n' | grep -x -- '-*icanon'; sleep 120")
+    cmd = (
+        f"cd {ROOT} && {sys.executable} -m top_teleop.keyboard --print-targets; echo EXIT=$?; "
+        "stty -a | tr ' ;' '\\n\\n' | grep -x -- '-*icanon'; sleep 120"
+    )
     tm.run("new-session", "-d", "-s", tm.name, "-x", "200", "-y", "60", cmd)
     try:
         text = tm.wait(lambda t: "ready:" in t and len(tm.targets(t)) == 1)
@@ -99,7 +113,7 @@ def test_keyboard_app_in_a_real_terminal():
         tm.run("send-keys", "-t", tm.name, "w", "w", "w")
         rows = tm.targets(after(4))
         np.testing.assert_allclose(rows[3][3] - first[3], [0.06, 0.0, 0.0], atol=2e-3)
-        np.testing.assert_allclose(rows[3][4], first[4], atol=1e-9)              # the other hand stays
+        np.testing.assert_allclose(rows[3][4], first[4], atol=1e-9)  # the other hand stays
         tm.run("send-keys", "-t", tm.name, "Tab", "q", "q", "a")
         rows = tm.targets(after(8))
         assert rows[4][0] == "right"

@@ -69,8 +69,10 @@ class FixedBaseFK:
 
         self.elbow = [body(b) for b in ROBOT.elbow_bodies]
         # the wrist point: the body of the wrist pitch joint
-        self.wrist = [int(self.m.jnt_bodyid[mujoco.mj_name2id(self.m, mujoco.mjtObj.mjOBJ_JOINT, f"{s}_wrist_pitch_joint")])
-                      for s in ("left", "right")]
+        self.wrist = [
+            int(self.m.jnt_bodyid[mujoco.mj_name2id(self.m, mujoco.mjtObj.mjOBJ_JOINT, f"{s}_wrist_pitch_joint")])
+            for s in ("left", "right")
+        ]
 
     def __call__(self, q):
         m, d, rm = self.m, self.d, self.robot_model
@@ -79,10 +81,14 @@ class FixedBaseFK:
         d.qpos[self.qadr] = q
         mujoco.mj_kinematics(m, d)
         p0 = d.xpos[rm.base_body].copy()
-        return {"elbow": d.xpos[self.elbow] - p0, "wrist": d.xpos[self.wrist] - p0,
-                "hand": d.site_xpos[rm.hand_sites] - p0,
-                "hand_rotation": d.site_xmat[rm.hand_sites].reshape(2, 3, 3).copy(),
-                "torso": d.xpos[rm.torso_body] - p0, "torso_rotation": d.xmat[rm.torso_body].reshape(3, 3).copy()}
+        return {
+            "elbow": d.xpos[self.elbow] - p0,
+            "wrist": d.xpos[self.wrist] - p0,
+            "hand": d.site_xpos[rm.hand_sites] - p0,
+            "hand_rotation": d.site_xmat[rm.hand_sites].reshape(2, 3, 3).copy(),
+            "torso": d.xpos[rm.torso_body] - p0,
+            "torso_rotation": d.xmat[rm.torso_body].reshape(3, 3).copy(),
+        }
 
 
 @pytest.fixture(scope="module")
@@ -126,7 +132,7 @@ class SyntheticOperator:
             if self.orientations:
                 r = Rotation.from_matrix(p["hand_rotation"][i] @ self.mount[i])
                 r = Rotation.from_rotvec(self.rng.normal(0.0, 0.01, 3)) * r if self.noise else r
-                oris[-1] = r.as_quat()                        # x y z w, on the hand keypoint
+                oris[-1] = r.as_quat()  # x y z w, on the hand keypoint
         return make_pose(names, np.array(pts), np.array(oris) if self.orientations else None)
 
 
@@ -152,18 +158,20 @@ def run(kin, fk, *, noise, orientations, config=None):
     # the filter's output is the truth delayed by about its time constant: the error against the
     # delayed truth separates smoothing (noise removed) from lag
     all_truth = np.array([fk(q)["hand"] for q in q_true])
-    lagged = {k: np.linalg.norm(out - all_truth[skip - k:T - k], axis=2) * 1e3 for k in range(6)}
+    lagged = {k: np.linalg.norm(out - all_truth[skip - k : T - k], axis=2) * 1e3 for k in range(6)}
     return rt, results, err_ik, err_out, Rate(len(poses) / elapsed, len(poses) / cpu), lagged
 
 
 class Rate(NamedTuple):
-    wall: float                        # frames per second of wall-clock time
-    cpu: float                         # frames per second of this thread's CPU time
+    wall: float  # frames per second of wall-clock time
+    cpu: float  # frames per second of this thread's CPU time
 
 
 def report(label, err, rate=None):
-    print(f"\n{label}: hand error mean {err.mean():.1f} mm, max {err.max():.1f} mm"
-          + (f", {rate.wall:.0f} Hz ({rate.cpu:.0f} Hz of CPU time)" if rate else ""))
+    print(
+        f"\n{label}: hand error mean {err.mean():.1f} mm, max {err.max():.1f} mm"
+        + (f", {rate.wall:.0f} Hz ({rate.cpu:.0f} Hz of CPU time)" if rate else "")
+    )
 
 
 def test_exact_keypoints_retarget_to_millimetres(kin, fk):
@@ -178,7 +186,7 @@ def test_noisy_keypoints_with_and_without_orientations(kin, fk):
     report("2 mm noise, pointing, streamed (default filter)", err_stream)
     delay = min(lagged, key=lambda k: lagged[k].mean())
     report(f"2 mm noise, pointing, streamed vs the truth {delay * 10} ms earlier", lagged[delay])
-    assert 1 <= delay <= 4 and lagged[delay].mean() < err_point.mean()      # smoothing removes noise
+    assert 1 <= delay <= 4 and lagged[delay].mean() < err_point.mean()  # smoothing removes noise
     rt, results, err_ori, _, rate, _ = run(kin, fk, noise=0.002, orientations=True)
     report("2 mm noise, orientations", err_ori, rate)
     assert err_point.mean() < 10.0 and err_point.max() < 30.0

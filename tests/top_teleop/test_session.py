@@ -24,13 +24,13 @@ def kin():
 def test_keyboard_session_streams_contiguous_frames_and_catches_up_late_ticks(kin):
     jog = KeyboardJog()
     s = TeleopSession(jog, Retargeter(kinematics=kin), period=P, max_burst=5)
-    assert s.calibrated                                    # the keyboard brings its own neutral pose
+    assert s.calibrated  # the keyboard brings its own neutral pose
     frames = []
-    for now in (100.0, 100.01, 100.02, 100.05):            # the last tick is 2 frames late
+    for now in (100.0, 100.01, 100.02, 100.05):  # the last tick is 2 frames late
         frames += s.tick(now).frames
     assert [f.index for f in frames] == [0, 1, 2, 3, 4, 5]
     assert [f.source_time for f in frames] == pytest.approx([0.0, 0.01, 0.02, 0.03, 0.04, 0.05])
-    frames = s.tick(100.5).frames                          # far behind: burst capped, clock skips
+    frames = s.tick(100.5).frames  # far behind: burst capped, clock skips
     assert len(frames) == 5 and frames[0].index == 6 and s.overruns == 45 - 5
     jog.handle("w")
     out = s.tick(100.52)
@@ -55,10 +55,10 @@ def test_live_session_calibrates_from_fresh_poses_then_holds_when_stale(kin):
     assert [f.index for f in frames] == list(range(1, 11)) and not any(f.stale for f in frames)
     assert "stale: yes" in s.status(0.3)
     assert s.tick(5.0).frames == []
-    src.update(neutral.with_time(5.0), 5.0)   # the operator is back after 4.9 s of silence
+    src.update(neutral.with_time(5.0), 5.0)  # the operator is back after 4.9 s of silence
     out = s.tick(5.0)
     assert [f.index for f in out.frames] == [11] and out.frames[0].source_time == pytest.approx(11 * P)
-    assert [f.index for f in s.tick(5.02).frames] == [12, 13]   # on the frame clock again, no burst
+    assert [f.index for f in s.tick(5.02).frames] == [12, 13]  # on the frame clock again, no burst
 
 
 def test_a_restarted_sender_closes_the_clip_and_starts_the_next(kin):
@@ -68,11 +68,11 @@ def test_a_restarted_sender_closes_the_clip_and_starts_the_next(kin):
     src.update(neutral.with_time(0.0), 0.0)
     frames = s.tick(0.0).frames + s.tick(0.05).frames
     assert [f.index for f in frames] == list(range(6)) and {f.clip for f in frames} == {0}
-    src.update(neutral.with_time(0.0), 0.06, stream=1)          # the sender's clock is at 0 again
+    src.update(neutral.with_time(0.0), 0.06, stream=1)  # the sender's clock is at 0 again
     out = s.tick(0.06).frames
     close = out[0]
     assert (close.clip, close.index, close.last) == (0, 6, True) and not close.velocity.any()
-    assert s.clip == 1 and s.calibrations == 2           # recalibrated from the new stream's first pose
+    assert s.clip == 1 and s.calibrations == 2  # recalibrated from the new stream's first pose
     rest = out[1:] + s.tick(0.08).frames
     assert rest and rest[0].index == 0 and {f.clip for f in rest} == {1}
     assert [f.index for f in rest] == list(range(len(rest)))
@@ -85,7 +85,7 @@ def test_a_degenerate_pose_repeats_the_last_output_and_is_counted(kin):
     src.update(neutral, 0.0)
     good = s.tick(0.0).frames[0]
     pos = neutral.positions.copy()
-    pos[neutral.names.index("left_shoulder")] = pos[neutral.names.index("right_shoulder")]   # no shoulder line
+    pos[neutral.names.index("left_shoulder")] = pos[neutral.names.index("right_shoulder")]  # no shoulder line
     src.update(make_pose(neutral.names, pos), 0.01)
     out = s.tick(0.01)
     assert out.frames[0].index == 1 and np.isnan(out.frames[0].ik_error)
@@ -98,7 +98,7 @@ def test_bad_calibration_pose_is_reported_and_retried(kin):
     src = LatestPose()
     neutral = OperatorSkeleton().neutral()
     s = TeleopSession(src, Retargeter(kinematics=kin), period=P, calibration_frames=1)
-    src.update(make_pose(neutral.names, neutral.positions * 0.1), 0.0)      # centimetres sent as metres
+    src.update(make_pose(neutral.names, neutral.positions * 0.1), 0.0)  # centimetres sent as metres
     out = s.tick(0.0)
     assert not s.calibrated and out.errors[0][0] == "calibration" and "outside" in s.status(0.0)
     src.update(neutral, 0.01)

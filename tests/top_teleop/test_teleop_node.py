@@ -111,19 +111,22 @@ def test_udp_source_rejects_garbage_keeps_streaming_and_reports_stale(ctx):
             def step():
                 nonlocal sent, last
                 now = time.monotonic()
-                if now - last >= 0.01:          # an operator app at <= 100 Hz (the bridge allows 200)
+                if now - last >= 0.01:  # an operator app at <= 100 Hz (the bridge allows 200)
                     send_pose(pose.with_time(sent * 0.01), addr, sock)
                     sent, last = sent + 1, now
                 return cond()
+
             return spin_until(ex, step)
 
         assert feed_until(lambda: len(listen.frames) >= 20)
-        nan_pose = json.dumps({"names": list(pose.names), "positions": pose.positions.tolist()}).replace("0.48", "NaN", 1)
+        nan_pose = json.dumps({"names": list(pose.names), "positions": pose.positions.tolist()}).replace(
+            "0.48", "NaN", 1
+        )
         for bad in (b"{oops", b"x" * 20000, nan_pose.encode()):
             sock.sendto(bad, addr)
         assert spin_until(ex, lambda: node.messages_rejected >= 3)
         n = len(listen.frames)
-        assert feed_until(lambda: len(listen.frames) >= n + 10)                      # still streaming
+        assert feed_until(lambda: len(listen.frames) >= n + 10)  # still streaming
         want = ("malformed_json 1", "oversized 1", "non_finite 1")
         assert spin_until(ex, lambda: any(all(w in s for w in want) for s in listen.states), 5.0), listen.states[-2:]
         assert node.bridge.accepted == sent
@@ -208,7 +211,7 @@ def test_topic_source_retargets_published_poses_and_rejects_bad_ones(ctx):
     pub = pub_node.create_publisher(HumanPose, "/teleop/human_pose", qos.CONTROL)
     pose = OperatorSkeleton().neutral()
     with spinning(ctx, node, listen.node, pub_node) as ex:
-        assert spin_until(ex, lambda: pub.get_subscription_count() >= 2)    # teleop + listener
+        assert spin_until(ex, lambda: pub.get_subscription_count() >= 2)  # teleop + listener
         last = [-1.0]
 
         def publish_until(cond):
@@ -217,6 +220,7 @@ def test_topic_source_retargets_published_poses_and_rejects_bad_ones(ctx):
                     pub.publish(pose_to_msg(pose, pub_node.get_clock().now().to_msg()))
                     last[0] = time.monotonic()
                 return cond()
+
             return spin_until(ex, step)
 
         assert publish_until(lambda: len(listen.frames) >= 10)
@@ -245,8 +249,12 @@ def test_the_console_tells_the_operator_to_stand_neutral_and_when_calibration_is
     try:
         node._announce_calibration()
         node._announce_calibration()  # once per change, not once per status tick
-        assert said == [("info", "calibrating from the next 3 poses: stand in the neutral pose (arms hanging beside "
-                                 "the body, still)")]
+        assert said == [
+            (
+                "info",
+                "calibrating from the next 3 poses: stand in the neutral pose (arms hanging beside the body, still)",
+            )
+        ]
         neutral = OperatorSkeleton().neutral()
         names = list(neutral.names)
         pos = neutral.positions.copy()
@@ -258,6 +266,8 @@ def test_the_console_tells_the_operator_to_stand_neutral_and_when_calibration_is
         assert said[-1][0] == "warning" and "calibration failed" in said[-1][1] and "left" in said[-1][1]
         assert node.session._calibrate([neutral] * 3)
         node._announce_calibration()
-        assert said[-1][0] == "info" and said[-1][1].startswith("calibrated (") and "follows the operator" in said[-1][1]
+        assert (
+            said[-1][0] == "info" and said[-1][1].startswith("calibrated (") and "follows the operator" in said[-1][1]
+        )
     finally:
         node.destroy_node()

@@ -62,19 +62,19 @@ BAD = [
     (b"{not json", "malformed_json"),
     (b"[1, 2, 3]", "schema"),
     (b"\xff\xfe\x00garbage", "not_utf8"),
-    (json.dumps({"names": list(POSE.names)}).encode(), "schema"),                                 # no positions
-    (json.dumps(good(colour="red")).encode(), "schema"),                                          # unknown key
-    (json.dumps(good(positions=[[0, 0]] * len(POSE.names))).encode(), "schema"),                  # 2-vectors
-    (json.dumps(good(names=[1] * len(POSE.names))).encode(), "schema"),                           # not strings
-    (json.dumps(good(positions=[[True, 0, 0]] * len(POSE.names))).encode(), "schema"),            # booleans
+    (json.dumps({"names": list(POSE.names)}).encode(), "schema"),  # no positions
+    (json.dumps(good(colour="red")).encode(), "schema"),  # unknown key
+    (json.dumps(good(positions=[[0, 0]] * len(POSE.names))).encode(), "schema"),  # 2-vectors
+    (json.dumps(good(names=[1] * len(POSE.names))).encode(), "schema"),  # not strings
+    (json.dumps(good(positions=[[True, 0, 0]] * len(POSE.names))).encode(), "schema"),  # booleans
     (json.dumps(good(frame="world")).encode(), "schema"),
     (json.dumps(good(time="now")).encode(), "schema"),
     (json.dumps(good(names=list(POSE.names[:-1]) + ["nose"])).encode(), "unknown_keypoint"),
-    (json.dumps(good(positions=POSE.positions[:-1].tolist())).encode(), "schema"),                # count mismatch
+    (json.dumps(good(positions=POSE.positions[:-1].tolist())).encode(), "schema"),  # count mismatch
     (json.dumps({"names": ["pelvis"], "positions": [[0, 0, 0]]}).encode(), "missing_keypoint"),
-    (json.dumps(good()).replace("0.48", "NaN", 1).encode(), "non_finite"),                        # NaN literal
+    (json.dumps(good()).replace("0.48", "NaN", 1).encode(), "non_finite"),  # NaN literal
     (json.dumps(good()).replace("0.48", "Infinity", 1).encode(), "non_finite"),
-    (json.dumps(good()).replace("0.48", "1e999", 1).encode(), "non_finite"),                      # overflows to inf
+    (json.dumps(good()).replace("0.48", "1e999", 1).encode(), "non_finite"),  # overflows to inf
     (json.dumps(good(orientations=[[0, 0, 0, 3]] * len(POSE.names))).encode(), "bad_quaternion"),
     (b"[" * 5000 + b"]" * 5000, "oversized"),
     (json.dumps(good(pad="x" * 4000)).encode(), "oversized"),
@@ -98,11 +98,11 @@ def test_bad_datagrams_are_counted_and_the_bridge_keeps_running(bridge, sender):
     for _, reason in BAD:
         expected[reason] = expected.get(reason, 0) + 1
     assert dict(bridge.rejected) == expected
-    assert bridge.accepted == 1 and s.seq == 1 and s.pose.time == 1.0        # garbage changed nothing
+    assert bridge.accepted == 1 and s.seq == 1 and s.pose.time == 1.0  # garbage changed nothing
     errors = bridge.take_errors()
     assert len(errors) == len(BAD) and bridge.take_errors() == []
     assert any("oversized" == r and "2048" in d for r, d in errors)
-    send_pose(POSE.with_time(2.0), bridge.address, sender)                    # still alive
+    send_pose(POSE.with_time(2.0), bridge.address, sender)  # still alive
     s = pump(bridge, 10.2, 2 + len(BAD))
     assert bridge.accepted == 2 and s.pose.time == 2.0 and not s.stale
 
@@ -141,12 +141,12 @@ def test_a_steady_stream_read_late_is_not_a_burst(sender):
 
 
 def test_stale_source_holds_the_last_pose_and_recovers(bridge, sender):
-    assert bridge.poll(0.0).pose is None and bridge.poll(0.0).stale         # nothing yet: stale, no pose
+    assert bridge.poll(0.0).pose is None and bridge.poll(0.0).stale  # nothing yet: stale, no pose
     send_pose(POSE.with_time(5.0), bridge.address, sender)
     fresh = pump(bridge, 1.0, 1)
-    held = bridge.poll(1.6)                                                   # 0.6 s > stale_timeout 0.5
+    held = bridge.poll(1.6)  # 0.6 s > stale_timeout 0.5
     assert held.stale and held.pose is fresh.pose and held.seq == fresh.seq
-    assert bridge.poll(float("nan")).stale                                    # a NaN clock never reads fresh
+    assert bridge.poll(float("nan")).stale  # a NaN clock never reads fresh
     send_pose(POSE.with_time(6.0), bridge.address, sender)
     again = pump(bridge, 1.7, 2)
     assert not again.stale and again.seq == 2
@@ -179,11 +179,11 @@ def test_a_restarted_sender_starts_a_new_stream_small_steps_back_stay_out_of_ord
         return bridge.handle(json.dumps(good(time=t, **extra)).encode(), now=100.0 + t)
 
     assert send(5.0) is not None and send(5.2) is not None
-    assert send(5.1) is None and bridge.rejected["out_of_order"] == 1   # reordered by 0.1 s < restart_gap
+    assert send(5.1) is None and bridge.rejected["out_of_order"] == 1  # reordered by 0.1 s < restart_gap
     assert bridge.poll(105.2).stream == 0
-    assert send(0.0) is not None                                          # 5.2 s back: the app restarted
+    assert send(0.0) is not None  # 5.2 s back: the app restarted
     assert bridge.stream == 1 and bridge.poll(105.2).stream == 1 and bridge.counters()["restarts"] == 1
-    assert send(0.05) is not None and bridge.stream == 1                  # and goes on from there
+    assert send(0.05) is not None and bridge.stream == 1  # and goes on from there
 
 
 def test_a_new_session_id_starts_a_new_stream_and_a_bad_one_is_a_schema_error(bridge):

@@ -94,8 +94,9 @@ def test_a_scripted_udp_operator_session():
             time.sleep(0.01)
         assert sender.sent >= 20, "the sender thread did not start"
         bridge = UdpPoseBridge(UdpBridgeConfig(port=port, stale_timeout=0.2))
-        session = TeleopSession(bridge, Retargeter(kinematics=UpperBodyKinematics()), period=1.0 / RATE,
-                                calibration_frames=10)
+        session = TeleopSession(
+            bridge, Retargeter(kinematics=UpperBodyKinematics()), period=1.0 / RATE, calibration_frames=10
+        )
         core = TimeOptimizerCore("fixed", fixed_dt=0.01, control_period=0.02)
         frames, targets = [], []
         clip_ids = {0: "udp", 1: "udp/1"}
@@ -124,7 +125,7 @@ def test_a_scripted_udp_operator_session():
         assert frames and frames[0].index == 0 and frames[0].clip == 0
         assert sender.sent > bridge.accepted  # what was sent before the port opened never arrived
         sender.go()
-        run_for(1.5)   # fast_wave's reach starts after its neutral lead-in
+        run_for(1.5)  # fast_wave's reach starts after its neutral lead-in
         moved = np.ptp(np.array([f.position for f in frames]), axis=0).max()
         assert moved > 0.2, f"the robot reference moved only {moved:.3f} rad"
 
@@ -148,7 +149,7 @@ def test_a_scripted_udp_operator_session():
 
         # 4. silence: the frames stop and the time optimizer holds on the last one
         sender.silence()
-        run_for(0.3)   # > stale_timeout: the source goes stale
+        run_for(0.3)  # > stale_timeout: the source goes stale
         n, held_from = len(frames), len(targets)
         run_for(0.5)
         assert len(frames) == n, "frames kept coming from a silent operator"

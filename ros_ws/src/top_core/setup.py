@@ -1,24 +1,25 @@
 from setuptools import find_packages, setup
 
-package_name = 'top_core'
+package_name = "top_core"
 
 setup(
     name=package_name,
-    version='0.1.0',
-    packages=find_packages(exclude=['test']),
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
     data_files=[
-        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
-        ('share/' + package_name, ['package.xml']),
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
     ],
-    install_requires=['setuptools'],
+    install_requires=["setuptools"],
     zip_safe=True,
-    maintainer='TOP maintainers',
-    maintainer_email='maintainers@top-robotics.dev',
-    description='Pure algorithms of the TOP stack: robot description, PD law, rotations, stability metrics, re-timing, typed configs. Never imports rclpy.',
-    license='Apache-2.0',
+    maintainer="TOP maintainers",
+    maintainer_email="maintainers@top-robotics.dev",
+    description=(
+        "Pure algorithms of the TOP stack: robot description, PD law, rotations, stability metrics,"
+        " re-timing, typed configs. Never imports rclpy."
+    ),
+    license="Apache-2.0",
     entry_points={
-        'console_scripts': [
-
-        ],
+        "console_scripts": [],
     },
 )

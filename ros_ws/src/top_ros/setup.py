@@ -1,23 +1,22 @@
 from setuptools import find_packages, setup
 
-package_name = 'top_ros'
+package_name = "top_ros"
 
 setup(
     name=package_name,
-    version='0.1.0',
-    packages=find_packages(exclude=['test']),
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
     data_files=[
-        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
-        ('share/' + package_name, ['package.xml']),
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
     ],
-    install_requires=['setuptools'],
+    install_requires=["setuptools"],
     zip_safe=True,
-    maintainer='TOP maintainers',
-    maintainer_email='maintainers@top-robotics.dev',
-    description='ROS-side helpers shared by the TOP nodes.',
-    license='Apache-2.0',
+    maintainer="TOP maintainers",
+    maintainer_email="maintainers@top-robotics.dev",
+    description="ROS-side helpers shared by the TOP nodes.",
+    license="Apache-2.0",
     entry_points={
-        'console_scripts': [
-        ],
+        "console_scripts": [],
     },
 )

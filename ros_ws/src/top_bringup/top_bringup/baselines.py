@@ -53,14 +53,17 @@ def evaluated_settings(family: str, picked: str) -> list[str]:
     """The picked setting and its grid neighbours (one faster, one slower)."""
     order = fastest_first(family)
     i = order.index(picked)
-    return order[max(i - 1, 0):i + 2]
+    return order[max(i - 1, 0) : i + 2]
 
 
 def dominates(a: dict, b: dict) -> bool:
     """Whether aggregate ``a`` stands on at least as many clips as ``b`` in no more time, and is
     strictly better in one of the two."""
-    return (a["success"] >= b["success"] and a["time_cost"] <= b["time_cost"]
-            and (a["success"] > b["success"] or a["time_cost"] < b["time_cost"]))
+    return (
+        a["success"] >= b["success"]
+        and a["time_cost"] <= b["time_cost"]
+        and (a["success"] > b["success"] or a["time_cost"] < b["time_cost"])
+    )
 
 
 def dominated_by(name: str, results: dict[str, dict]) -> list[str]:

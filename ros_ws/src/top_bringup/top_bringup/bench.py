@@ -86,9 +86,17 @@ def bench_lockstep_graph(seconds: float = 10.0, repeats: int = 3) -> tuple[dict,
                 state["t0"] = state["t"]
 
         node.create_subscription(JointState, "/joint_states", answer, qos.CONTROL)
-        spec = GraphSpec(name="bench_lockstep", nodes=(NodeSpec(
-            name="sim_bridge", executable="sim_bridge", use_sim_time=False,
-            parameters={"mode": "lockstep", "controller": "external", "duration": seconds + 1.0}),))
+        spec = GraphSpec(
+            name="bench_lockstep",
+            nodes=(
+                NodeSpec(
+                    name="sim_bridge",
+                    executable="sim_bridge",
+                    use_sim_time=False,
+                    parameters={"mode": "lockstep", "controller": "external", "duration": seconds + 1.0},
+                ),
+            ),
+        )
         launcher = Launcher(spec, log=lambda _: None)
         launcher.start()
         try:
@@ -103,8 +111,11 @@ def bench_lockstep_graph(seconds: float = 10.0, repeats: int = 3) -> tuple[dict,
             launcher.stop()
             probe.close()
     lat_ms = np.array(lat) * 1e3
-    return _stats(rtf), {"p50_ms": float(np.percentile(lat_ms, 50)), "p99_ms": float(np.percentile(lat_ms, 99)),
-                         "note": "commander-side compute only (receive state -> publish command)"}
+    return _stats(rtf), {
+        "p50_ms": float(np.percentile(lat_ms, 50)),
+        "p99_ms": float(np.percentile(lat_ms, 99)),
+        "note": "commander-side compute only (receive state -> publish command)",
+    }
 
 
 def bench_graph_latency(mode: str, seconds: float = 10.0) -> dict:
@@ -176,9 +187,12 @@ def bench_graph_latency(mode: str, seconds: float = 10.0) -> dict:
         launcher.stop()
         probe.close()
     ms = np.array(lat) * 1e3
-    out = {"controller": text, "samples": int(ms.size),
-           "p50_ms": float(np.percentile(ms, 50)) if ms.size else float("nan"),
-           "p99_ms": float(np.percentile(ms, 99)) if ms.size else float("nan")}
+    out = {
+        "controller": text,
+        "samples": int(ms.size),
+        "p50_ms": float(np.percentile(ms, 50)) if ms.size else float("nan"),
+        "p99_ms": float(np.percentile(ms, 99)) if ms.size else float("nan"),
+    }
     if sim_t["wall1"] and sim_t["wall0"] and sim_t["wall1"] > sim_t["wall0"]:
         out["rtf"] = (sim_t["last"] - sim_t["first"]) / (sim_t["wall1"] - sim_t["wall0"])
     return out
@@ -207,8 +221,11 @@ def bench_inference(repeats: int = 2000) -> dict:
         shape = [1 if not isinstance(d, int) else d for d in inp.shape]
         feed = {inp.name: np.zeros(shape, dtype=np.float32)}
         onnx_ms = _time_ms(lambda sess=sess, feed=feed: sess.run(None, feed), repeats, warmup=50)
-        torch_ms = _vae_torch_latency(os.path.dirname(path), shape, repeats) if name == "vae_encoder" \
+        torch_ms = (
+            _vae_torch_latency(os.path.dirname(path), shape, repeats)
+            if name == "vae_encoder"
             else _torch_latency(path, repeats)
+        )
         out[name] = {"onnxruntime_ms": onnx_ms, "torch_ms": torch_ms}
     return out
 
@@ -326,7 +343,11 @@ def bench_retargeting(seconds: float = 4.0, repeats: int = 3) -> dict:
 def run(out_json: str = "bench.json", out_md: str = "docs/bench.md", quick: bool = False) -> dict:
     secs, reps = (3.0, 2) if quick else (10.0, 3)
     results = {
-        "machine": {"cpu": platform.processor() or platform.machine(), "cores": os.cpu_count(), "python": platform.python_version()},
+        "machine": {
+            "cpu": platform.processor() or platform.machine(),
+            "cores": os.cpu_count(),
+            "python": platform.python_version(),
+        },
         "sim_rtf_alone": bench_sim_alone(secs, reps),
     }
     results["sim_rtf_lockstep_graph"], results["commander_compute_latency"] = bench_lockstep_graph(secs, reps)
@@ -346,12 +367,17 @@ def run(out_json: str = "bench.json", out_md: str = "docs/bench.md", quick: bool
     rows.append(f"| commander compute latency p50 / p99 (ms) | | {lat['p50_ms']:.3f} / {lat['p99_ms']:.3f} | | |")
     for key in ("graph_lockstep", "graph_realtime"):
         g = results[key]
-        rows.append(f"| full graph ({g['controller']}), {key.split('_')[1]}: state-to-command latency p50 / p99 (ms), "
-                    f"{g['samples']} ticks | | {g['p50_ms']:.2f} / {g['p99_ms']:.2f} | | |")
+        rows.append(
+            f"| full graph ({g['controller']}), {key.split('_')[1]}: state-to-command latency p50 / p99 (ms), "
+            f"{g['samples']} ticks | | {g['p50_ms']:.2f} / {g['p99_ms']:.2f} | | |"
+        )
         if key == "graph_lockstep" and "rtf" in g:
             rows.append(f"| full graph real-time factor, lockstep (sim s / wall s) | | {g['rtf']:.2f} | | 1 |")
     s = results["training_env_steps_per_s"]
-    rows.append(f"| training env steps/s (64 envs, 2 threads) | {s['min']:.0f} | {s['median']:.0f} | {s['max']:.0f} | {s['n']} |")
+    rows.append(
+        f"| training env steps/s (64 envs, 2 threads) | {s['min']:.0f} | {s['median']:.0f} | {s['max']:.0f} "
+        f"| {s['n']} |"
+    )
     for name, r in results["inference"].items():
         if "missing" in r:
             rows.append(f"| {name} inference | not trained yet | | | |")
@@ -365,8 +391,10 @@ def run(out_json: str = "bench.json", out_md: str = "docs/bench.md", quick: bool
             rows.append(f"| {name} torch (ms) | {t.get('unsupported', '')} | | | |")
     for kind in ("wall_hz", "cpu_hz"):
         r = results["retargeting"][kind]
-        rows.append(f"| retargeting (mink IK + filter) frames/s, {kind.split('_')[0]} time | {r['min']:.0f} | "
-                    f"{r['median']:.0f} | {r['max']:.0f} | {r['n']} |")
+        rows.append(
+            f"| retargeting (mink IK + filter) frames/s, {kind.split('_')[0]} time | {r['min']:.0f} | "
+            f"{r['median']:.0f} | {r['max']:.0f} | {r['n']} |"
+        )
     rows.append("| paper (RTX 4090): VAE / RL / TOP / total (ms) | | 1.01 / 1.74 / 1.86 / 4.62 | | |")
     rows.append("| paper (edge CPU): total (ms); control loop | | 4.88; 100 Hz | | |")
     md = "\n".join(rows) + f"\n\nMachine: {results['machine']}. Generated by `make bench`.\n"

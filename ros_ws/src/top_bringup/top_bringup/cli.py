@@ -48,9 +48,12 @@ def _maybe_viz(graph, args):
 
 
 def _add_viz_arguments(s) -> None:
-    s.add_argument("--viz", action="store_true",
-                   help="also start the viz node: a Foxglove WebSocket server on 127.0.0.1 (robot in 3D, reference "
-                        "hands, plots of dt, lag, ZML distance and tilt)")
+    s.add_argument(
+        "--viz",
+        action="store_true",
+        help="also start the viz node: a Foxglove WebSocket server on 127.0.0.1 (robot in 3D, reference "
+        "hands, plots of dt, lag, ZML distance and tilt)",
+    )
     s.add_argument("--viz-port", type=int, default=8765, help="port of the --viz Foxglove server")
 
 
@@ -107,8 +110,11 @@ def cmd_teleop(args) -> int:
     from top_bringup.launcher import Launcher
 
     out = args.record or os.path.join("runs", "teleop", datetime.datetime.now(datetime.UTC).strftime("%Y%m%dT%H%M%S"))
-    overrides = {"teleop": {"source": args.source}, "time_optimizer": {"max_lag": args.max_lag},
-                 "bag_recorder": {"output": os.path.abspath(out)}}
+    overrides = {
+        "teleop": {"source": args.source},
+        "time_optimizer": {"max_lag": args.max_lag},
+        "bag_recorder": {"output": os.path.abspath(out)},
+    }
     if args.port is not None:
         overrides["teleop"]["udp_port"] = args.port
     if args.source.startswith("file:"):
@@ -117,8 +123,10 @@ def cmd_teleop(args) -> int:
         if not args.source.startswith("file:"):
             from top_core.errors import ConfigError
 
-            raise ConfigError(f"--lockstep needs a file source, got --source {args.source!r}: a live operator "
-                              "moves in wall time, so the sim must run in real time")
+            raise ConfigError(
+                f"--lockstep needs a file source, got --source {args.source!r}: a live operator "
+                "moves in wall time, so the sim must run in real time"
+            )
         overrides["teleop"]["pace"] = "clock"
         overrides["sim_bridge"] = {"mode": "lockstep"}
         # the run starts on the tick the first reference frame reaches the time optimizer: no node
@@ -130,13 +138,24 @@ def cmd_teleop(args) -> int:
     nodes = []
     for n in graph.nodes:
         if n.name == "teleop":
-            n = NodeSpec(**{**n.__dict__, "terminal": args.source == "keyboard",
-                            "ends_graph": args.source.startswith("file:")})
+            n = NodeSpec(
+                **{**n.__dict__, "terminal": args.source == "keyboard", "ends_graph": args.source.startswith("file:")}
+            )
         nodes.append(n)
-    graph = _maybe_viz(type(graph)(name=graph.name, nodes=tuple(nodes), ready_timeout=graph.ready_timeout,
-                                   grace_period=graph.grace_period, controller=graph.controller), args)
-    print(f"[teleop] source {args.source}, controller {args.controller}, "
-          f"{'lockstep sim, frames on /clock' if args.lockstep else 'realtime sim'}, recording to {out}")
+    graph = _maybe_viz(
+        type(graph)(
+            name=graph.name,
+            nodes=tuple(nodes),
+            ready_timeout=graph.ready_timeout,
+            grace_period=graph.grace_period,
+            controller=graph.controller,
+        ),
+        args,
+    )
+    print(
+        f"[teleop] source {args.source}, controller {args.controller}, "
+        f"{'lockstep sim, frames on /clock' if args.lockstep else 'realtime sim'}, recording to {out}"
+    )
     code = Launcher(graph).run()
     return _teleop_summary(out, args.max_lag, code)
 
@@ -211,8 +230,9 @@ def _register_optional(sub) -> None:
     register_dataset(sub)
     t = sub.add_parser("train", help="train the learned components (needs the training requirements)")
     tsub = t.add_subparsers(dest="train_command", required=True)
-    lower = tsub.add_parser("lower", help="PPO lower-body balance policy (see `top train lower -- --help`)",
-                            add_help=False)
+    lower = tsub.add_parser(
+        "lower", help="PPO lower-body balance policy (see `top train lower -- --help`)", add_help=False
+    )
     lower.add_argument("rest", nargs=argparse.REMAINDER)
     lower.set_defaults(func=cmd_train_lower)
     tsub.add_parser("top", help="the time optimization policy (see `top train top --help`)", add_help=False)
@@ -240,8 +260,12 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("launch", help="launch a node graph (a YAML file or a built-in graph name)")
     s.add_argument("graph", help="a graph YAML file, or the name of a built-in graph (see `top graphs`)")
     s.add_argument("--set", action="append", metavar="NODE.PARAM=VALUE", help="override a node parameter")
-    s.add_argument("--controller", default="", help="the controller the graph's time optimizer and lower body "
-                                                    "run (a top eval controller text; default: the graph's own)")
+    s.add_argument(
+        "--controller",
+        default="",
+        help="the controller the graph's time optimizer and lower body "
+        "run (a top eval controller text; default: the graph's own)",
+    )
     _add_viz_arguments(s)
     s.set_defaults(func=cmd_launch)
 
@@ -249,8 +273,11 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", default="runs/demo", help="parent of the run folder")
     # NOTE: off by default: the replay renders in a child process with software Mesa, about 5
     # more minutes for the demo's two runs on 2 cores.
-    s.add_argument("--video", action="store_true",
-                   help="also write an offscreen video per run (software rendering in a child process: about 5 more minutes)")
+    s.add_argument(
+        "--video",
+        action="store_true",
+        help="also write an offscreen video per run (software rendering in a child process: about 5 more minutes)",
+    )
     s.add_argument("--sim-only", action="store_true", help="only the simulator on its hold controller")
     s.add_argument("--duration", type=float, default=10.0, help="sim seconds (--sim-only)")
     s.add_argument("--verbose", action="store_true", help="show the nodes' logs (--sim-only)")
@@ -264,18 +291,29 @@ def build_parser() -> argparse.ArgumentParser:
 
     _register_optional(sub)
 
-    s = sub.add_parser("teleop", help="a teleoperation session, recorded to a bag",
-                       formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    s = sub.add_parser(
+        "teleop",
+        help="a teleoperation session, recorded to a bag",
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter,
+    )
     s.add_argument("--source", default="udp", help="file:PATH | udp | keyboard")
-    s.add_argument("--controller", default=DEFAULT_CONTROLLER,
-                   help="what re-times and balances, as in top eval: top | fixed:<dt> | speed_limit:<V> | "
-                        "zmp_preview[:<m>] | stiff_stance+<fixed:..|speed_limit:..|top> | no_chunk | no_prior; "
-                        "the default is the best of the committed results")
+    s.add_argument(
+        "--controller",
+        default=DEFAULT_CONTROLLER,
+        help="what re-times and balances, as in top eval: top | fixed:<dt> | speed_limit:<V> | "
+        "zmp_preview[:<m>] | stiff_stance+<fixed:..|speed_limit:..|top> | no_chunk | no_prior; "
+        "the default is the best of the committed results",
+    )
     s.add_argument("--max-lag", type=float, default=1.0, help="bound on the lag behind the operator (s)")
-    s.add_argument("--port", type=int, default=None, help="UDP port of --source udp (None: the teleop node's udp_port, 9870)")
+    s.add_argument(
+        "--port", type=int, default=None, help="UDP port of --source udp (None: the teleop node's udp_port, 9870)"
+    )
     s.add_argument("--record", default="", help="bag folder, new or empty ('': runs/teleop/<UTC time>)")
-    s.add_argument("--lockstep", action="store_true",
-                   help="file sources: lockstep sim, operator frames paced by /clock (results independent of CPU load)")
+    s.add_argument(
+        "--lockstep",
+        action="store_true",
+        help="file sources: lockstep sim, operator frames paced by /clock (results independent of CPU load)",
+    )
     _add_viz_arguments(s)
     s.set_defaults(func=cmd_teleop)
 
@@ -283,10 +321,16 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--source", default="file:bags/teleop/fast_wave.npz")
     s.add_argument("--max-lag", type=float, default=1.0)
     s.add_argument("--out", default="docs/results/teleop")
-    s.add_argument("--readme", default="docs/teleoperation.md",
-                   help="markdown file whose generated teleop table is rewritten ('' for none)")
-    s.add_argument("--pacing", default="lockstep,realtime",
-                   help="comma-separated: lockstep (sim waits, operator on /clock), realtime (wall clock)")
+    s.add_argument(
+        "--readme",
+        default="docs/teleoperation.md",
+        help="markdown file whose generated teleop table is rewritten ('' for none)",
+    )
+    s.add_argument(
+        "--pacing",
+        default="lockstep,realtime",
+        help="comma-separated: lockstep (sim waits, operator on /clock), realtime (wall clock)",
+    )
     s.set_defaults(func=cmd_teleop_session)
 
     s = sub.add_parser("soak", help="long realtime run: missed deadlines and memory (writes docs/soak.md)")

@@ -38,8 +38,16 @@ def node_parameters(spec) -> dict[str, dict]:
     latent = spec.uses_latent and spec.uses_lower_policy and _policy_uses_latent(spec.lower_dir)
     return {
         "time_optimizer": {
-            "mode": spec.time_optimizer_mode, "fixed_dt": spec.fixed_dt, "use_latent": latent,
-            "model_dir": spec.top_dir, "k": spec.k, "weight_order": spec.weight_order, "horizon": spec.horizon,
-            "speed_limit": spec.speed_limit, "lookahead": spec.lookahead, "zmp_margin": spec.zmp_margin},
+            "mode": spec.time_optimizer_mode,
+            "fixed_dt": spec.fixed_dt,
+            "use_latent": latent,
+            "model_dir": spec.top_dir,
+            "k": spec.k,
+            "weight_order": spec.weight_order,
+            "horizon": spec.horizon,
+            "speed_limit": spec.speed_limit,
+            "lookahead": spec.lookahead,
+            "zmp_margin": spec.zmp_margin,
+        },
         "lower_body_policy": {"model_dir": spec.lower_dir, "controller": spec.lower},
     }

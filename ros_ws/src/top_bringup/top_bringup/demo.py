@@ -45,29 +45,56 @@ def run(out_root: str = "runs/demo", clip_index: int = 0, video: bool = False) -
     os.makedirs(out, exist_ok=True)
     if notice:
         print(f"[demo] note: {notice}")
-    print(f"[demo] clip {clip.source_id} ({(clip.positions.shape[0] - 1) * 0.01:.1f} s of source motion); "
-          f"lower-body policy {os.path.relpath(lower, root)}; outputs in {out}")
+    print(
+        f"[demo] clip {clip.source_id} ({(clip.positions.shape[0] - 1) * 0.01:.1f} s of source motion); "
+        f"lower-body policy {os.path.relpath(lower, root)}; outputs in {out}"
+    )
     logs, rows = {}, {}
     for text in controllers:
-        spec = ControllerSpec.parse(text, lower_dir=lower, top_dir=os.path.join(root, "models", "top"),
-                                    encoder_dir=os.path.join(root, "models", "vae"))
+        spec = ControllerSpec.parse(
+            text,
+            lower_dir=lower,
+            top_dir=os.path.join(root, "models", "top"),
+            encoder_dir=os.path.join(root, "models", "vae"),
+        )
         tag = text.replace(":", "_")
         print(f"[demo] running the graph with {text} ...", flush=True)
-        log = run_clip_graph(spec, clip, record=os.path.join(out, f"bag_{tag}"),
-                             video=os.path.join(out, f"video_{tag}.mp4") if video else None)
+        log = run_clip_graph(
+            spec,
+            clip,
+            record=os.path.join(out, f"bag_{tag}"),
+            video=os.path.join(out, f"video_{tag}.mp4") if video else None,
+        )
         logs[text] = log
         rows[text] = episode_metrics(log, robot.upper_indices, robot.leg_indices)
-    keys = [("success", "success"), ("time_cost", "time cost (s)"), ("e_jpe_upper", "E_jpe upper (rad)"),
-            ("e_g", "E_g"), ("zml_mean", "ZML d mean (m)"), ("zml_min", "ZML d min (m)")]
+    keys = [
+        ("success", "success"),
+        ("time_cost", "time cost (s)"),
+        ("e_jpe_upper", "E_jpe upper (rad)"),
+        ("e_g", "E_g"),
+        ("zml_mean", "ZML d mean (m)"),
+        ("zml_min", "ZML d min (m)"),
+    ]
     fmt = {k: f for k, _, f in COLUMNS}
     lines = ["| metric | " + " | ".join(controllers) + " |", "|---" * (len(controllers) + 1) + "|"]
     for k, label in keys:
-        vals = [str(bool(getattr(rows[c], k))) if k == "success" else fmt[k].format(getattr(rows[c], k)) for c in controllers]
+        vals = [
+            str(bool(getattr(rows[c], k))) if k == "success" else fmt[k].format(getattr(rows[c], k))
+            for c in controllers
+        ]
         lines.append(f"| {label} | " + " | ".join(vals) + " |")
     table = "\n".join(lines)
     with open(os.path.join(out, "metrics.json"), "w", encoding="utf-8") as f:
-        json.dump({"clip": clip.source_id, "lower_policy": lower, "notice": notice,
-                   "metrics": {c: asdict(r) for c, r in rows.items()}}, f, indent=1)
+        json.dump(
+            {
+                "clip": clip.source_id,
+                "lower_policy": lower,
+                "notice": notice,
+                "metrics": {c: asdict(r) for c, r in rows.items()},
+            },
+            f,
+            indent=1,
+        )
     with open(os.path.join(out, "table.md"), "w", encoding="utf-8") as f:
         f.write(table + "\n")
     from top_policies.evaluation.plots import timeseries

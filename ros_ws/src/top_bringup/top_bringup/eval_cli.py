@@ -22,8 +22,16 @@ def eval_bag(set_name: str) -> str:
     return os.path.join(root, "bags", f"eval_{set_name}")
 
 
-def evaluate(set_name: str, text: str, clips: list, dirs: dict, max_time: float = 200.0, graph: bool = False,
-             progress: bool = True, payload_kg: float = 0.0) -> tuple[dict, list[dict]]:
+def evaluate(
+    set_name: str,
+    text: str,
+    clips: list,
+    dirs: dict,
+    max_time: float = 200.0,
+    graph: bool = False,
+    progress: bool = True,
+    payload_kg: float = 0.0,
+) -> tuple[dict, list[dict]]:
     """One controller over ``clips``: (aggregated metrics, per-episode metrics). ``payload_kg``:
     a mass rigidly held at each hand (fast mode only), none of which any policy was told of."""
     from top_core.errors import ConfigError
@@ -45,15 +53,18 @@ def evaluate(set_name: str, text: str, clips: list, dirs: dict, max_time: float 
 
         def episode(clip):
             return ev.run_clip(clip, max_time=max_time)
+
     rows = []
     t0 = time.time()
     for i, clip in enumerate(clips):
         m = episode_metrics(episode(clip), robot.upper_indices, robot.leg_indices)
         rows.append(m)
         if progress:
-            print(f"[eval {set_name}] {text:12s} {i + 1}/{len(clips)} {clip.source_id}: "
-                  f"{'ok  ' if m.success else 'FELL'} time {m.time_cost:5.1f} s  E_jpe {m.e_jpe_upper:.4f}",
-                  flush=True)
+            print(
+                f"[eval {set_name}] {text:12s} {i + 1}/{len(clips)} {clip.source_id}: "
+                f"{'ok  ' if m.success else 'FELL'} time {m.time_cost:5.1f} s  E_jpe {m.e_jpe_upper:.4f}",
+                flush=True,
+            )
     return summarise(rows, clips, round(time.time() - t0, 1)), [asdict(r) for r in rows]
 
 
@@ -70,16 +81,35 @@ def source_minutes(clips) -> float:
     return sum((c.positions.shape[0] - 1) * 0.01 for c in clips) / 60.0
 
 
-def write_results(out: str, set_name: str, bag: str, clips: list, results: dict, per_episode: dict, dirs: dict,
-                  graph: bool = False, notes: tuple[str, ...] = (), payload_kg: float = 0.0) -> dict:
+def write_results(
+    out: str,
+    set_name: str,
+    bag: str,
+    clips: list,
+    results: dict,
+    per_episode: dict,
+    dirs: dict,
+    graph: bool = False,
+    notes: tuple[str, ...] = (),
+    payload_kg: float = 0.0,
+) -> dict:
     """``<out>/metrics.json`` (written atomically) and ``<out>/table.md``."""
     os.makedirs(out, exist_ok=True)
     minutes = source_minutes(clips)
-    doc = {"set": set_name, "bag": bag, "episodes": len(clips), "source_minutes": minutes,
-           "controllers": list(results), "results": results, "per_episode": per_episode,
-           "mode": "graph (ROS nodes, lockstep)" if graph else "fast (in-process)",
-           "sim": "sim_bridge Simulator, 2 ms physics, torque PD", "payload_kg": payload_kg, "dirs": dirs,
-           "notes": list(notes)}
+    doc = {
+        "set": set_name,
+        "bag": bag,
+        "episodes": len(clips),
+        "source_minutes": minutes,
+        "controllers": list(results),
+        "results": results,
+        "per_episode": per_episode,
+        "mode": "graph (ROS nodes, lockstep)" if graph else "fast (in-process)",
+        "sim": "sim_bridge Simulator, 2 ms physics, torque PD",
+        "payload_kg": payload_kg,
+        "dirs": dirs,
+        "notes": list(notes),
+    }
     tmp = os.path.join(out, "metrics.json.tmp")
     with open(tmp, "w", encoding="utf-8") as f:
         json.dump(doc, f, indent=1)
@@ -93,9 +123,18 @@ def write_results(out: str, set_name: str, bag: str, clips: list, results: dict,
     return doc
 
 
-def run(set_name: str, controllers: list[str], episodes: int, out: str, dirs: dict | None = None,
-        max_time: float = 200.0, bag: str | None = None, progress: bool = True, graph: bool = False,
-        payload_kg: float = 0.0) -> dict:
+def run(
+    set_name: str,
+    controllers: list[str],
+    episodes: int,
+    out: str,
+    dirs: dict | None = None,
+    max_time: float = 200.0,
+    bag: str | None = None,
+    progress: bool = True,
+    graph: bool = False,
+    payload_kg: float = 0.0,
+) -> dict:
     from top_motion.bag import load_clips
     from top_policies.evaluation.runner import default_dirs
 
@@ -111,15 +150,24 @@ def run(set_name: str, controllers: list[str], episodes: int, out: str, dirs: di
 def register(subparsers) -> None:
     p = subparsers.add_parser("eval", help="evaluate controllers on the committed evaluation bags")
     p.add_argument("--set", choices=("M", "T"), help="evaluation bag bags/eval_<set> (with --bag: only a label)")
-    p.add_argument("--controller", action="append", required=True,
-                   help="fixed:<dt> | top | no_chunk | no_prior | fixed_root (repeatable)")
+    p.add_argument(
+        "--controller",
+        action="append",
+        required=True,
+        help="fixed:<dt> | top | no_chunk | no_prior | fixed_root (repeatable)",
+    )
     p.add_argument("--episodes", type=int, default=40, help="clips (of up to 15 s) to run")
     p.add_argument("--out", default="")
     p.add_argument("--bag", default=None, help="another motion bag instead of bags/eval_<set>")
     p.add_argument("--max-time", type=float, default=200.0, help="sim seconds per clip at most")
     p.add_argument("--graph", action="store_true", help="run each clip through the ROS node graph (lockstep)")
-    p.add_argument("--payload", type=float, default=0.0, metavar="KG",
-                   help="mass held at each hand (0-10 kg; fast mode), unknown to every policy")
+    p.add_argument(
+        "--payload",
+        type=float,
+        default=0.0,
+        metavar="KG",
+        help="mass held at each hand (0-10 kg; fast mode), unknown to every policy",
+    )
     p.add_argument("--lower", default=None, help="lower-body policy folder (default models/lower_body)")
     p.add_argument("--top", default=None, help="TOP policy folder (default models/top)")
     p.add_argument("--encoder", default=None, help="VAE folder (default models/vae)")
@@ -138,10 +186,22 @@ def _cmd(a) -> int:
     for key, value in (("lower_dir", a.lower), ("top_dir", a.top), ("encoder_dir", a.encoder)):
         if value:
             dirs[key] = os.path.abspath(value)
-    doc = run(label, a.controller, a.episodes, a.out or f"runs/eval_{label}", dirs=dirs, max_time=a.max_time,
-              bag=a.bag, graph=a.graph, payload_kg=a.payload)
-    note = f" (the bag has {doc['episodes']} clip(s); --episodes {a.episodes} asked for more)" \
-        if doc["episodes"] < a.episodes else ""
+    doc = run(
+        label,
+        a.controller,
+        a.episodes,
+        a.out or f"runs/eval_{label}",
+        dirs=dirs,
+        max_time=a.max_time,
+        bag=a.bag,
+        graph=a.graph,
+        payload_kg=a.payload,
+    )
+    note = (
+        f" (the bag has {doc['episodes']} clip(s); --episodes {a.episodes} asked for more)"
+        if doc["episodes"] < a.episodes
+        else ""
+    )
     print(f"[eval] {doc['episodes']} clip(s) of {doc['bag']} ran{note}; {a.out or f'runs/eval_{label}'}/table.md")
     return 0
 

@@ -34,43 +34,56 @@ from top_core.visual_model import VisualGeom
 TF_TOPIC = "/tf"
 SCENE_TOPIC = "/robot/scene"
 HANDS_TOPIC = "/reference/hands"
-SCENE_PREFIX = "robot/"           # entity id of a link's geometry: SCENE_PREFIX + link name
-HAND_RADIUS = 0.03                # m, the reference hand spheres
+SCENE_PREFIX = "robot/"  # entity id of a link's geometry: SCENE_PREFIX + link name
+HAND_RADIUS = 0.03  # m, the reference hand spheres
 HAND_COLORS = {"target": (0.1, 0.8, 0.2, 0.9), "source": (0.9, 0.6, 0.1, 0.6)}
 
 # Plot channels: topic -> (title, {field: (JSON type, meaning)}). Every row also has
 # "timestamp" {sec, nsec}: the stamp of the message it comes from.
 PLOTS: dict[str, tuple[str, dict[str, tuple[str, str]]]] = {
-    "/plots/target": ("top.viz.TargetPlot", {
-        "applied_dt": ("number", "s per source interval applied at this tick (/top/target)"),
-        "slow_factor": ("number", "applied_dt / 0.01: 1 = original speed"),
-        "lag": ("number", "s behind the newest frame of a live source"),
-        "playhead": ("number", "s of source time being executed"),
-        "holding": ("boolean", "the playhead is held"),
-    }),
-    "/plots/stability": ("top.viz.StabilityPlot", {
-        "zml_distance": ("number", "m, signed ZMP-to-support-polygon distance, positive inside (null: no ZMP)"),
-        "com_margin": ("number", "m, signed CoM-projection-to-polygon distance"),
-        "zmp_inside": ("boolean", "the ZMP lies inside the support polygon"),
-    }),
-    "/plots/base": ("top.viz.BasePlot", {
-        "tilt": ("number", "rad between the base z axis and the world z axis"),
-        "height": ("number", "m, base height in the world frame"),
-        "source": ("string", "where the base pose comes from: ground_truth | imu | default"),
-    }),
-    "/plots/sim": ("top.viz.SimPlot", {
-        "fallen": ("boolean", "the simulator flags a fall"),
-        "deadline_misses": ("integer", "realtime ticks that started more than one period late"),
-        "watchdog_state": ("integer", "0 ok, 1 damping, 2 hold, 3 recovering"),
-    }),
+    "/plots/target": (
+        "top.viz.TargetPlot",
+        {
+            "applied_dt": ("number", "s per source interval applied at this tick (/top/target)"),
+            "slow_factor": ("number", "applied_dt / 0.01: 1 = original speed"),
+            "lag": ("number", "s behind the newest frame of a live source"),
+            "playhead": ("number", "s of source time being executed"),
+            "holding": ("boolean", "the playhead is held"),
+        },
+    ),
+    "/plots/stability": (
+        "top.viz.StabilityPlot",
+        {
+            "zml_distance": ("number", "m, signed ZMP-to-support-polygon distance, positive inside (null: no ZMP)"),
+            "com_margin": ("number", "m, signed CoM-projection-to-polygon distance"),
+            "zmp_inside": ("boolean", "the ZMP lies inside the support polygon"),
+        },
+    ),
+    "/plots/base": (
+        "top.viz.BasePlot",
+        {
+            "tilt": ("number", "rad between the base z axis and the world z axis"),
+            "height": ("number", "m, base height in the world frame"),
+            "source": ("string", "where the base pose comes from: ground_truth | imu | default"),
+        },
+    ),
+    "/plots/sim": (
+        "top.viz.SimPlot",
+        {
+            "fallen": ("boolean", "the simulator flags a fall"),
+            "deadline_misses": ("integer", "realtime ticks that started more than one period late"),
+            "watchdog_state": ("integer", "0 ok, 1 damping, 2 hold, 3 recovering"),
+        },
+    ),
 }
 
 
 def plot_schema(topic: str) -> dict:
     """The JSON schema of plot channel ``topic`` (one of PLOTS)."""
     title, fields = PLOTS[topic]
-    props: dict = {"timestamp": {"type": "object", "properties": {"sec": {"type": "integer"},
-                                                                    "nsec": {"type": "integer"}}}}
+    props: dict = {
+        "timestamp": {"type": "object", "properties": {"sec": {"type": "integer"}, "nsec": {"type": "integer"}}}
+    }
     for name, (kind, meaning) in fields.items():
         props[name] = {"type": [kind, "null"] if kind == "number" else kind, "description": meaning}
     return {"title": title, "type": "object", "properties": props}
@@ -122,9 +135,18 @@ def _color(rgba) -> Color:
 
 def frame_transforms(transforms: Iterable[Transform], stamp_ns: int) -> FrameTransforms:
     t = timestamp(stamp_ns)
-    return FrameTransforms(transforms=[
-        FrameTransform(timestamp=t, parent_frame_id=x.parent, child_frame_id=x.child,
-                       translation=_vec(x.translation), rotation=_quat(x.rotation)) for x in transforms])
+    return FrameTransforms(
+        transforms=[
+            FrameTransform(
+                timestamp=t,
+                parent_frame_id=x.parent,
+                child_frame_id=x.child,
+                translation=_vec(x.translation),
+                rotation=_quat(x.rotation),
+            )
+            for x in transforms
+        ]
+    )
 
 
 _STL_TRIANGLE = np.dtype([("normal", "<f4", 3), ("vertices", "<f4", (3, 3)), ("attribute", "<u2")])
@@ -154,9 +176,16 @@ def robot_scene(geoms: Sequence[VisualGeom], stamp_ns: int = 0) -> SceneUpdate:
             pose, color, s = _pose(g.position, g.orientation), _color(g.rgba), g.size
             if g.shape == "mesh":
                 assert g.vertices is not None and g.faces is not None
-                models.append(ModelPrimitive(pose=pose, scale=Vector3(x=1.0, y=1.0, z=1.0), color=color,
-                                             override_color=True, media_type="model/stl",
-                                             data=stl(g.vertices, g.faces)))
+                models.append(
+                    ModelPrimitive(
+                        pose=pose,
+                        scale=Vector3(x=1.0, y=1.0, z=1.0),
+                        color=color,
+                        override_color=True,
+                        media_type="model/stl",
+                        data=stl(g.vertices, g.faces),
+                    )
+                )
             elif g.shape == "box":
                 cubes.append(CubePrimitive(pose=pose, size=_vec(2 * s), color=color))
             elif g.shape in ("sphere", "ellipsoid"):
@@ -164,15 +193,31 @@ def robot_scene(geoms: Sequence[VisualGeom], stamp_ns: int = 0) -> SceneUpdate:
                 spheres.append(SpherePrimitive(pose=pose, size=_vec(2 * axes), color=color))
             else:  # cylinder, capsule (its two end caps as spheres)
                 d = 2 * s[0]
-                cylinders.append(CylinderPrimitive(pose=pose, size=Vector3(x=d, y=d, z=2 * s[1]), bottom_scale=1.0,
-                                                   top_scale=1.0, color=color))
+                cylinders.append(
+                    CylinderPrimitive(
+                        pose=pose, size=Vector3(x=d, y=d, z=2 * s[1]), bottom_scale=1.0, top_scale=1.0, color=color
+                    )
+                )
                 if g.shape == "capsule":
                     axis = quat_wxyz_to_matrix(g.orientation)[:, 2] * s[1]
-                    spheres += [SpherePrimitive(pose=_pose(g.position + k * axis, g.orientation),
-                                                size=Vector3(x=d, y=d, z=d), color=color) for k in (-1.0, 1.0)]
-        entities.append(SceneEntity(timestamp=timestamp(stamp_ns), frame_id=body, id=SCENE_PREFIX + body,
-                                    frame_locked=True, models=models, cubes=cubes, spheres=spheres,
-                                    cylinders=cylinders))
+                    spheres += [
+                        SpherePrimitive(
+                            pose=_pose(g.position + k * axis, g.orientation), size=Vector3(x=d, y=d, z=d), color=color
+                        )
+                        for k in (-1.0, 1.0)
+                    ]
+        entities.append(
+            SceneEntity(
+                timestamp=timestamp(stamp_ns),
+                frame_id=body,
+                id=SCENE_PREFIX + body,
+                frame_locked=True,
+                models=models,
+                cubes=cubes,
+                spheres=spheres,
+                cylinders=cylinders,
+            )
+        )
     return SceneUpdate(entities=entities)
 
 
@@ -184,8 +229,19 @@ def hand_markers(hands: Mapping[str, np.ndarray], frame_id: str, stamp_ns: int) 
         if kind not in HAND_COLORS:
             raise ValueError(f"reference hands kind {kind!r} is not one of {sorted(HAND_COLORS)}")
         d = 2 * HAND_RADIUS
-        spheres = [SpherePrimitive(pose=_pose(p, (1.0, 0.0, 0.0, 0.0)), size=Vector3(x=d, y=d, z=d),
-                                   color=_color(HAND_COLORS[kind])) for p in np.asarray(positions)]
-        entities.append(SceneEntity(timestamp=timestamp(stamp_ns), frame_id=frame_id, id=f"reference_hands/{kind}",
-                                    frame_locked=True, spheres=spheres))
+        spheres = [
+            SpherePrimitive(
+                pose=_pose(p, (1.0, 0.0, 0.0, 0.0)), size=Vector3(x=d, y=d, z=d), color=_color(HAND_COLORS[kind])
+            )
+            for p in np.asarray(positions)
+        ]
+        entities.append(
+            SceneEntity(
+                timestamp=timestamp(stamp_ns),
+                frame_id=frame_id,
+                id=f"reference_hands/{kind}",
+                frame_locked=True,
+                spheres=spheres,
+            )
+        )
     return SceneUpdate(entities=entities)

@@ -35,7 +35,7 @@ class NodeSpec:
     max_restarts: int = 3
     ends_graph: bool = False
     use_sim_time: bool = True
-    terminal: bool = False            # the node owns this terminal (stdin/stdout), e.g. keyboard teleop
+    terminal: bool = False  # the node owns this terminal (stdin/stdout), e.g. keyboard teleop
     # Scheduling priority (nice value, -20..19) for the node's process: a realtime sim is the
     # clock of its graph and should not wait behind the other nodes for a core. Raising it
     # (negative values) needs CAP_SYS_NICE; without it the launcher warns and runs it at 0.
@@ -51,9 +51,9 @@ class NodeSpec:
 class GraphSpec:
     name: str
     nodes: tuple[NodeSpec, ...]
-    ready_timeout: float = 60.0       # s to wait for every node's ready status
-    grace_period: float = 5.0         # s between SIGINT, SIGTERM and SIGKILL
-    controller: str = ""              # controller text for time_optimizer and lower_body_policy ("" none)
+    ready_timeout: float = 60.0  # s to wait for every node's ready status
+    grace_period: float = 5.0  # s between SIGINT, SIGTERM and SIGKILL
+    controller: str = ""  # controller text for time_optimizer and lower_body_policy ("" none)
 
     def __post_init__(self) -> None:
         names = [n.name for n in self.nodes]
@@ -93,7 +93,9 @@ def load_graph(path_or_name: str, overrides: dict[str, dict] | None = None, cont
     if not os.path.isfile(path):
         candidate = os.path.join(GRAPH_DIR, f"{path_or_name}.yaml")
         if not os.path.isfile(candidate):
-            raise ConfigError(f"graph {path_or_name!r} is neither a file nor a built-in graph; built-in: {builtin_graphs()}")
+            raise ConfigError(
+                f"graph {path_or_name!r} is neither a file nor a built-in graph; built-in: {builtin_graphs()}"
+            )
         path = candidate
     try:
         with open(path, encoding="utf-8") as f:
@@ -119,8 +121,13 @@ def load_graph(path_or_name: str, overrides: dict[str, dict] | None = None, cont
     for n in spec.nodes:
         params = {**base.get(n.name, {}), **n.parameters, **overrides.get(n.name, {})}
         nodes.append(NodeSpec(**{**n.__dict__, "parameters": params}))
-    return GraphSpec(name=spec.name, nodes=tuple(nodes), ready_timeout=spec.ready_timeout,
-                     grace_period=spec.grace_period, controller=controller)
+    return GraphSpec(
+        name=spec.name,
+        nodes=tuple(nodes),
+        ready_timeout=spec.ready_timeout,
+        grace_period=spec.grace_period,
+        controller=controller,
+    )
 
 
 VIZ_NODE = "viz"
@@ -134,5 +141,10 @@ def with_viz(spec: GraphSpec, port: int) -> GraphSpec:
     if not 0 <= port <= 65535:
         raise ConfigError(f"viz port {port} is outside [0, 65535] (0: any free port)")
     node = NodeSpec(name=VIZ_NODE, executable="viz", required=False, parameters={"port": port})
-    return GraphSpec(name=spec.name, nodes=(*spec.nodes, node), ready_timeout=spec.ready_timeout,
-                     grace_period=spec.grace_period, controller=spec.controller)
+    return GraphSpec(
+        name=spec.name,
+        nodes=(*spec.nodes, node),
+        ready_timeout=spec.ready_timeout,
+        grace_period=spec.grace_period,
+        controller=spec.controller,
+    )

@@ -47,18 +47,32 @@ class _Collector:
         self.js, self.target, self.stab, self.legs, self.gt, self.status, self.imu = {}, {}, {}, {}, {}, [], {}
         self._leg_names = set(get_robot().leg_joint_names)
         n, c = self.node, qos.OBSERVE
-        n.create_subscription(JointState, "/joint_states", lambda m: self.js.__setitem__(stamp_to_ns(m.header.stamp), m), c)
+        n.create_subscription(
+            JointState, "/joint_states", lambda m: self.js.__setitem__(stamp_to_ns(m.header.stamp), m), c
+        )
         n.create_subscription(Imu, "/imu", lambda m: self.imu.__setitem__(stamp_to_ns(m.header.stamp), m), c)
         self.target_sub = n.create_subscription(
-            MotionTarget, "/top/target", lambda m: self.target.__setitem__(stamp_to_ns(m.header.stamp), m), c)
-        n.create_subscription(StabilityState, "/sim/stability", lambda m: self.stab.__setitem__(stamp_to_ns(m.header.stamp), m), c)
-        n.create_subscription(Odometry, "/sim/ground_truth", lambda m: self.gt.__setitem__(stamp_to_ns(m.header.stamp), m), c)
+            MotionTarget, "/top/target", lambda m: self.target.__setitem__(stamp_to_ns(m.header.stamp), m), c
+        )
+        n.create_subscription(
+            StabilityState, "/sim/stability", lambda m: self.stab.__setitem__(stamp_to_ns(m.header.stamp), m), c
+        )
+        n.create_subscription(
+            Odometry, "/sim/ground_truth", lambda m: self.gt.__setitem__(stamp_to_ns(m.header.stamp), m), c
+        )
         n.create_subscription(SimStatus, "/sim/status", self.status.append, c)
         self.cmd_sub = n.create_subscription(JointCommand, "/joint_command", self._cmd, c)
 
     def heard_everything(self) -> bool:
-        return (bool(self.js) and bool(self.imu) and bool(self.gt) and bool(self.stab) and bool(self.status)
-                and self.target_sub.get_publisher_count() >= 1 and self.cmd_sub.get_publisher_count() >= 2)
+        return (
+            bool(self.js)
+            and bool(self.imu)
+            and bool(self.gt)
+            and bool(self.stab)
+            and bool(self.status)
+            and self.target_sub.get_publisher_count() >= 1
+            and self.cmd_sub.get_publisher_count() >= 2
+        )
 
     def join_reference(self) -> None:
         """Count as a subscriber of /reference/motion (the bag player starts on it)."""
@@ -81,24 +95,42 @@ def control_graph(spec: ControllerSpec, bag: str, record: str | None = None):
     params = node_parameters(spec)
     latent = params["time_optimizer"]["use_latent"]
     nodes = [
-        NodeSpec("sim_bridge", "sim_bridge", use_sim_time=False, parameters={
-            "mode": "lockstep", "controller": "external"}),
+        NodeSpec(
+            "sim_bridge", "sim_bridge", use_sim_time=False, parameters={"mode": "lockstep", "controller": "external"}
+        ),
         # its reader (time_optimizer or motion_encoder), the collector and the recorder
         NodeSpec("bag_player", "bag_player", parameters={"bag": bag, "wait_for_subscribers": 2 + bool(record)}),
         # the margin covers what a tick can look at: the re-timers' and TOP's guide look-ahead
         # (0.3 s) plus a chunk's advance at full speed (10 ticks of 0.02 s)
-        NodeSpec("time_optimizer", "time_optimizer", parameters={**params["time_optimizer"],
-                                                                 "wait_for_reference": True,
-                                                                 "reference_margin": 1.0}),
+        NodeSpec(
+            "time_optimizer",
+            "time_optimizer",
+            parameters={**params["time_optimizer"], "wait_for_reference": True, "reference_margin": 1.0},
+        ),
         NodeSpec("upper_body_tracker", "upper_body_tracker"),
         NodeSpec("lower_body_policy", "lower_body_policy", parameters=params["lower_body_policy"]),
     ]
     if latent:
         nodes.append(NodeSpec("motion_encoder", "motion_encoder", parameters={"model_dir": spec.encoder_dir}))
     if record:
-        nodes.append(NodeSpec("bag_recorder", "bag_recorder", required=False, parameters={
-            "topics": ["/reference/motion", "/top/target", "/joint_states", "/imu", "/sim/status", "/sim/stability"],
-            "output": record}))
+        nodes.append(
+            NodeSpec(
+                "bag_recorder",
+                "bag_recorder",
+                required=False,
+                parameters={
+                    "topics": [
+                        "/reference/motion",
+                        "/top/target",
+                        "/joint_states",
+                        "/imu",
+                        "/sim/status",
+                        "/sim/stability",
+                    ],
+                    "output": record,
+                },
+            )
+        )
     return GraphSpec(name="graph_eval", nodes=tuple(nodes), ready_timeout=60.0, grace_period=3.0)
 
 
@@ -110,15 +142,25 @@ def _check_progress(launcher, clip, lines, newest_ns: int, since: float, what: s
     STALL_TIMEOUT s (a start-up that cannot complete must fail, never hang)."""
     dead = launcher.exited()
     if dead:
-        raise RuntimeError(f"graph evaluation of {clip.source_id}: node(s) {dead} exited ({what}); last node "
-                           "output:\n" + "\n".join(lines))
+        raise RuntimeError(
+            f"graph evaluation of {clip.source_id}: node(s) {dead} exited ({what}); last node "
+            "output:\n" + "\n".join(lines)
+        )
     if time.monotonic() - since > STALL_TIMEOUT:
-        raise TimeoutError(f"graph evaluation of {clip.source_id}: {what} for {STALL_TIMEOUT:.0f} s (newest tick at "
-                           f"{newest_ns * 1e-9:.2f} s of sim time); last node output:\n" + "\n".join(lines))
+        raise TimeoutError(
+            f"graph evaluation of {clip.source_id}: {what} for {STALL_TIMEOUT:.0f} s (newest tick at "
+            f"{newest_ns * 1e-9:.2f} s of sim time); last node output:\n" + "\n".join(lines)
+        )
 
 
-def run_clip_graph(spec: ControllerSpec, clip, max_time: float = 200.0, timeout: float = 900.0,
-                   record: str | None = None, video: str | None = None) -> EpisodeLog:
+def run_clip_graph(
+    spec: ControllerSpec,
+    clip,
+    max_time: float = 200.0,
+    timeout: float = 900.0,
+    record: str | None = None,
+    video: str | None = None,
+) -> EpisodeLog:
     from top_bringup.launcher import Launcher
     from top_motion.bag import write_clips
 
@@ -139,8 +181,14 @@ def run_clip_graph(spec: ControllerSpec, clip, max_time: float = 200.0, timeout:
         deadline = time.monotonic() + timeout
         waiting_since = time.monotonic()
         while not col.heard_everything():
-            _check_progress(launcher, clip, lines, 0, waiting_since,
-                            "the collector has not heard the sim and matched every commander")
+            _check_progress(
+                launcher,
+                clip,
+                lines,
+                0,
+                waiting_since,
+                "the collector has not heard the sim and matched every commander",
+            )
             time.sleep(0.05)
         col.join_reference()
         seen, newest, moved = 0, -1, time.monotonic()
@@ -164,9 +212,11 @@ def run_clip_graph(spec: ControllerSpec, clip, max_time: float = 200.0, timeout:
                 break
         else:
             newest = max(col.target, default=None)
-            raise TimeoutError(f"graph evaluation of {clip.source_id}: no completion, fall or max_time within "
-                               f"{timeout} s (newest target at {None if newest is None else newest * 1e-9} s); "
-                               "last node output:\n" + "\n".join(lines))
+            raise TimeoutError(
+                f"graph evaluation of {clip.source_id}: no completion, fall or max_time within "
+                f"{timeout} s (newest target at {None if newest is None else newest * 1e-9} s); "
+                "last node output:\n" + "\n".join(lines)
+            )
     finally:
         launcher.stop()
         col.close()
@@ -178,9 +228,10 @@ def run_clip_graph(spec: ControllerSpec, clip, max_time: float = 200.0, timeout:
         except OSError as e:  # the run's metrics and bags stand without its video
             print(f"[graph_eval] video {video} not written: {e}", flush=True)
     if not log.t:
-        raise RuntimeError(f"graph evaluation of {clip.source_id}: {len(col.target)} targets, {len(col.js)} states and "
-                           f"{len(col.legs)} leg commands recorded but no complete tick; last node output:\n"
-                           + "\n".join(lines))
+        raise RuntimeError(
+            f"graph evaluation of {clip.source_id}: {len(col.target)} targets, {len(col.js)} states and "
+            f"{len(col.legs)} leg commands recorded but no complete tick; last node output:\n" + "\n".join(lines)
+        )
     return log
 
 
@@ -234,11 +285,18 @@ def _episode(spec, clip, col: _Collector, n_frames: int, complete_at, fell_at) -
         tq = np.array([tg.position[list(tg.joint_names).index(n)] for n in robot.upper_joint_names])
         st = col.stab.get(nxt)
         lc = col.legs[ns]
-        rec.record(nxt * 1e-9, q, tq,
-                   np.array([lc.position[list(lc.joint_names).index(n)] for n in robot.leg_joint_names]),
-                   d.site_xpos[kin.robot_model.hand_sites].copy(), d.site_xmat[kin.robot_model.hand_sites].reshape(2, 3, 3).copy(),
-                   quat, st.zml_distance if st is not None and st.zmp_valid else float("nan"),
-                   bool(st.zmp_inside) if st is not None else False, tg.applied_dt)
+        rec.record(
+            nxt * 1e-9,
+            q,
+            tq,
+            np.array([lc.position[list(lc.joint_names).index(n)] for n in robot.leg_joint_names]),
+            d.site_xpos[kin.robot_model.hand_sites].copy(),
+            d.site_xmat[kin.robot_model.hand_sites].reshape(2, 3, 3).copy(),
+            quat,
+            st.zml_distance if st is not None and st.zmp_valid else float("nan"),
+            bool(st.zmp_inside) if st is not None else False,
+            tg.applied_dt,
+        )
     log = rec.log
     log.fell_at = fell_at
     log.complete_at = complete_at

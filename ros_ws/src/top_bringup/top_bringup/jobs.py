@@ -24,14 +24,14 @@ from dataclasses import dataclass
 class Job:
     """One (tag, controller) evaluation on the first ``episodes`` clips of ``bag``."""
 
-    tag: str                  # cache file prefix and progress label: "T", "sweepT", "T_payload0.5", "kT"
-    controller: str           # row text, e.g. "top", "fixed:0.01", "stiff_stance+speed_limit:1.0"
-    bag: str                  # motion bag whose first clips are evaluated
-    episodes: int             # clips evaluated, from the first of ``bag``
-    dirs: dict                # model folders (lower_dir, top_dir, encoder_dir)
-    cache: str                # path of this job's file under <out>/jobs/
-    prefix: str | None        # cached job of the same row on the first clips of these, whose rows are reused
-    payload_kg: float = 0.0   # mass held at each hand, unknown to every policy
+    tag: str  # cache file prefix and progress label: "T", "sweepT", "T_payload0.5", "kT"
+    controller: str  # row text, e.g. "top", "fixed:0.01", "stiff_stance+speed_limit:1.0"
+    bag: str  # motion bag whose first clips are evaluated
+    episodes: int  # clips evaluated, from the first of ``bag``
+    dirs: dict  # model folders (lower_dir, top_dir, encoder_dir)
+    cache: str  # path of this job's file under <out>/jobs/
+    prefix: str | None  # cached job of the same row on the first clips of these, whose rows are reused
+    payload_kg: float = 0.0  # mass held at each hand, unknown to every policy
 
     @property
     def key(self) -> tuple[str, str]:
@@ -54,13 +54,24 @@ def controller_settings(spec) -> list:
     fixed row only, chunk weights only where chunks of more than one dt are blended, and their
     ordering only where k > 0 (at k = 0 every prediction weighs the same)."""
     blends = spec.blends
-    out = [spec.mode, spec.fixed_dt if spec.mode == "fixed" else None, spec.horizon if blends else None,
-           spec.k if blends else None, spec.weight_order if blends and spec.k > 0 else None]
+    out = [
+        spec.mode,
+        spec.fixed_dt if spec.mode == "fixed" else None,
+        spec.horizon if blends else None,
+        spec.k if blends else None,
+        spec.weight_order if blends and spec.k > 0 else None,
+    ]
     # NOTE: the settings of the baseline rows are appended only where they apply, so that the rows
     # without them keep the five-entry list their committed jobs are keyed by
     if spec.uses_retimer:
-        out.append({"lookahead": spec.lookahead, **({"speed_limit": spec.speed_limit} if spec.mode == "speed_limit"
-                                                     else {"zmp_margin": spec.zmp_margin})})
+        out.append(
+            {
+                "lookahead": spec.lookahead,
+                **(
+                    {"speed_limit": spec.speed_limit} if spec.mode == "speed_limit" else {"zmp_margin": spec.zmp_margin}
+                ),
+            }
+        )
     if spec.lower != "policy":
         out.append({"lower": spec.lower})
     return out
@@ -120,8 +131,8 @@ def leading_rows(path: str | None, clips: list) -> list[dict]:
     if not path or not os.path.exists(path):
         return []
     with open(path, encoding="utf-8") as f:
-        rows = json.load(f)["rows"][:len(clips)]
-    if [r["source_id"] for r in rows] != [c.source_id for c in clips[:len(rows)]]:
+        rows = json.load(f)["rows"][: len(clips)]
+    if [r["source_id"] for r in rows] != [c.source_id for c in clips[: len(rows)]]:
         return []
     return rows
 
@@ -158,8 +169,9 @@ def subset_of_cached(full_cache: str, cache: str, clips: list) -> bool:
     return True
 
 
-def longest_cached_prefix(out: str, tag: str, set_name: str, text: str, ids: list[str],
-                          dirs: dict, payload_kg: float = 0.0) -> str | None:
+def longest_cached_prefix(
+    out: str, tag: str, set_name: str, text: str, ids: list[str], dirs: dict, payload_kg: float = 0.0
+) -> str | None:
     """Path of the cached job of this row on the longest proper prefix of ``ids``, if any."""
     for n in range(len(ids) - 1, 0, -1):
         path = job_path(out, tag, cache_key(set_name, text, ids[:n], dirs, payload_kg))
@@ -168,8 +180,17 @@ def longest_cached_prefix(out: str, tag: str, set_name: str, text: str, ids: lis
     return None
 
 
-def plan_job(out: str, tag: str, set_name: str, text: str, bag: str, clips: list, dirs: dict,
-             payload_kg: float = 0.0, full_cache: str | None = None) -> Job:
+def plan_job(
+    out: str,
+    tag: str,
+    set_name: str,
+    text: str,
+    bag: str,
+    clips: list,
+    dirs: dict,
+    payload_kg: float = 0.0,
+    full_cache: str | None = None,
+) -> Job:
     """The job of row ``text`` on ``clips`` (the first clips of ``bag``). When it is not cached,
     it is first written from the first rows of the cached job at ``full_cache`` (the same
     controller on at least these clips), where there is one; failing that, its ``prefix`` is the
@@ -182,16 +203,35 @@ def plan_job(out: str, tag: str, set_name: str, text: str, bag: str, clips: list
     return Job(tag, text, bag, len(ids), dirs, cache, prefix, payload_kg)
 
 
-def plan_jobs(out: str, tag: str, set_name: str, texts, bag: str, clips: list, all_clips: list, dirs: dict,
-              payload_kg: float = 0.0) -> list[Job]:
+def plan_jobs(
+    out: str,
+    tag: str,
+    set_name: str,
+    texts,
+    bag: str,
+    clips: list,
+    all_clips: list,
+    dirs: dict,
+    payload_kg: float = 0.0,
+) -> list[Job]:
     """One job per row text on ``clips`` (the first clips of ``all_clips``, the clips of ``bag``),
     each reusing the job of its row on ``all_clips`` where that one is cached."""
     all_ids = [c.source_id for c in all_clips]
     shorter = len(clips) < len(all_ids)
-    return [plan_job(out, tag, set_name, text, bag, clips, dirs, payload_kg,
-                     full_cache=job_path(out, tag, cache_key(set_name, text, all_ids, dirs, payload_kg))
-                     if shorter else None)
-            for text in texts]
+    return [
+        plan_job(
+            out,
+            tag,
+            set_name,
+            text,
+            bag,
+            clips,
+            dirs,
+            payload_kg,
+            full_cache=job_path(out, tag, cache_key(set_name, text, all_ids, dirs, payload_kg)) if shorter else None,
+        )
+        for text in texts
+    ]
 
 
 def run_job(job: Job) -> tuple[dict, list[dict]]:
@@ -200,14 +240,22 @@ def run_job(job: Job) -> tuple[dict, list[dict]]:
     from top_bringup.eval_cli import evaluate
     from top_motion.bag import load_clips
 
-    clips = load_clips(job.bag)[:job.episodes]
+    clips = load_clips(job.bag)[: job.episodes]
     reused = leading_rows(job.prefix, clips)
-    agg, rows = evaluate(job.tag, job.controller, clips[len(reused):], job.dirs, payload_kg=job.payload_kg) \
-        if len(reused) < len(clips) else ({}, [])
+    agg, rows = (
+        evaluate(job.tag, job.controller, clips[len(reused) :], job.dirs, payload_kg=job.payload_kg)
+        if len(reused) < len(clips)
+        else ({}, [])
+    )
     rows = reused + rows
     # wall_s: of the clips run here, after the reused ones
-    agg = write_job(job.cache, clips, rows, agg.get("wall_s"),
-                    **({"first_rows_from": os.path.basename(job.prefix)} if reused else {}))
+    agg = write_job(
+        job.cache,
+        clips,
+        rows,
+        agg.get("wall_s"),
+        **({"first_rows_from": os.path.basename(job.prefix)} if reused else {}),
+    )
     return agg, rows
 
 
@@ -226,6 +274,9 @@ def run_jobs(jobs: list[Job], workers: int) -> dict:
         with ProcessPoolExecutor(max_workers=max(1, workers), mp_context=ctx) as pool:
             for job, (agg, rows) in zip(todo, pool.map(run_job, todo), strict=True):
                 done[job.key] = (agg, rows)
-                print(f"[report] {job.tag} {job.controller}: success {agg['success']:.1f} % time cost "
-                      f"{agg['time_cost']:.1f} s", flush=True)
+                print(
+                    f"[report] {job.tag} {job.controller}: success {agg['success']:.1f} % time cost "
+                    f"{agg['time_cost']:.1f} s",
+                    flush=True,
+                )
     return done

@@ -103,16 +103,20 @@ class Launcher:
         exe = executable_path(spec.executable)
         # A .py file runs on this interpreter (the venv's), whatever its shebang says.
         prefix = [sys.executable, exe] if exe.endswith(".py") else [exe]
-        cmd = [*prefix, "--ros-args", "-r", f"__node:={spec.name}",
-               "--params-file", self._params_file(spec)]
+        cmd = [*prefix, "--ros-args", "-r", f"__node:={spec.name}", "--params-file", self._params_file(spec)]
         if spec.terminal:
             # Inherits the terminal (and its process group, to keep the controlling tty).
             popen = subprocess.Popen(cmd, env=node_environment())
             proc = Proc(spec, popen)
         else:
             popen = subprocess.Popen(
-                cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=node_environment(),
-                text=True, bufsize=1, start_new_session=True,
+                cmd,
+                stdout=subprocess.PIPE,
+                stderr=subprocess.STDOUT,
+                env=node_environment(),
+                text=True,
+                bufsize=1,
+                start_new_session=True,
             )
             proc = Proc(spec, popen)
             t = threading.Thread(target=self._pump, args=(spec.name, popen), daemon=True)
@@ -127,8 +131,10 @@ class Launcher:
         try:
             os.setpriority(os.PRIO_PROCESS, pid, nice)
         except PermissionError:
-            self._log(f"[launch] could not set {name}'s priority to nice {nice} (needs CAP_SYS_NICE): it runs at the "
-                      "default priority, and a realtime graph may miss more deadlines")
+            self._log(
+                f"[launch] could not set {name}'s priority to nice {nice} (needs CAP_SYS_NICE): it runs at the "
+                "default priority, and a realtime graph may miss more deadlines"
+            )
         except ProcessLookupError:
             pass  # it exited already; the monitor reports that
 
@@ -167,8 +173,10 @@ class Launcher:
         try:
             for name in self.procs:
                 probe.node.create_subscription(
-                    NodeStatus, f"/{name}/status",
-                    lambda m, n=name: ready.add(n) if m.ready else None, qos.STATUS,
+                    NodeStatus,
+                    f"/{name}/status",
+                    lambda m, n=name: ready.add(n) if m.ready else None,
+                    qos.STATUS,
                 )
             deadline = time.monotonic() + self.graph.ready_timeout
             required = {n for n, p in self.procs.items() if p.spec.required}
@@ -196,10 +204,15 @@ class Launcher:
                 if time.monotonic() > deadline:
                     missing = sorted(set(self.procs) - ready)
                     tails = "".join(f"\n--- {n}:\n" + "\n".join(self.lines.get(n, [])[-10:]) for n in missing)
-                    raise GraphError(f"node(s) {missing} did not become ready within {self.graph.ready_timeout} s"
-                                     f"; their last output:{tails}")
-            self._log(f"[launch] {len(ready)} of {len(self.procs)} node(s) ready" if len(ready) < len(self.procs)
-                      else f"[launch] all {len(ready)} node(s) ready")
+                    raise GraphError(
+                        f"node(s) {missing} did not become ready within {self.graph.ready_timeout} s"
+                        f"; their last output:{tails}"
+                    )
+            self._log(
+                f"[launch] {len(ready)} of {len(self.procs)} node(s) ready"
+                if len(ready) < len(self.procs)
+                else f"[launch] all {len(ready)} node(s) ready"
+            )
         finally:
             probe.close()
 
@@ -207,8 +220,11 @@ class Launcher:
     def exited(self, required_only: bool = True) -> dict[str, int]:
         """{name: exit code} of the (required) nodes whose process has ended, for callers that
         supervise the graph themselves, such as the graph evaluation."""
-        return {n: p.popen.returncode for n, p in self.procs.items()
-                if p.popen.poll() is not None and (p.spec.required or not required_only)}
+        return {
+            n: p.popen.returncode
+            for n, p in self.procs.items()
+            if p.popen.poll() is not None and (p.spec.required or not required_only)
+        }
 
     def supervise(self) -> int:
         """Watch the processes until the graph ends; returns the exit code."""
@@ -223,7 +239,9 @@ class Launcher:
                     self.stop()
                     return 0
                 if spec.restart and p.restarts < spec.max_restarts:
-                    self._log(f"[launch] node {name!r} died (code {code}); restarting ({p.restarts + 1}/{spec.max_restarts})")
+                    self._log(
+                        f"[launch] node {name!r} died (code {code}); restarting ({p.restarts + 1}/{spec.max_restarts})"
+                    )
                     restarts = p.restarts + 1
                     self._start(spec).restarts = restarts
                     continue

@@ -35,8 +35,14 @@ class GraphMonitor:
             "episode": st.episode_id if st else 0,
             "fallen": bool(any(s.fallen for s in self.status)),
             "watchdog_state": st.watchdog_state if st else -1,
-            "rejected_commands": (st.rejected_non_finite + st.rejected_unknown_joint + st.rejected_length_mismatch
-                                  + st.rejected_out_of_range) if st else 0,
+            "rejected_commands": (
+                st.rejected_non_finite
+                + st.rejected_unknown_joint
+                + st.rejected_length_mismatch
+                + st.rejected_out_of_range
+            )
+            if st
+            else 0,
             "mujoco_warnings": st.mujoco_warnings if st else 0,
             "zml_distance_mean_m": round(float(d.mean()), 4) if len(d) else float("nan"),
             "zml_distance_min_m": round(float(d.min()), 4) if len(d) else float("nan"),

@@ -87,13 +87,18 @@ def analyze(bag: str, max_lag: float, fast_part: tuple[float, float] = FAST_PART
     fell = fell_at is not None
     before_fall = np.array([stamp_to_ns(m.header.stamp) * 1e-9 <= fell_at for m in live]) if fell else None
     return {
-        "bag": bag, "ticks": len(live), "playhead_end": float(play.max()),
+        "bag": bag,
+        "ticks": len(live),
+        "playhead_end": float(play.max()),
         "dt_fast_mean": float(dt[fast].mean()) if fast.any() else float("nan"),
         "dt_fast_max": float(dt[fast].max()) if fast.any() else float("nan"),
         "dt_slow_mean": float(dt[slow].mean()) if slow.any() else float("nan"),
         "share_dt_above_0.01_fast": float(np.mean(dt[fast] > 0.0101)) if fast.any() else float("nan"),
-        "lag_max": float(lag.max()), "max_lag": max_lag, "lag_within_bound": bool(lag.max() <= max_lag + 0.05),
-        "stood_throughout": not fell, "fell_at_sim_time": fell_at,
+        "lag_max": float(lag.max()),
+        "max_lag": max_lag,
+        "lag_within_bound": bool(lag.max() <= max_lag + 0.05),
+        "stood_throughout": not fell,
+        "fell_at_sim_time": fell_at,
         # operator time being executed when the robot fell (the playhead of the last target before it)
         "fell_at_operator_time": (float(play[before_fall][-1]) if fell and before_fall.any() else None),
         "deadline_misses": int(status[-1].deadline_misses) if status else -1,
@@ -116,16 +121,29 @@ def session_summary(bag: str, max_lag: float) -> dict:
     dt = np.array([m.applied_dt for m in live])
     lag = np.array([m.lag for m in live])
     fell_at = next((s.sim_time for s in status if s.fallen), None)
-    end = next((x for x in status if fell_at is not None and x.fallen
-                or done_ns is not None and round(x.sim_time * 1e9) >= done_ns), status[-1] if status else None)
-    return {"bag": bag, "ticks": len(live), "operator_time_executed": float(max(m.playhead for m in live)),
-            "motion_executed_at_sim_time": None if done_ns is None else done_ns * 1e-9,
-            "state_hash_at_end_of_motion": end.state_hash if end is not None else "",
-            "stood_throughout": fell_at is None, "fell_at_sim_time": fell_at,
-            "dt_mean": float(dt.mean()), "dt_max": float(dt.max()), "lag_max": float(lag.max()),
-            "time_over_lag_bound_s": float(np.sum(lag > max_lag + 1e-9) * 0.02),
-            "deadline_misses": int(status[-1].deadline_misses) if status else -1,
-            "control_ticks": int(status[-1].control_ticks) if status else -1}
+    end = next(
+        (
+            x
+            for x in status
+            if fell_at is not None and x.fallen or done_ns is not None and round(x.sim_time * 1e9) >= done_ns
+        ),
+        status[-1] if status else None,
+    )
+    return {
+        "bag": bag,
+        "ticks": len(live),
+        "operator_time_executed": float(max(m.playhead for m in live)),
+        "motion_executed_at_sim_time": None if done_ns is None else done_ns * 1e-9,
+        "state_hash_at_end_of_motion": end.state_hash if end is not None else "",
+        "stood_throughout": fell_at is None,
+        "fell_at_sim_time": fell_at,
+        "dt_mean": float(dt.mean()),
+        "dt_max": float(dt.max()),
+        "lag_max": float(lag.max()),
+        "time_over_lag_bound_s": float(np.sum(lag > max_lag + 1e-9) * 0.02),
+        "deadline_misses": int(status[-1].deadline_misses) if status else -1,
+        "control_ticks": int(status[-1].control_ticks) if status else -1,
+    }
 
 
 def run(out: str, source: str, max_lag: float = 1.0, pacings: tuple[str, ...] = PACINGS, readme: str = "") -> dict:
@@ -143,8 +161,20 @@ def run(out: str, source: str, max_lag: float = 1.0, pacings: tuple[str, ...] = 
             new = f"{bag}.new"  # a previous session's bag is replaced only once every new one is complete
             if os.path.exists(new):
                 shutil.rmtree(new)
-            cmd = [sys.executable, "-m", "top_bringup.cli", "teleop", "--source", source, "--max-lag", str(max_lag),
-                   "--record", new, *args, *(["--lockstep"] if pacing == "lockstep" else [])]
+            cmd = [
+                sys.executable,
+                "-m",
+                "top_bringup.cli",
+                "teleop",
+                "--source",
+                source,
+                "--max-lag",
+                str(max_lag),
+                "--record",
+                new,
+                *args,
+                *(["--lockstep"] if pacing == "lockstep" else []),
+            ]
             print(f"[teleop-session] {label}: {' '.join(cmd[2:])}", flush=True)
             code = subprocess.call(cmd)
             if code != 0:
@@ -169,15 +199,19 @@ def write_tables(out: str, results: dict) -> str:
     os.makedirs(out, exist_ok=True)
     with open(os.path.join(out, "session.json"), "w", encoding="utf-8") as f:
         json.dump(results, f, indent=1)
-    rows = ["| session | ticks | dt fast part mean / max (s) | dt elsewhere mean (s) | share dt > 0.01 in fast part "
-            "| max lag (s) / bound | stood throughout (fall at operator time) | deadline misses |",
-            "|---|---|---|---|---|---|---|---|"]
+    rows = [
+        "| session | ticks | dt fast part mean / max (s) | dt elsewhere mean (s) | share dt > 0.01 in fast part "
+        "| max lag (s) / bound | stood throughout (fall at operator time) | deadline misses |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
     for label, r in results.items():
         fell = "yes" if r["stood_throughout"] else f"no ({r['fell_at_operator_time']:.2f} s)"
-        rows.append(f"| {label} | {r['ticks']} | {r['dt_fast_mean']:.4f} / {r['dt_fast_max']:.4f} | "
-                    f"{r['dt_slow_mean']:.4f} | {100 * r['share_dt_above_0.01_fast']:.0f} % | "
-                    f"{r['lag_max']:.2f} / {r['max_lag']:.1f} | {fell} | "
-                    f"{r['deadline_misses']}/{r['control_ticks']} |")
+        rows.append(
+            f"| {label} | {r['ticks']} | {r['dt_fast_mean']:.4f} / {r['dt_fast_max']:.4f} | "
+            f"{r['dt_slow_mean']:.4f} | {100 * r['share_dt_above_0.01_fast']:.0f} % | "
+            f"{r['lag_max']:.2f} / {r['max_lag']:.1f} | {fell} | "
+            f"{r['deadline_misses']}/{r['control_ticks']} |"
+        )
     table = "\n".join(rows)
     with open(os.path.join(out, "session.md"), "w", encoding="utf-8") as f:
         f.write(table + "\n")

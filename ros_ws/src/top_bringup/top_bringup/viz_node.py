@@ -51,12 +51,14 @@ VIEW = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE, history=Hist
 
 @dataclass(frozen=True)
 class VizParams:
-    port: int = param(8765, "Foxglove WebSocket port on 127.0.0.1 (0: any free port, named in the node status)",
-                      0, 65535)
+    port: int = param(
+        8765, "Foxglove WebSocket port on 127.0.0.1 (0: any free port, named in the node status)", 0, 65535
+    )
     rate: float = param(30.0, "most transform and reference-hand updates sent per wall-clock second", 1.0, 500.0)
     scene: bool = param(True, "send the robot's visual meshes as a scene (about 20 MB per subscribing client)")
-    ground_truth: bool = param(True, "base pose from /sim/ground_truth when it is published (false: from /imu, "
-                                     "as on a real robot)")
+    ground_truth: bool = param(
+        True, "base pose from /sim/ground_truth when it is published (false: from /imu, as on a real robot)"
+    )
     max_base_age: float = param(0.5, "s of stamp difference after which a base pose source is stale", 0.01, 60.0)
 
 
@@ -82,12 +84,19 @@ class Viz(TopNode):
         self.fox = foxglove.Context()
         self.requests = _SceneRequests()
         try:
-            self.server = foxglove.start_server(name="top viz", host=HOST, port=p.port, context=self.fox,
-                                                server_listener=self.requests,
-                                                capabilities=[foxglove.Capability.Time])
+            self.server = foxglove.start_server(
+                name="top viz",
+                host=HOST,
+                port=p.port,
+                context=self.fox,
+                server_listener=self.requests,
+                capabilities=[foxglove.Capability.Time],
+            )
         except Exception as e:  # noqa: BLE001 - the SDK raises its own error types
-            raise ConfigError(f"cannot serve Foxglove on {HOST}:{p.port} ({e}); choose another port "
-                              "(parameter port, 0 for any free port)") from None
+            raise ConfigError(
+                f"cannot serve Foxglove on {HOST}:{p.port} ({e}); choose another port "
+                "(parameter port, 0 for any free port)"
+            ) from None
         self.port = self.server.port
         self.ch_tf = FrameTransformsChannel(fx.TF_TOPIC, context=self.fox)
         self.ch_scene = SceneUpdateChannel(fx.SCENE_TOPIC, context=self.fox)
@@ -123,9 +132,16 @@ class Viz(TopNode):
     def _take(self, states: list[RobotState]) -> None:
         for s in states:
             self._state, self._state_sent = s, False
-            self.ch_plots["/plots/base"].log(fx.plot_row(
-                "/plots/base", s.stamp_ns, tilt=tilt_angle(s.base.orientation), height=s.base.position[2],
-                source=s.base.source), log_time=s.stamp_ns)
+            self.ch_plots["/plots/base"].log(
+                fx.plot_row(
+                    "/plots/base",
+                    s.stamp_ns,
+                    tilt=tilt_angle(s.base.orientation),
+                    height=s.base.position[2],
+                    source=s.base.source,
+                ),
+                log_time=s.stamp_ns,
+            )
 
     def on_joint_state(self, msg: JointState) -> None:
         try:
@@ -170,25 +186,48 @@ class Viz(TopNode):
     def on_target(self, msg: MotionTarget) -> None:
         ns = self._reference("/top/target", "target", msg)
         if ns is not None:
-            self.ch_plots["/plots/target"].log(fx.plot_row(
-                "/plots/target", ns, applied_dt=msg.applied_dt, slow_factor=msg.slow_factor, lag=msg.lag,
-                playhead=msg.playhead, holding=msg.holding), log_time=ns)
+            self.ch_plots["/plots/target"].log(
+                fx.plot_row(
+                    "/plots/target",
+                    ns,
+                    applied_dt=msg.applied_dt,
+                    slow_factor=msg.slow_factor,
+                    lag=msg.lag,
+                    playhead=msg.playhead,
+                    holding=msg.holding,
+                ),
+                log_time=ns,
+            )
 
     def on_reference(self, msg: MotionFrame) -> None:
         self._reference("/reference/motion", "source", msg)
 
     def on_stability(self, msg: StabilityState) -> None:
         ns = self._stamp(msg.header)
-        self.ch_plots["/plots/stability"].log(fx.plot_row(
-            "/plots/stability", ns, zml_distance=msg.zml_distance if msg.zmp_valid else float("nan"),
-            com_margin=msg.com_margin, zmp_inside=msg.zmp_inside), log_time=ns)
+        self.ch_plots["/plots/stability"].log(
+            fx.plot_row(
+                "/plots/stability",
+                ns,
+                zml_distance=msg.zml_distance if msg.zmp_valid else float("nan"),
+                com_margin=msg.com_margin,
+                zmp_inside=msg.zmp_inside,
+            ),
+            log_time=ns,
+        )
         self.accept()
 
     def on_status(self, msg: SimStatus) -> None:
         ns = self._stamp(msg.header)
-        self.ch_plots["/plots/sim"].log(fx.plot_row(
-            "/plots/sim", ns, fallen=msg.fallen, deadline_misses=msg.deadline_misses,
-            watchdog_state=msg.watchdog_state), log_time=ns)
+        self.ch_plots["/plots/sim"].log(
+            fx.plot_row(
+                "/plots/sim",
+                ns,
+                fallen=msg.fallen,
+                deadline_misses=msg.deadline_misses,
+                watchdog_state=msg.watchdog_state,
+            ),
+            log_time=ns,
+        )
         self.accept()
 
     # ------------------------------------------------------------ outputs

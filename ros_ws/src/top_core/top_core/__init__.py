@@ -1,1 +1,2 @@
-"""Pure algorithms of the TOP stack: robot description, PD law, rotations, stability metrics, re-timing, typed configs. Never imports rclpy."""
+"""Pure algorithms of the TOP stack: robot description, PD law, rotations, stability metrics, re-
+timing, typed configs. Never imports rclpy."""

@@ -39,8 +39,8 @@ GRAVITY = 9.81
 class ZmpSample:
     """Per source frame: CoM (world, m) and its ZMP offset D at the original speed (m)."""
 
-    com: np.ndarray        # (3,)
-    offset: np.ndarray     # (2,) ZMP - c_xy at rate r = 1
+    com: np.ndarray  # (3,)
+    offset: np.ndarray  # (2,) ZMP - c_xy at rate r = 1
 
 
 class CentroidalModel:
@@ -66,7 +66,7 @@ class CentroidalModel:
         self._v_idx = np.array([self.model.joints[self.model.getJointId(n)].idx_v for n in robot.joint_names])
         self._upper = robot.upper_indices
         self.q0 = np.zeros(self.model.nq)
-        self.q0[6] = 1.0                                  # identity quaternion (x, y, z, w)
+        self.q0[6] = 1.0  # identity quaternion (x, y, z, w)
         self.q0[self._q_idx] = robot.default_positions
         self.q0[2] = robot.default_base_height
         self._soles = self._sole_points(spec)
@@ -83,8 +83,11 @@ class CentroidalModel:
 
         out = {}
         for body in spec.bodies:
-            pts = [np.array(g.pos) - np.array([0.0, 0.0, g.size[0]]) for g in body.geoms
-                   if g.type == mujoco.mjtGeom.mjGEOM_SPHERE and (g.contype or g.conaffinity)]
+            pts = [
+                np.array(g.pos) - np.array([0.0, 0.0, g.size[0]])
+                for g in body.geoms
+                if g.type == mujoco.mjtGeom.mjGEOM_SPHERE and (g.contype or g.conaffinity)
+            ]
             if pts:
                 out[body.name] = np.array(pts)
         return out
@@ -128,8 +131,7 @@ class CentroidalModel:
         h = c[2] - self.sole_height
         # the soles unload as c''_z approaches -g: floored at 0.1 g (a huge offset, never a sign flip)
         denom = max(GRAVITY + cdd[2], 0.1 * GRAVITY)
-        offset = np.array([-(h * cdd[0] + ldot[1] / self.mass) / denom,
-                           -(h * cdd[1] - ldot[0] / self.mass) / denom])
+        offset = np.array([-(h * cdd[0] + ldot[1] / self.mass) / denom, -(h * cdd[1] - ldot[0] / self.mass) / denom])
         return ZmpSample(com=c, offset=offset)
 
     def margin(self, point_xy: np.ndarray) -> float:

@@ -1,7 +1,7 @@
 """Typed configuration: frozen dataclasses built from dicts/YAML that reject unknown keys.
 
-    cfg = from_dict(SimConfig, {"timestep": 0.002})
-    to_dict(cfg)  # plain dict, written next to every checkpoint and result
+cfg = from_dict(SimConfig, {"timestep": 0.002})
+to_dict(cfg)  # plain dict, written next to every checkpoint and result
 """
 
 from __future__ import annotations
@@ -87,9 +87,7 @@ def from_dict(cls: type[T], data: dict | None, where: str = "") -> T:
     fields = {f.name: f for f in dataclasses.fields(cls) if f.init}
     unknown = sorted(set(data) - set(fields))
     if unknown:
-        raise ConfigError(
-            f"{where or cls.__name__}: unknown key(s) {unknown}. Valid keys: {sorted(fields)}"
-        )
+        raise ConfigError(f"{where or cls.__name__}: unknown key(s) {unknown}. Valid keys: {sorted(fields)}")
     hints = typing.get_type_hints(cls)
     kwargs = {}
     for name, value in data.items():

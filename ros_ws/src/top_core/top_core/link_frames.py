@@ -41,7 +41,7 @@ class Transform:
 class BasePose:
     """The base body's pose in the world frame and where it came from (one of BASE_SOURCES)."""
 
-    position: np.ndarray     # (3,) m
+    position: np.ndarray  # (3,) m
     orientation: np.ndarray  # (4,) w, x, y, z, unit
     source: str
 
@@ -59,10 +59,15 @@ def quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Hamilton product of (..., 4) w, x, y, z quaternions."""
     aw, ax, ay, az = np.moveaxis(np.asarray(a, dtype=np.float64), -1, 0)
     bw, bx, by, bz = np.moveaxis(np.asarray(b, dtype=np.float64), -1, 0)
-    return np.stack([aw * bw - ax * bx - ay * by - az * bz,
-                     aw * bx + ax * bw + ay * bz - az * by,
-                     aw * by - ax * bz + ay * bw + az * bx,
-                     aw * bz + ax * by - ay * bx + az * bw], axis=-1)
+    return np.stack(
+        [
+            aw * bw - ax * bx - ay * by - az * bz,
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+        ],
+        axis=-1,
+    )
 
 
 def quat_conj(q: np.ndarray) -> np.ndarray:
@@ -84,9 +89,9 @@ def unit_quat(name: str, q: Sequence[float] | np.ndarray) -> np.ndarray:
 class LinkFrames:
     """Forward kinematics of every body of a free-base robot model.
 
-        frames = LinkFrames.for_robot(get_robot())
-        q = frames.joint_positions(msg.name, msg.position)      # unnamed joints at the default pose
-        tree = frames.transforms(q, frames.standing_base(q))     # world -> base -> ... -> each link
+    frames = LinkFrames.for_robot(get_robot())
+    q = frames.joint_positions(msg.name, msg.position)      # unnamed joints at the default pose
+    tree = frames.transforms(q, frames.standing_base(q))     # world -> base -> ... -> each link
     """
 
     def __init__(self, rm: RobotModel):
@@ -99,8 +104,9 @@ class LinkFrames:
         self._scratch = mujoco.MjData(model)
         self.world = model.body(0).name
         self.links: tuple[str, ...] = tuple(model.body(b).name for b in range(1, model.nbody))
-        self.parents: tuple[str, ...] = tuple(model.body(int(model.body_parentid[b])).name
-                                              for b in range(1, model.nbody))
+        self.parents: tuple[str, ...] = tuple(
+            model.body(int(model.body_parentid[b])).name for b in range(1, model.nbody)
+        )
         self.base = self.robot.base_body
         self._parent_ids = np.array(model.body_parentid[1:])
         self._index = {n: i for i, n in enumerate(self.robot.joint_names)}
@@ -120,7 +126,9 @@ class LinkFrames:
             raise InvalidInputError(f"{a.size} positions for {len(names)} joint names")
         unknown = [n for n in names if n not in self._index]
         if unknown:
-            raise InvalidInputError(f"unknown joint name(s) {unknown}; expected names from {list(self.robot.joint_names)}")
+            raise InvalidInputError(
+                f"unknown joint name(s) {unknown}; expected names from {list(self.robot.joint_names)}"
+            )
         if len(set(names)) != len(names):
             raise InvalidInputError(f"duplicate joint names in {names}")
         if not np.all(np.isfinite(a)):
@@ -144,11 +152,13 @@ class LinkFrames:
         self._kinematics(d, q, base.position, base.orientation)
         pos, quat, mat = d.xpos[1:], d.xquat[1:], d.xmat.reshape(-1, 3, 3)
         ppos, pquat, pmat = d.xpos[self._parent_ids], d.xquat[self._parent_ids], mat[self._parent_ids]
-        trans = np.einsum("kji,kj->ki", pmat, pos - ppos)   # R_parent^T (x_child - x_parent)
+        trans = np.einsum("kji,kj->ki", pmat, pos - ppos)  # R_parent^T (x_child - x_parent)
         rot = quat_mul(quat_conj(pquat), quat)
         rot /= np.linalg.norm(rot, axis=1, keepdims=True)
-        return [Transform(p, c, trans[k].copy(), rot[k].copy())
-                for k, (p, c) in enumerate(zip(self.parents, self.links, strict=True))]
+        return [
+            Transform(p, c, trans[k].copy(), rot[k].copy())
+            for k, (p, c) in enumerate(zip(self.parents, self.links, strict=True))
+        ]
 
     def world_poses(self, q: np.ndarray, base: BasePose) -> dict[str, tuple[np.ndarray, np.ndarray]]:
         """{link: (position, quaternion)} in the world frame."""
@@ -162,8 +172,9 @@ class LinkFrames:
         self._kinematics(d, q, np.zeros(3), IDENTITY_QUAT)
         return d.site_xpos[self.rm.hand_sites].copy()
 
-    def standing_base(self, q: np.ndarray, orientation: Sequence[float] | np.ndarray = IDENTITY_QUAT,
-                      source: str = "default") -> BasePose:
+    def standing_base(
+        self, q: np.ndarray, orientation: Sequence[float] | np.ndarray = IDENTITY_QUAT, source: str = "default"
+    ) -> BasePose:
         """The base over the origin with ``orientation``, at the height that puts the lowest
         point of the feet on the floor (z = 0): what a robot without a position estimate shows."""
         quat = unit_quat("base orientation", orientation)
@@ -234,8 +245,9 @@ class BaseSync:
         self._pending = (int(stamp_ns), np.asarray(q, dtype=np.float64))
         return out + self._resolve_pending(exact=True)
 
-    def ground_truth(self, stamp_ns: int, position: Sequence[float] | np.ndarray,
-                     orientation: Sequence[float] | np.ndarray) -> list[RobotState]:
+    def ground_truth(
+        self, stamp_ns: int, position: Sequence[float] | np.ndarray, orientation: Sequence[float] | np.ndarray
+    ) -> list[RobotState]:
         pos = np.asarray(position, dtype=np.float64)
         if pos.shape != (3,) or not np.all(np.isfinite(pos)):
             raise InvalidInputError(f"ground truth position must be 3 finite values, got {pos.tolist()}")

@@ -24,8 +24,13 @@ HAND_SITES = ("left_hand", "right_hand")
 
 
 def build_spec(
-    robot: RobotDescription, *, timestep: float = 0.002, payload_kg: float = 0.0, actuation: str = "torque",
-    fixed_base: bool = False, leg_gains: str = "policy",
+    robot: RobotDescription,
+    *,
+    timestep: float = 0.002,
+    payload_kg: float = 0.0,
+    actuation: str = "torque",
+    fixed_base: bool = False,
+    leg_gains: str = "policy",
 ) -> mujoco.MjSpec:
     """``actuation``: "torque" (motors, torque from our PD law) or "servo" (MuJoCo evaluates the
     same PD law with the robot's default gains, or with the hold gains on the legs when
@@ -94,12 +99,12 @@ class RobotModel:
 
     robot: RobotDescription
     model: mujoco.MjModel
-    qpos_idx: np.ndarray      # (n,) qpos address of each controlled joint
-    dof_idx: np.ndarray       # (n,) dof address of each controlled joint
+    qpos_idx: np.ndarray  # (n,) qpos address of each controlled joint
+    dof_idx: np.ndarray  # (n,) dof address of each controlled joint
     base_body: int
     torso_body: int
-    foot_bodies: np.ndarray   # (2,)
-    hand_sites: np.ndarray    # (2,)
+    foot_bodies: np.ndarray  # (2,)
+    hand_sites: np.ndarray  # (2,)
     floor_geom: int
     foot_geoms: frozenset[int]
     imu_gyro_adr: int
@@ -108,11 +113,17 @@ class RobotModel:
 
     @classmethod
     def build(
-        cls, robot: RobotDescription, *, timestep: float = 0.002, payload_kg: float = 0.0, actuation: str = "torque",
+        cls,
+        robot: RobotDescription,
+        *,
+        timestep: float = 0.002,
+        payload_kg: float = 0.0,
+        actuation: str = "torque",
         fixed_base: bool = False,
     ) -> RobotModel:
-        model = build_spec(robot, timestep=timestep, payload_kg=payload_kg, actuation=actuation,
-                           fixed_base=fixed_base).compile()
+        model = build_spec(
+            robot, timestep=timestep, payload_kg=payload_kg, actuation=actuation, fixed_base=fixed_base
+        ).compile()
         return cls.from_model(robot, model)
 
     @classmethod
@@ -136,7 +147,8 @@ class RobotModel:
                 raise UnknownNameError("actuator (in control order)", a.name, robot.joint_names)
         feet = np.array([bid(n) for n in robot.foot_bodies])
         foot_geoms = frozenset(
-            g for g in range(model.ngeom)
+            g
+            for g in range(model.ngeom)
             if model.geom_bodyid[g] in feet and model.geom_contype[g] | model.geom_conaffinity[g]
         )
         sensor = {model.sensor(i).name: i for i in range(model.nsensor)}

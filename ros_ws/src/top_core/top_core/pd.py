@@ -21,8 +21,8 @@ def pd_torque(
 ) -> np.ndarray:
     """All arrays (n,) in the same joint order; returns (n,) torques in N m."""
     tau = kp * (q_des - q) + kd * (dq_des - dq) + tau_ff
-    # NOTE: minimum/maximum pass NaN through (as np.clip does, at a fraction of its overhead); inputs are validated upstream, and the simulator
-    # treats a non-finite state as a fault.
+    # NOTE: minimum/maximum pass NaN through (as np.clip does, at a fraction of its overhead);
+    # inputs are validated upstream, and the simulator treats a non-finite state as a fault.
     return np.minimum(np.maximum(tau, -torque_limit), torque_limit)
 
 

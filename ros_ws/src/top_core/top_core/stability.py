@@ -57,7 +57,7 @@ def signed_distance_to_polygon(point: np.ndarray, polygon: np.ndarray) -> float:
         return float("-inf")
     if len(poly) == 1:
         return -float(np.linalg.norm(p - poly[0]))
-    ab = np.roll(poly, -1, axis=0) - poly          # every edge a -> b, closing the polygon
+    ab = np.roll(poly, -1, axis=0) - poly  # every edge a -> b, closing the polygon
     ap = p - poly
     denom = np.einsum("ij,ij->i", ab, ab)
     safe = np.where(denom > 0.0, denom, 1.0)
@@ -71,16 +71,16 @@ def signed_distance_to_polygon(point: np.ndarray, polygon: np.ndarray) -> float:
 
 @dataclass(frozen=True)
 class StabilityMetrics:
-    com: np.ndarray               # (3,)
-    com_projection: np.ndarray    # (3,), z = ground height
-    zmp: np.ndarray               # (3,), NaN when not valid
+    com: np.ndarray  # (3,)
+    com_projection: np.ndarray  # (3,), z = ground height
+    zmp: np.ndarray  # (3,), NaN when not valid
     zmp_valid: bool
-    support_polygon: np.ndarray   # (m, 3) CCW
-    zml_distance: float           # m, signed, positive inside; NaN when ZMP not valid
+    support_polygon: np.ndarray  # (m, 3) CCW
+    zml_distance: float  # m, signed, positive inside; NaN when ZMP not valid
     zmp_inside: bool
-    com_margin: float             # m, signed distance of the CoM projection
-    left_force: np.ndarray        # (3,) N
-    right_force: np.ndarray       # (3,) N
+    com_margin: float  # m, signed distance of the CoM projection
+    left_force: np.ndarray  # (3,) N
+    right_force: np.ndarray  # (3,) N
     left_contacts: int
     right_contacts: int
 

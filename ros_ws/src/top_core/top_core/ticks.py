@@ -17,7 +17,7 @@ class TickSync(Generic[A]):
     """Which state stamps are new ticks, and the answer to repeat for a repeated one."""
 
     def __init__(self) -> None:
-        self.last_ns = -1               # the newest tick taken (answered or being answered)
+        self.last_ns = -1  # the newest tick taken (answered or being answered)
         self._answer: A | None = None
         self._answer_ns = -1
 

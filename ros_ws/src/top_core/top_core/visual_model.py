@@ -24,8 +24,11 @@ from top_core.model import RobotModel, build_spec
 from top_core.rotations import quat_wxyz_to_matrix
 
 SHAPES = {
-    mujoco.mjtGeom.mjGEOM_MESH: "mesh", mujoco.mjtGeom.mjGEOM_BOX: "box", mujoco.mjtGeom.mjGEOM_SPHERE: "sphere",
-    mujoco.mjtGeom.mjGEOM_CYLINDER: "cylinder", mujoco.mjtGeom.mjGEOM_CAPSULE: "capsule",
+    mujoco.mjtGeom.mjGEOM_MESH: "mesh",
+    mujoco.mjtGeom.mjGEOM_BOX: "box",
+    mujoco.mjtGeom.mjGEOM_SPHERE: "sphere",
+    mujoco.mjtGeom.mjGEOM_CYLINDER: "cylinder",
+    mujoco.mjtGeom.mjGEOM_CAPSULE: "capsule",
     mujoco.mjtGeom.mjGEOM_ELLIPSOID: "ellipsoid",
 }
 
@@ -41,10 +44,10 @@ class VisualGeom:
 
     body: str
     shape: str
-    position: np.ndarray      # (3,) m, in the body frame
-    orientation: np.ndarray   # (4,) w, x, y, z
-    size: np.ndarray          # (3,)
-    rgba: np.ndarray          # (4,) in [0, 1]
+    position: np.ndarray  # (3,) m, in the body frame
+    orientation: np.ndarray  # (4,) w, x, y, z
+    size: np.ndarray  # (3,)
+    rgba: np.ndarray  # (4,) in [0, 1]
     mesh: str = ""
     vertices: np.ndarray | None = None
     faces: np.ndarray | None = None
@@ -73,12 +76,21 @@ def visual_geoms(model: mujoco.MjModel) -> list[VisualGeom]:
             mesh = model.mesh(k).name
             va, vn = model.mesh_vertadr[k], model.mesh_vertnum[k]
             fa, fn = model.mesh_faceadr[k], model.mesh_facenum[k]
-            vertices = np.array(model.mesh_vert[va:va + vn], dtype=np.float32)
-            faces = np.array(model.mesh_face[fa:fa + fn], dtype=np.int32)
-        out.append(VisualGeom(
-            body=model.body(int(model.geom_bodyid[g])).name, shape=shape,
-            position=np.array(model.geom_pos[g]), orientation=np.array(model.geom_quat[g]),
-            size=np.array(model.geom_size[g]), rgba=_rgba(model, g), mesh=mesh, vertices=vertices, faces=faces))
+            vertices = np.array(model.mesh_vert[va : va + vn], dtype=np.float32)
+            faces = np.array(model.mesh_face[fa : fa + fn], dtype=np.int32)
+        out.append(
+            VisualGeom(
+                body=model.body(int(model.geom_bodyid[g])).name,
+                shape=shape,
+                position=np.array(model.geom_pos[g]),
+                orientation=np.array(model.geom_quat[g]),
+                size=np.array(model.geom_size[g]),
+                rgba=_rgba(model, g),
+                mesh=mesh,
+                vertices=vertices,
+                faces=faces,
+            )
+        )
     return out
 
 
@@ -103,8 +115,9 @@ def _origin(pos, quat) -> str:
     return f'<origin xyz="{p[0]:.9g} {p[1]:.9g} {p[2]:.9g}" rpy="{roll:.9g} {pitch:.9g} {yaw:.9g}"/>'
 
 
-def _geometry(model: mujoco.MjModel, g: int,
-              mesh_files: dict[str, tuple[str, np.ndarray]]) -> tuple[str, np.ndarray, np.ndarray]:
+def _geometry(
+    model: mujoco.MjModel, g: int, mesh_files: dict[str, tuple[str, np.ndarray]]
+) -> tuple[str, np.ndarray, np.ndarray]:
     """(URDF <geometry>, position, orientation in the body frame) of geom ``g``."""
     pos, quat, size = np.array(model.geom_pos[g]), np.array(model.geom_quat[g]), model.geom_size[g]
     shape = SHAPES[mujoco.mjtGeom(int(model.geom_type[g]))]
@@ -118,8 +131,14 @@ def _geometry(model: mujoco.MjModel, g: int,
         pos = pos - quat_wxyz_to_matrix(quat) @ quat_wxyz_to_matrix(mquat).T @ model.mesh_pos[k]
         quat = quat_mul(quat, quat_conj(mquat))
         file_path, scale = mesh_files[name]
-        return (f'<mesh filename={quoteattr("file://" + file_path)} scale="{scale[0]:.9g} {scale[1]:.9g} '
-                f'{scale[2]:.9g}"/>'), pos, quat
+        return (
+            (
+                f'<mesh filename={quoteattr("file://" + file_path)} scale="{scale[0]:.9g} {scale[1]:.9g} '
+                f'{scale[2]:.9g}"/>'
+            ),
+            pos,
+            quat,
+        )
     if shape == "box":
         return f'<box size="{2 * size[0]:.9g} {2 * size[1]:.9g} {2 * size[2]:.9g}"/>', pos, quat
     if shape in ("cylinder", "capsule"):  # NOTE: URDF has no capsule; its cylinder part stands for it
@@ -152,9 +171,14 @@ def robot_urdf(rm: RobotModel) -> str:
         for i, g in enumerate(drawn.get(b, [])):
             geometry, pos, quat = _geometry(model, g, mesh_files)
             r = _rgba(model, g)
-            lines += ["    <visual>", f"      {_origin(pos, quat)}", f"      <geometry>{geometry}</geometry>",
-                      f'      <material name="{model.body(b).name}_{i}"><color rgba="{r[0]:.4g} {r[1]:.4g} '
-                      f'{r[2]:.4g} {r[3]:.4g}"/></material>', "    </visual>"]
+            lines += [
+                "    <visual>",
+                f"      {_origin(pos, quat)}",
+                f"      <geometry>{geometry}</geometry>",
+                f'      <material name="{model.body(b).name}_{i}"><color rgba="{r[0]:.4g} {r[1]:.4g} '
+                f'{r[2]:.4g} {r[3]:.4g}"/></material>',
+                "    </visual>",
+            ]
         lines.append("  </link>")
     for b in range(1, model.nbody):
         parent = int(model.body_parentid[b])
@@ -165,22 +189,30 @@ def robot_urdf(rm: RobotModel) -> str:
         if joints:
             j = joints[0]
             if len(joints) > 1 or model.jnt_type[j] != mujoco.mjtJoint.mjJNT_HINGE or np.any(model.jnt_pos[j] != 0):
-                raise ConfigError(f"body {model.body(b).name!r}: only one hinge at the body origin per body "
-                                  f"translates to URDF, got {len(joints)} joint(s) of type {int(model.jnt_type[j])}")
+                raise ConfigError(
+                    f"body {model.body(b).name!r}: only one hinge at the body origin per body "
+                    f"translates to URDF, got {len(joints)} joint(s) of type {int(model.jnt_type[j])}"
+                )
             name, kind = model.joint(j).name, "revolute"
             try:
                 spec_j = robot.joints[robot.joint_index(name)]
             except UnknownNameError:
-                raise ConfigError(f"joint {name!r} of the model is not a controlled joint of robot {robot.name}; "
-                                  f"controlled: {list(robot.joint_names)}") from None
+                raise ConfigError(
+                    f"joint {name!r} of the model is not a controlled joint of robot {robot.name}; "
+                    f"controlled: {list(robot.joint_names)}"
+                ) from None
             ax = model.jnt_axis[j]
-            extra = (f'\n    <axis xyz="{ax[0]:.9g} {ax[1]:.9g} {ax[2]:.9g}"/>'
-                     f'\n    <limit lower="{spec_j.lower:.9g}" upper="{spec_j.upper:.9g}" '
-                     f'effort="{spec_j.torque_limit:.9g}" velocity="{spec_j.velocity_limit:.9g}"/>')
-        lines += [f"  <joint name={quoteattr(name)} type=\"{kind}\">",
-                  f"    <parent link={quoteattr(model.body(parent).name)}/>",
-                  f"    <child link={quoteattr(model.body(b).name)}/>",
-                  f"    {_origin(model.body_pos[b], model.body_quat[b])}{extra}",
-                  "  </joint>"]
+            extra = (
+                f'\n    <axis xyz="{ax[0]:.9g} {ax[1]:.9g} {ax[2]:.9g}"/>'
+                f'\n    <limit lower="{spec_j.lower:.9g}" upper="{spec_j.upper:.9g}" '
+                f'effort="{spec_j.torque_limit:.9g}" velocity="{spec_j.velocity_limit:.9g}"/>'
+            )
+        lines += [
+            f'  <joint name={quoteattr(name)} type="{kind}">',
+            f"    <parent link={quoteattr(model.body(parent).name)}/>",
+            f"    <child link={quoteattr(model.body(b).name)}/>",
+            f"    {_origin(model.body_pos[b], model.body_quat[b])}{extra}",
+            "  </joint>",
+        ]
     lines.append("</robot>")
     return "\n".join(lines) + "\n"

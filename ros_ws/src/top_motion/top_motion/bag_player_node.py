@@ -43,8 +43,13 @@ class BagPlayerParams:
     loop: bool = param(False, "after the last frame start again at start_offset")
     max_frames_per_tick: int = param(50, "most frames published per 10 ms tick", 1, 100000)
     wait_for_subscribers: int = param(1, "start when this many subscribers match the output topic", 0, 1000)
-    wait_timeout: float = param(60.0, "fail (exit 1, naming the topic) when the subscribers have not matched within "
-                                      "this many wall seconds (0: wait forever)", 0.0, 86400.0)
+    wait_timeout: float = param(
+        60.0,
+        "fail (exit 1, naming the topic) when the subscribers have not matched within "
+        "this many wall seconds (0: wait forever)",
+        0.0,
+        86400.0,
+    )
     exit_at_end: bool = param(False, "exit once the bag has been played (when not looping)")
 
 
@@ -60,9 +65,17 @@ class BagPlayer(TopNode):
         if p.start_offset >= duration:
             raise ConfigError(f"start_offset={p.start_offset} s is past the end of bag {p.bag} ({duration:.2f} s)")
         self.clip_info = {i["source_id"]: i for i in self.bag.clip_infos()}
-        self.playback = Playback(lambda start: self.bag.frames(start), self.bag.start_ns, PlaybackConfig(
-            rate=p.rate, lead_time=p.lead_time, start_offset=p.start_offset, loop=p.loop,
-            max_burst=p.max_frames_per_tick))
+        self.playback = Playback(
+            lambda start: self.bag.frames(start),
+            self.bag.start_ns,
+            PlaybackConfig(
+                rate=p.rate,
+                lead_time=p.lead_time,
+                start_offset=p.start_offset,
+                loop=p.loop,
+                max_burst=p.max_frames_per_tick,
+            ),
+        )
         self.pub = self.create_publisher(MotionFrame, p.topic, qos.REFERENCE)
         self.pub_info = self.create_publisher(String, p.clip_info_topic, qos.REFERENCE) if p.clip_info_topic else None
         self.done = False
@@ -76,7 +89,8 @@ class BagPlayer(TopNode):
         self.create_timer(TICK, self.on_tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(
             f"playing {p.bag} ({self.bag.frame_count} frames, {duration:.1f} s, {len(self.clip_info)} clips) on "
-            f"{p.topic} at rate {p.rate}, lead {p.lead_time} s, {'sim' if self._sim_time() else 'wall'} time")
+            f"{p.topic} at rate {p.rate}, lead {p.lead_time} s, {'sim' if self._sim_time() else 'wall'} time"
+        )
         self.set_state("waiting for subscribers" if p.wait_for_subscribers else "playing", ready=True)
 
     def _sim_time(self) -> bool:
@@ -90,9 +104,11 @@ class BagPlayer(TopNode):
             if matched < self.params.wait_for_subscribers:
                 waited = time.monotonic() - self._wait_start
                 if self.params.wait_timeout and waited > self.params.wait_timeout:
-                    msg = (f"{self.params.topic} has {matched} of the {self.params.wait_for_subscribers} subscribers "
-                           f"it waits for after {waited:.0f} s: never started (is a reader of {self.params.topic} "
-                           f"missing or stuck?)")
+                    msg = (
+                        f"{self.params.topic} has {matched} of the {self.params.wait_for_subscribers} subscribers "
+                        f"it waits for after {waited:.0f} s: never started (is a reader of {self.params.topic} "
+                        f"missing or stuck?)"
+                    )
                     self.get_logger().error(msg)
                     self.set_state(f"error: {msg}", ready=False)
                     self.exit_code = 1
@@ -129,10 +145,19 @@ class BagPlayer(TopNode):
 
     @staticmethod
     def _message(f: Frame, stamp) -> MotionFrame:
-        return motion_frame_msg(stamp, source_id=f.source_id, frame_index=f.frame_index, source_time=f.source_time,
-                                live=f.live, last_frame=f.last_frame, joint_names=f.joint_names, position=f.position,
-                                velocity=f.velocity, base_orientation_6d=f.base_orientation_6d,
-                                root_position=f.root_position)
+        return motion_frame_msg(
+            stamp,
+            source_id=f.source_id,
+            frame_index=f.frame_index,
+            source_time=f.source_time,
+            live=f.live,
+            last_frame=f.last_frame,
+            joint_names=f.joint_names,
+            position=f.position,
+            velocity=f.velocity,
+            base_orientation_6d=f.base_orientation_6d,
+            root_position=f.root_position,
+        )
 
     def destroy_node(self):
         self.bag.close()

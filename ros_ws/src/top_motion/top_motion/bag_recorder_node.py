@@ -38,12 +38,23 @@ from top_ros.params import declare, param
 class BagRecorderParams:
     topics: tuple = param(("/reference/motion",), "topics to record")
     # NOTE: a comma-separated string, not a list: top_ros.params cannot read back an empty list.
-    types: str = param("", "message type per topic, comma-separated, same order ('pkg/msg/Name'); empty: from the graph")
+    types: str = param(
+        "", "message type per topic, comma-separated, same order ('pkg/msg/Name'); empty: from the graph"
+    )
     output: str = param("", "bag folder to create (empty: runs/bags/record_<UTC time>)")
     compress: bool = param(True, "zstd compression of the MCAP chunks")
     max_messages: int = param(0, "stop after this many messages in all (0: no limit)", 0, 2**31 - 1)
-    discovery_timeout: float = param(10.0, "after this many s with a topic type still unknown: warn, and report ready with the topics found", 0.1, 3600.0)
-    tf: bool = param(True, "when /joint_states is recorded, also write /tf and /robot_description (URDF) so that 3D viewers show the robot")
+    discovery_timeout: float = param(
+        10.0,
+        "after this many s with a topic type still unknown: warn, and report ready with the topics found",
+        0.1,
+        3600.0,
+    )
+    tf: bool = param(
+        True,
+        "when /joint_states is recorded, also write /tf and /robot_description (URDF) so that 3D viewers "
+        "show the robot",
+    )
 
 
 # the base-pose topics read for /tf only: a shallow queue, as they are not recorded
@@ -65,9 +76,11 @@ def subscription_qos(publishers) -> tuple[QoSProfile, str]:
     best_effort = any(p.qos_profile.reliability == ReliabilityPolicy.BEST_EFFORT for p in pubs)
     latched = bool(pubs) and all(p.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in pubs)
     profile = QoSProfile(
-        history=HistoryPolicy.KEEP_ALL, depth=1000,
+        history=HistoryPolicy.KEEP_ALL,
+        depth=1000,
         reliability=ReliabilityPolicy.BEST_EFFORT if best_effort else ReliabilityPolicy.RELIABLE,
-        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE,
+    )
     note = "best effort publisher: loss is possible" if best_effort else ""
     return profile, note
 
@@ -82,8 +95,9 @@ class BagRecorder(TopNode):
             raise ConfigError(f"parameter topics has duplicates: {list(p.topics)}")
         types = [t.strip() for t in p.types.split(",")] if p.types.strip() else []
         if types and len(types) != len(p.topics):
-            raise ConfigError(f"parameter types has {len(types)} entries {types} for {len(p.topics)} topics "
-                              f"{list(p.topics)}")
+            raise ConfigError(
+                f"parameter types has {len(types)} entries {types} for {len(p.topics)} topics {list(p.topics)}"
+            )
         self.wanted = {t: (types[i] if types else None) for i, t in enumerate(p.topics)}
         out = p.output or str(Path("runs") / "bags" / time.strftime("record_%Y%m%dT%H%M%SZ", time.gmtime()))
         self.writer = AtomicBagWriter(out, compress=p.compress)
@@ -117,8 +131,13 @@ class BagRecorder(TopNode):
             # the base pose of the transforms, read (not recorded) when not among the topics
             for topic, typename in STATE_TOPICS.items():
                 if topic not in self.wanted:
-                    self.create_subscription(get_message(typename), topic,
-                                             lambda data, topic=topic: self.on_state(topic, data), BASE_QOS, raw=True)
+                    self.create_subscription(
+                        get_message(typename),
+                        topic,
+                        lambda data, topic=topic: self.on_state(topic, data),
+                        BASE_QOS,
+                        raw=True,
+                    )
         self.on_discover()
 
     # ------------------------------------------------------------ discovery
@@ -147,8 +166,9 @@ class BagRecorder(TopNode):
                 # recording what it has: a recorder must not hold a graph's start-up hostage (on a
                 # loaded machine discovery of one publisher can take long); the rest is subscribed
                 # as soon as it appears, and the status says what is still missing
-                self.get_logger().warning(f"still no publisher (type unknown) for {pending}; recording the "
-                                          f"other topics and waiting for these")
+                self.get_logger().warning(
+                    f"still no publisher (type unknown) for {pending}; recording the other topics and waiting for these"
+                )
                 self.set_state(f"{self._counts_text()}; waiting for the types of {pending}", ready=True)
         else:
             self.set_state(self._counts_text(), ready=True)
@@ -169,7 +189,8 @@ class BagRecorder(TopNode):
             self.get_logger().warning(f"{topic}: {note}")
         self.connections[topic] = conn
         self.subscriptions_by_topic[topic] = self.create_subscription(
-            msg_cls, topic, lambda data, topic=topic: self.on_message(topic, data), profile, raw=True)
+            msg_cls, topic, lambda data, topic=topic: self.on_message(topic, data), profile, raw=True
+        )
         self.get_logger().info(f"recording {topic} ({typename}, {profile.reliability.name.lower()})")
 
     # ------------------------------------------------------------ recording
@@ -208,8 +229,9 @@ class BagRecorder(TopNode):
             self.set_state(self._counts_text())
 
     def counts(self) -> dict[str, dict[str, int]]:
-        return {t: {"received": self.received[t], "written": self.written[t], "failed": self.failed[t]}
-                for t in self.wanted}
+        return {
+            t: {"received": self.received[t], "written": self.written[t], "failed": self.failed[t]} for t in self.wanted
+        }
 
     def finish(self) -> Path | None:
         """Stop recording, close the bag and move it into place. Idempotent."""

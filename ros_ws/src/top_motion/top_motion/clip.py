@@ -14,17 +14,17 @@ import numpy as np
 from top_core.errors import InvalidInputError
 from top_core.retiming import FRAME_PERIOD
 
-DT = FRAME_PERIOD    # s between frames (100 Hz, the dataset's source rate)
-MAX_FRAMES = 1500    # 15 s
+DT = FRAME_PERIOD  # s between frames (100 Hz, the dataset's source rate)
+MAX_FRAMES = 1500  # 15 s
 
 
 @dataclass
 class Clip:
-    source_id: str                      # "M/wipe/test-0003"
-    category: str                       # "wipe"
+    source_id: str  # "M/wipe/test-0003"
+    category: str  # "wipe"
     joint_names: tuple[str, ...]
-    positions: np.ndarray               # (T, J) rad
-    velocities: np.ndarray              # (T, J) rad/s
+    positions: np.ndarray  # (T, J) rad
+    velocities: np.ndarray  # (T, J) rad/s
     metadata: dict = field(default_factory=dict)
     dt: float = DT
 
@@ -33,11 +33,14 @@ class Clip:
         self.velocities = np.asarray(self.velocities, dtype=np.float64)
         j = len(self.joint_names)
         if self.positions.ndim != 2 or self.positions.shape[1] != j or self.positions.shape[0] < 2:
-            raise InvalidInputError(f"clip {self.source_id!r}: positions have shape {self.positions.shape}, "
-                                    f"expected (T >= 2, {j})")
+            raise InvalidInputError(
+                f"clip {self.source_id!r}: positions have shape {self.positions.shape}, expected (T >= 2, {j})"
+            )
         if self.velocities.shape != self.positions.shape:
-            raise InvalidInputError(f"clip {self.source_id!r}: velocities have shape {self.velocities.shape}, "
-                                    f"positions {self.positions.shape}")
+            raise InvalidInputError(
+                f"clip {self.source_id!r}: velocities have shape {self.velocities.shape}, "
+                f"positions {self.positions.shape}"
+            )
         if not (np.all(np.isfinite(self.positions)) and np.all(np.isfinite(self.velocities))):
             raise InvalidInputError(f"clip {self.source_id!r}: positions or velocities contain NaN or inf")
 

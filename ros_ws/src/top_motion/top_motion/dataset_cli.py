@@ -34,9 +34,19 @@ def default_out_dir(set_name: str, split: str, seed: int, n_clips: int) -> Path:
     return root / DEFAULT_CACHE / f"{set_name}_{split}_s{seed}_n{n_clips}"
 
 
-def generate(set_name: str, out_dir: str | Path, n_clips: int, seed: int, split: str, *, min_frames: int = 0,
-             overwrite: bool = False, categories: Sequence[str] | None = None, config: GeneratorConfig | None = None,
-             progress: Callable[[int, Clip], None] | None = None) -> BagSummary:
+def generate(
+    set_name: str,
+    out_dir: str | Path,
+    n_clips: int,
+    seed: int,
+    split: str,
+    *,
+    min_frames: int = 0,
+    overwrite: bool = False,
+    categories: Sequence[str] | None = None,
+    config: GeneratorConfig | None = None,
+    progress: Callable[[int, Clip], None] | None = None,
+) -> BagSummary:
     """Generate ``n_clips`` clips of set M, T or demo (T, long showy clips) into a bag at ``out_dir``.
 
     Clip i of (set, split, seed) is always the same clip; ``min_frames`` keeps adding clips
@@ -72,9 +82,15 @@ def generate(set_name: str, out_dir: str | Path, n_clips: int, seed: int, split:
             yield clip
             i += 1
 
-    dataset = {"set": set_name, "generator_set": gen_set, "split": split, "seed": seed,
-               "generator_version": GENERATOR_VERSION, "robot": gen.kin.robot.name,
-               "config": {k: getattr(gen.config, k) for k in gen.config.__dataclass_fields__}}
+    dataset = {
+        "set": set_name,
+        "generator_set": gen_set,
+        "split": split,
+        "seed": seed,
+        "generator_version": GENERATOR_VERSION,
+        "robot": gen.kin.robot.name,
+        "config": {k: getattr(gen.config, k) for k in gen.config.__dataclass_fields__},
+    }
     return write_clips(out_dir, stream(), dataset=dataset, overwrite=overwrite)
 
 
@@ -85,14 +101,28 @@ def cmd_generate(args) -> int:
 
     def progress(i: int, clip: Clip) -> None:
         if args.verbose or (i + 1) % 25 == 0:
-            print(f"  clip {i + 1}: {clip.source_id} {clip.frames} frames, peak {clip.metadata['peak_joint_speed']} "
-                  f"rad/s ({time.monotonic() - t0:.1f} s)", file=sys.stderr, flush=True)
+            print(
+                f"  clip {i + 1}: {clip.source_id} {clip.frames} frames, peak {clip.metadata['peak_joint_speed']} "
+                f"rad/s ({time.monotonic() - t0:.1f} s)",
+                file=sys.stderr,
+                flush=True,
+            )
 
-    summary = generate(args.set, out, args.clips, args.seed, args.split, min_frames=int(args.min_minutes * 60 / DT),
-                       overwrite=args.force, progress=progress)
+    summary = generate(
+        args.set,
+        out,
+        args.clips,
+        args.seed,
+        args.split,
+        min_frames=int(args.min_minutes * 60 / DT),
+        overwrite=args.force,
+        progress=progress,
+    )
     wall = time.monotonic() - t0
-    print(f"wrote {summary.path}: {summary.clips} clips, {summary.frames} frames "
-          f"({summary.frames * DT / 60:.1f} min), {summary.size_bytes / 1e6:.2f} MB in {wall:.1f} s")
+    print(
+        f"wrote {summary.path}: {summary.clips} clips, {summary.frames} frames "
+        f"({summary.frames * DT / 60:.1f} min), {summary.size_bytes / 1e6:.2f} MB in {wall:.1f} s"
+    )
     return 0
 
 
@@ -126,8 +156,15 @@ def register(subparsers) -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="dataset_command", required=True)
 
     g = sub.add_parser("generate", help="generate a motion set into a rosbag2 (MCAP) bag")
-    g.add_argument("--set", required=True, choices=DATASET_SETS, help="M: manipulation; T: unseen, harder; R: random poses (training only); demo")
-    g.add_argument("--out", default="", help=f"bag folder to create (default: {DEFAULT_CACHE}/<set>_<split>_s<seed>_n<N>)")
+    g.add_argument(
+        "--set",
+        required=True,
+        choices=DATASET_SETS,
+        help="M: manipulation; T: unseen, harder; R: random poses (training only); demo",
+    )
+    g.add_argument(
+        "--out", default="", help=f"bag folder to create (default: {DEFAULT_CACHE}/<set>_<split>_s<seed>_n<N>)"
+    )
     g.add_argument("--clips", type=int, default=50, help="number of clips (default 50)")
     g.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     g.add_argument("--split", default="train", choices=SPLITS, help="which split's stream of clips")

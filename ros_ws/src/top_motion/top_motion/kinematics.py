@@ -23,8 +23,8 @@ ARM_ROLES = ("shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow", "wrist_
 
 @dataclass(frozen=True)
 class IKResult:
-    q: np.ndarray          # (15,) upper-joint angles, rad
-    error: float           # m, largest remaining hand position error
+    q: np.ndarray  # (15,) upper-joint angles, rad
+    error: float  # m, largest remaining hand position error
     iterations: int
 
     @property
@@ -39,8 +39,9 @@ class UpperBodyKinematics:
     that passes the check keeps a small clearance between links.
     """
 
-    def __init__(self, robot: RobotDescription | None = None, *, collision_margin: float = 0.01,
-                 limit_margin: float = 0.05):
+    def __init__(
+        self, robot: RobotDescription | None = None, *, collision_margin: float = 0.01, limit_margin: float = 0.05
+    ):
         if not (0.0 <= collision_margin <= 0.1):
             raise InvalidInputError(f"collision_margin={collision_margin} m is outside [0, 0.1]")
         if not (0.0 <= limit_margin <= 0.3):
@@ -84,11 +85,18 @@ class UpperBodyKinematics:
             if len(self.arm[side]) != len(ARM_ROLES) or len(self.arm_position[side]) != 4:
                 raise InvalidInputError(
                     f"{side} arm has joints {[self.joint_names[i] for i in self.arm[side]]}; the motion generator "
-                    f"expects a 7-DoF arm with roles {list(ARM_ROLES)}")
+                    f"expects a 7-DoF arm with roles {list(ARM_ROLES)}"
+                )
         # role -> index into the 15 upper joints, per side, roles in chain order (body depth)
         self.role: dict[str, dict[str, int]] = {
-            s: {r: int(i) for r, i in zip(ARM_ROLES, sorted(self.arm[s].tolist(), key=lambda i: self._depth(jbody[i])),
-                                          strict=True)} for s in SIDES}
+            s: {
+                r: int(i)
+                for r, i in zip(
+                    ARM_ROLES, sorted(self.arm[s].tolist(), key=lambda i: self._depth(jbody[i])), strict=True
+                )
+            }
+            for s in SIDES
+        }
         in_arm = set(np.concatenate(list(self.arm.values())).tolist())
         self.torso_joints = np.array([i for i in range(len(self.joint_names)) if i not in in_arm])
 
@@ -158,9 +166,17 @@ class UpperBodyKinematics:
         return np.minimum(np.maximum(q, self.safe_lower), self.safe_upper)
 
     # ------------------------------------------------------------ inverse kinematics
-    def solve(self, q_init: np.ndarray, targets: dict[str, np.ndarray], *, posture: np.ndarray | None = None,
-              iterations: int = 60, tol: float = 1e-3, damping: float = 0.03,
-              posture_gain: float = 0.05) -> IKResult:
+    def solve(
+        self,
+        q_init: np.ndarray,
+        targets: dict[str, np.ndarray],
+        *,
+        posture: np.ndarray | None = None,
+        iterations: int = 60,
+        tol: float = 1e-3,
+        damping: float = 0.03,
+        posture_gain: float = 0.05,
+    ) -> IKResult:
         """Hand position IK by damped least squares with a posture bias in the null space.
 
         targets: side ("left"/"right") -> (3,) world position of that hand site (m).
@@ -198,10 +214,10 @@ class UpperBodyKinematics:
             mujoco.mj_comPos(m, d)
             for k, site in enumerate(sites):
                 mujoco.mj_jacSite(m, d, self._jacp, None, site)
-                jac[3 * k:3 * k + 3] = self._jacp[:, cols]
-            w = np.linalg.solve(jac @ jac.T + damp, jac)          # (J J^T + l^2)^-1 J
-            v = posture_gain * (posture[active] - qa)               # posture bias
-            dq = w.T @ e + v - w.T @ (jac @ v)                      # J+ e + (I - J+ J) v
+                jac[3 * k : 3 * k + 3] = self._jacp[:, cols]
+            w = np.linalg.solve(jac @ jac.T + damp, jac)  # (J J^T + l^2)^-1 J
+            v = posture_gain * (posture[active] - qa)  # posture bias
+            dq = w.T @ e + v - w.T @ (jac @ v)  # J+ e + (I - J+ J) v
             step = np.abs(dq).max()
             if step > 0.2:
                 dq *= 0.2 / step
@@ -251,8 +267,9 @@ class UpperBodyKinematics:
         return None
 
 
-def reach(kin: UpperBodyKinematics, targets: dict[str, np.ndarray], starts: list[np.ndarray],
-          **solve_kwargs) -> IKResult | None:
+def reach(
+    kin: UpperBodyKinematics, targets: dict[str, np.ndarray], starts: list[np.ndarray], **solve_kwargs
+) -> IKResult | None:
     """First converged, collision-free IK solution over the start postures, tried in order.
 
     Each start is also the posture bias of its solve, so different starts give different

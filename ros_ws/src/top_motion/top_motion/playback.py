@@ -20,11 +20,11 @@ from top_motion.clip import DT
 
 @dataclass(frozen=True)
 class PlaybackConfig:
-    rate: float = 1.0            # source seconds per clock second
-    lead_time: float = 2.0       # clock seconds of motion published ahead of the playhead
-    start_offset: float = 0.0    # s of the bag skipped at the start
+    rate: float = 1.0  # source seconds per clock second
+    lead_time: float = 2.0  # clock seconds of motion published ahead of the playhead
+    start_offset: float = 0.0  # s of the bag skipped at the start
     loop: bool = False
-    max_burst: int = 50          # frames per call at most
+    max_burst: int = 50  # frames per call at most
 
     def __post_init__(self) -> None:
         if not (0.01 <= self.rate <= 100.0):
@@ -48,12 +48,12 @@ class Playback:
         self.config = config
         self._open = open_frames
         self._start_ns = int(bag_start_ns) + int(round(config.start_offset * 1e9))
-        self.playhead = 0.0           # source s since playback started (all loops)
-        self.loops = 0                # completed passes over the bag
-        self.published = 0            # frames handed out
+        self.playhead = 0.0  # source s since playback started (all loops)
+        self.loops = 0  # completed passes over the bag
+        self.published = 0  # frames handed out
         self.last_due: float | None = None
-        self.exhausted = False        # no frame will come any more (end of bag, not looping)
-        self._base = 0.0              # source s at which this pass's first frame is due
+        self.exhausted = False  # no frame will come any more (end of bag, not looping)
+        self._base = 0.0  # source s at which this pass's first frame is due
         self._it: Iterator[Frame] | None = None
         self._next: Frame | None = None
         self._in_pass = 0

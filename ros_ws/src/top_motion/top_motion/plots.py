@@ -57,15 +57,23 @@ def plot_m_vs_t(m_bag: str | Path, t_bag: str | Path, out: str | Path) -> Path:
     bins = np.linspace(0.0, max(v.max() for v in speeds.values()) * 1.05, 60)
     for s, v in speeds.items():
         moving = v[v > 1e-3]
-        ax.hist(moving, bins=bins, alpha=0.6, color=COLORS[s], density=True,
-                label=f"{s} (p95 {np.percentile(moving, 95):.2f})")
+        ax.hist(
+            moving,
+            bins=bins,
+            alpha=0.6,
+            color=COLORS[s],
+            density=True,
+            label=f"{s} (p95 {np.percentile(moving, 95):.2f})",
+        )
     ax.set_yscale("log")
     ax.set_xlabel("fastest joint speed per frame, moving frames (rad/s)")
     ax.set_ylabel("density")
     ax.legend()
     minutes = {s: sum(c.frames for c in clips) * DT / 60 for s, clips in sets.items()}
-    fig.suptitle(f"Set M (manipulation, {len(sets['M'])} clips, {minutes['M']:.1f} min) vs set T "
-                 f"(unseen, harder, {len(sets['T'])} clips, {minutes['T']:.1f} min)")
+    fig.suptitle(
+        f"Set M (manipulation, {len(sets['M'])} clips, {minutes['M']:.1f} min) vs set T "
+        f"(unseen, harder, {len(sets['T'])} clips, {minutes['T']:.1f} min)"
+    )
     fig.tight_layout()
     out = Path(out)
     out.parent.mkdir(parents=True, exist_ok=True)
@@ -76,8 +84,10 @@ def plot_m_vs_t(m_bag: str | Path, t_bag: str | Path, out: str | Path) -> Path:
 
 def bags_table(bags: Sequence[str | Path]) -> str:
     """Markdown table of motion bags: clips, frames, minutes, categories, speeds, size."""
-    rows = ["| bag | set / split | clips | frames | minutes | categories | peak joint speed, median / max (rad/s) | size |",
-            "|---|---|---:|---:|---:|---|---|---:|"]
+    rows = [
+        "| bag | set / split | clips | frames | minutes | categories | peak joint speed, median / max (rad/s) | size |",
+        "|---|---|---:|---:|---:|---|---|---:|",
+    ]
     total = 0
     for b in bags:
         info = bag_info(b)
@@ -86,9 +96,11 @@ def bags_table(bags: Sequence[str | Path]) -> str:
             peaks = np.array([i["peak_joint_speed"] for i in bag.clip_infos()])
         cats = ", ".join(f"{k} {v}" for k, v in sorted(info["categories"].items()))
         total += info["size_bytes"]
-        rows.append(f"| `{Path(b).name}` | {ds.get('set', '?')} / {ds.get('split', '?')} (seed {ds.get('seed', '?')}) "
-                    f"| {info['clips']} | {info['frames']} | {info['frames'] * DT / 60:.1f} | {cats} "
-                    f"| {np.median(peaks):.2f} / {peaks.max():.2f} | {info['size_bytes'] / 1e6:.2f} MB |")
+        rows.append(
+            f"| `{Path(b).name}` | {ds.get('set', '?')} / {ds.get('split', '?')} (seed {ds.get('seed', '?')}) "
+            f"| {info['clips']} | {info['frames']} | {info['frames'] * DT / 60:.1f} | {cats} "
+            f"| {np.median(peaks):.2f} / {peaks.max():.2f} | {info['size_bytes'] / 1e6:.2f} MB |"
+        )
     rows.append(f"| **total** | | | | | | | **{total / 1e6:.2f} MB** |")
     return "\n".join(rows)
 

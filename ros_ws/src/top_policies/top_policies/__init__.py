@@ -1,1 +1,2 @@
-"""Learned components of TOP: beta-VAE motion prior, lower-body balance policy, time optimization policy; training, ONNX export, and their nodes."""
+"""Learned components of TOP: beta-VAE motion prior, lower-body balance policy, time optimization
+policy; training, ONNX export, and their nodes."""

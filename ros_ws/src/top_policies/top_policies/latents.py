@@ -14,7 +14,7 @@ def clip_latents(encoder, positions: np.ndarray, velocities: np.ndarray, batch: 
     frames = build_frames(positions, velocities)
     stride = window_stride(encoder.control_period)
     windows = clip_windows(frames, encoder.window_half, stride)
-    out = [encoder.encode(windows[i:i + batch]) for i in range(0, len(windows), batch)]
+    out = [encoder.encode(windows[i : i + batch]) for i in range(0, len(windows), batch)]
     return np.concatenate(out).astype(np.float32)
 
 

@@ -32,8 +32,12 @@ CONTROLLERS = ("policy", "stiff_stance")
 
 @dataclass(frozen=True)
 class LowerBodyParams:
-    controller: str = param("policy", "policy: the learned balance policy; stiff_stance: no learning, the legs held "
-                                      "at the stance with the robot module's hold gains", choices=CONTROLLERS)
+    controller: str = param(
+        "policy",
+        "policy: the learned balance policy; stiff_stance: no learning, the legs held "
+        "at the stance with the robot module's hold gains",
+        choices=CONTROLLERS,
+    )
     model_dir: str = param("models/lower_body", "folder with policy.onnx and policy.json (controller policy)")
     control_period: float = param(0.02, "control tick (s); must match the policy", 0.002, 0.1)
     stale_timeout: float = param(0.1, "sim s after which /imu or /top/target is stale: hold", 0.0, 10.0)
@@ -46,8 +50,9 @@ class LowerBodyPolicy(TopNode):
         self.robot = get_robot()
         self.controller = None
         if p.controller == "policy":
-            self.controller = LowerBodyController(LowerBodyRuntime(p.model_dir, self.robot, p.control_period),
-                                                  self.robot)
+            self.controller = LowerBodyController(
+                LowerBodyRuntime(p.model_dir, self.robot, p.control_period), self.robot
+            )
         self.names = list(self.robot.joint_names)
         self.legs = list(self.robot.leg_joint_names)
         self.upper = list(self.robot.upper_joint_names)
@@ -79,18 +84,27 @@ class LowerBodyPolicy(TopNode):
 
     def on_imu(self, msg: Imu) -> None:
         o, w = msg.orientation, msg.angular_velocity
-        if not self._valid("/imu", lambda: (finite_array("imu.orientation", [o.w, o.x, o.y, o.z], 4),
-                                            finite_array("imu.angular_velocity", [w.x, w.y, w.z], 3))):
+        if not self._valid(
+            "/imu",
+            lambda: (
+                finite_array("imu.orientation", [o.w, o.x, o.y, o.z], 4),
+                finite_array("imu.angular_velocity", [w.x, w.y, w.z], 3),
+            ),
+        ):
             return
         self._imu[stamp_to_ns(msg.header.stamp)] = msg
         self._prune(self._imu)
         self._try()
 
     def on_target(self, msg: MotionTarget) -> None:
-        if not self._valid("/top/target", lambda: (
+        if not self._valid(
+            "/top/target",
+            lambda: (
                 named_joint_array("target.position", msg.joint_names, msg.position, self.upper),
                 named_joint_array("target.velocity", msg.joint_names, msg.velocity, self.upper),
-                finite_array("target.base_orientation_6d", msg.base_orientation_6d, 6))):
+                finite_array("target.base_orientation_6d", msg.base_orientation_6d, 6),
+            ),
+        ):
             return
         self._target[stamp_to_ns(msg.header.stamp)] = msg
         self._prune(self._target)
@@ -98,9 +112,13 @@ class LowerBodyPolicy(TopNode):
 
     def on_state(self, msg: JointState) -> None:
         ns = stamp_to_ns(msg.header.stamp)
-        if not self._valid("/joint_states", lambda: (
+        if not self._valid(
+            "/joint_states",
+            lambda: (
                 named_joint_array("joint_states.position", msg.name, msg.position, self.names),
-                named_joint_array("joint_states.velocity", msg.name, msg.velocity, self.names))):
+                named_joint_array("joint_states.velocity", msg.name, msg.velocity, self.names),
+            ),
+        ):
             if self._ticks.is_new(ns):  # a new tick with a broken state: answer it with the hold pose
                 self._ticks.take(ns)
                 self._answer(msg, None, None, reason="non-finite or malformed /joint_states")
@@ -145,8 +163,9 @@ class LowerBodyPolicy(TopNode):
         t0 = time.perf_counter()
         ns = stamp_to_ns(js.header.stamp)
         if self.controller is None:
-            answer = JointCommand(header=js.header, joint_names=self.legs, position=self.default_legs,
-                                  kp=self.hold_kp, kd=self.hold_kd)
+            answer = JointCommand(
+                header=js.header, joint_names=self.legs, position=self.default_legs, kp=self.hold_kp, kd=self.hold_kd
+            )
             self._ticks.answered(ns, answer)
             self.pub.publish(answer)
             self.latency_ms.append((time.perf_counter() - t0) * 1e3)
@@ -154,8 +173,10 @@ class LowerBodyPolicy(TopNode):
         if not reason:  # else the caller already knows why this tick holds
             if imu is None or target is None:
                 reason = "no /imu or /top/target yet"
-            elif ns - stamp_to_ns(imu.header.stamp) > self.params.stale_timeout * 1e9 or \
-                    ns - stamp_to_ns(target.header.stamp) > self.params.stale_timeout * 1e9:
+            elif (
+                ns - stamp_to_ns(imu.header.stamp) > self.params.stale_timeout * 1e9
+                or ns - stamp_to_ns(target.header.stamp) > self.params.stale_timeout * 1e9
+            ):
                 reason = "stale /imu or /top/target"
         legs = self.default_legs
         if not reason:

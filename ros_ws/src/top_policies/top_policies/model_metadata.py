@@ -96,8 +96,10 @@ def verify_hash(model_path: str, meta: Mapping, meta_path: str, key: str = "sha2
         raise ModelMetadataError(f"model metadata {meta_path}: missing key {key!r} (the sha256 of {model_path})")
     digest = sha256_file(model_path)
     if digest != meta[key]:
-        raise ModelIntegrityError(f"{model_path}: sha256 {digest} does not match {meta_path} ({key}: {meta[key]}); "
-                                  "the file was changed or replaced after export")
+        raise ModelIntegrityError(
+            f"{model_path}: sha256 {digest} does not match {meta_path} ({key}: {meta[key]}); "
+            "the file was changed or replaced after export"
+        )
     return digest
 
 
@@ -118,8 +120,15 @@ def prop_value(value: Any, encoding: PropsEncoding) -> str:
     return json.dumps(value, sort_keys=True) if encoding == "json" else str(value)
 
 
-def check_session_props(session, meta: Mapping, model_path: str, meta_path: str | None = None, *,
-                        required: Iterable[str] = (), encoding: PropsEncoding = "json") -> None:
+def check_session_props(
+    session,
+    meta: Mapping,
+    model_path: str,
+    meta_path: str | None = None,
+    *,
+    required: Iterable[str] = (),
+    encoding: PropsEncoding = "json",
+) -> None:
     """Check that the metadata_props of an onnxruntime session on ``model_path`` agree with its
     metadata JSON ``meta`` read from ``meta_path`` (default ``<stem>.json``; keys the JSON lacks are
     not compared) and hold every ``required`` key. JSON-encoded values compare as decoded values,
@@ -137,15 +146,24 @@ def check_session_props(session, meta: Mapping, model_path: str, meta_path: str 
         else:
             agrees = value == str(meta[key])
         if not agrees:
-            raise ModelMetadataError(f"{model_path}: metadata_props[{key!r}] = {value[:80]} disagrees with "
-                                     f"{meta_path} ({prop_value(meta[key], encoding)[:80]})")
+            raise ModelMetadataError(
+                f"{model_path}: metadata_props[{key!r}] = {value[:80]} disagrees with "
+                f"{meta_path} ({prop_value(meta[key], encoding)[:80]})"
+            )
     for key in required:
         if key not in props:
             raise ModelMetadataError(f"{model_path}: metadata_props lacks {key!r}")
 
 
-def load_verified(model_path: str, expected: Mapping | None = None, *, meta_path: str | None = None,
-                  hash_key: str = "sha256", required: Iterable[str] = (), format: str | None = None) -> dict:
+def load_verified(
+    model_path: str,
+    expected: Mapping | None = None,
+    *,
+    meta_path: str | None = None,
+    hash_key: str = "sha256",
+    required: Iterable[str] = (),
+    format: str | None = None,
+) -> dict:
     """The metadata of ``model_path`` (default file: ``<stem>.json``), verified: the model file
     exists and hashes to ``meta[hash_key]``, the metadata has every ``required`` key and the
     ``format``, and every key of ``expected`` has the value this robot/node needs."""

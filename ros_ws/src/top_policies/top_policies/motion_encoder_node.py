@@ -59,12 +59,17 @@ LOG_PERIOD = 10.0  # s between latency summaries in the log
 
 @dataclass(frozen=True)
 class MotionEncoderParams:
-    model_dir: str = param("models/vae", "folder with encoder.onnx and metadata.json (relative: to the working "
-                                         "directory, else to the repository root)")
+    model_dir: str = param(
+        "models/vae",
+        "folder with encoder.onnx and metadata.json (relative: to the working directory, else to the repository root)",
+    )
     robot: str = param("unitree_g1", "robot description the model must match")
     control_period: float = param(0.02, "control period (s) the model must have been trained at", 0.001, 1.0)
-    live_pad_future: bool = param(False, "publish on arrival, future half-window padded with the newest frame "
-                                         "(teleop: no added latency, windows unlike training)")
+    live_pad_future: bool = param(
+        False,
+        "publish on arrival, future half-window padded with the newest frame "
+        "(teleop: no added latency, windows unlike training)",
+    )
     status_period: float = param(1.0, "s between ~/status updates", 0.1, 60.0)
 
 
@@ -80,20 +85,26 @@ def frame_features(msg: MotionFrame, joint_names: tuple[str, ...]) -> np.ndarray
     """Validated (D,) raw frame of a message; raises InvalidInputError with ``args[1]`` = reason."""
     n = len(msg.joint_names)
     if len(msg.position) != n or len(msg.velocity) != n:
-        raise InvalidInputError(f"{n} joint names, {len(msg.position)} positions, {len(msg.velocity)} velocities",
-                                "length_mismatch")
+        raise InvalidInputError(
+            f"{n} joint names, {len(msg.position)} positions, {len(msg.velocity)} velocities", "length_mismatch"
+        )
     unknown = [x for x in msg.joint_names if x not in joint_names]
     if unknown:
         raise InvalidInputError(f"unknown joint name(s) {unknown}; expected {list(joint_names)}", "unknown_joint")
     if len(set(msg.joint_names)) != n or n != len(joint_names):
         missing = [x for x in joint_names if x not in msg.joint_names]
         raise InvalidInputError(f"missing joint(s) {missing} or duplicate names", "missing_joint")
-    values = np.concatenate([np.asarray(msg.position, float), np.asarray(msg.velocity, float),
-                             np.asarray(msg.base_orientation_6d, float), np.asarray(msg.root_position, float),
-                             [msg.source_time]])
+    values = np.concatenate(
+        [
+            np.asarray(msg.position, float),
+            np.asarray(msg.velocity, float),
+            np.asarray(msg.base_orientation_6d, float),
+            np.asarray(msg.root_position, float),
+            [msg.source_time],
+        ]
+    )
     if not np.all(np.isfinite(values)):
-        raise InvalidInputError("position, velocity, orientation, root or source_time is NaN or infinite",
-                                "non_finite")
+        raise InvalidInputError("position, velocity, orientation, root or source_time is NaN or infinite", "non_finite")
     o = np.asarray(msg.base_orientation_6d, float)
     a1, a2 = o[:3], o[3:]
     if not (np.linalg.norm(a1) > 1e-6 and np.linalg.norm(np.cross(a1, a2)) > 1e-6 * np.linalg.norm(a2)):
@@ -131,7 +142,8 @@ class MotionEncoder(TopNode):
         self.create_timer(p.status_period, self.on_status_timer, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(
             f"encoder {self.encoder.id} from {model_dir}: W={self.encoder.window_half}, latent "
-            f"{self.encoder.latent_dim}, live_pad_future={p.live_pad_future}")
+            f"{self.encoder.latent_dim}, live_pad_future={p.live_pad_future}"
+        )
         self.set_state(self.state_text(), ready=True)
 
     # ------------------------------------------------------------ input
@@ -139,8 +151,15 @@ class MotionEncoder(TopNode):
         received = time.monotonic()
         try:
             features = frame_features(msg, self.joint_names)
-            frame = StreamFrame(msg.source_id, int(msg.frame_index), float(msg.source_time), bool(msg.last_frame),
-                                features, msg, received)
+            frame = StreamFrame(
+                msg.source_id,
+                int(msg.frame_index),
+                float(msg.source_time),
+                bool(msg.last_frame),
+                features,
+                msg,
+                received,
+            )
             self.assembler.check(frame)
         except InvalidInputError as e:
             reason = e.args[1] if len(e.args) > 1 else "invalid"
@@ -172,16 +191,19 @@ class MotionEncoder(TopNode):
             self.published += 1
             self.latency.append(now - r.frame.received)
             self.encode_time.append(per_frame + now - t1)
-            self.get_logger().debug(f"{r.frame.source_id} frame {r.frame.frame_index}: latency "
-                                    f"{(now - r.frame.received) * 1e3:.2f} ms")
+            self.get_logger().debug(
+                f"{r.frame.source_id} frame {r.frame.frame_index}: latency {(now - r.frame.received) * 1e3:.2f} ms"
+            )
 
     def state_text(self) -> str:
         lm, lp = _stats_ms(self.latency)
         em, ep = _stats_ms(self.encode_time)
         mode = "live" if self.params.live_pad_future else "offline"
-        return (f"running ({mode}, W={self.encoder.window_half}): published {self.published}, pending "
-                f"{self.assembler.pending}; latency mean {lm:.2f} ms p99 {lp:.2f} ms; encode mean {em:.3f} ms "
-                f"p99 {ep:.3f} ms")
+        return (
+            f"running ({mode}, W={self.encoder.window_half}): published {self.published}, pending "
+            f"{self.assembler.pending}; latency mean {lm:.2f} ms p99 {lp:.2f} ms; encode mean {em:.3f} ms "
+            f"p99 {ep:.3f} ms"
+        )
 
     def on_status_timer(self) -> None:
         self.state = self.state_text()

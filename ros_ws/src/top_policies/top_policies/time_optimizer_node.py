@@ -38,19 +38,30 @@ class TimeOptimizerParams:
     model_dir: str = param("models/top", "TOP policy folder (modes top, no_chunk, no_prior)")
     speed_limit: float = param(1.0, "speed_limit mode: fastest upper-body joint speed allowed (rad/s)", 0.001, 100.0)
     lookahead: float = param(0.3, "speed_limit / zmp_preview: look-ahead window (s of source time)", 0.0, 5.0)
-    zmp_margin: float = param(0.02, "zmp_preview mode: margin of the predicted ZMP to the support polygon (m)",
-                              0.0, 0.2)
+    zmp_margin: float = param(
+        0.02, "zmp_preview mode: margin of the predicted ZMP to the support polygon (m)", 0.0, 0.2
+    )
     state_timeout: float = param(0.1, "sim s after which robot state is stale: hold", 0.0, 10.0)
     max_lag: float = param(1.0, "live sources: bound on the lag behind the operator (s); caught up smoothly", 0.1, 10.0)
-    live_sync: bool = param(False, "lockstep with a live source paced on /clock: answer the tick at sim time t only "
-                                   "once the live clip's frames up to operator time t - t_first have arrived (the "
-                                   "buffer then holds the same frames at every tick of every run)")
-    reference_margin: float = param(0.0, "lockstep with a recorded clip: answer a tick only once the clip's frames "
-                                         "reach this many s of source time past the playhead (or its last frame): "
-                                         "what a tick looks ahead at never depends on delivery timing (0: off)",
-                                    0.0, 10.0)
-    wait_for_reference: bool = param(False, "publish no target before the first reference frame (a lockstep sim then "
-                                            "starts with the motion, at t=0, as the fast evaluator does)")
+    live_sync: bool = param(
+        False,
+        "lockstep with a live source paced on /clock: answer the tick at sim time t only "
+        "once the live clip's frames up to operator time t - t_first have arrived (the "
+        "buffer then holds the same frames at every tick of every run)",
+    )
+    reference_margin: float = param(
+        0.0,
+        "lockstep with a recorded clip: answer a tick only once the clip's frames "
+        "reach this many s of source time past the playhead (or its last frame): "
+        "what a tick looks ahead at never depends on delivery timing (0: off)",
+        0.0,
+        10.0,
+    )
+    wait_for_reference: bool = param(
+        False,
+        "publish no target before the first reference frame (a lockstep sim then "
+        "starts with the motion, at t=0, as the fast evaluator does)",
+    )
 
 
 class TimeOptimizer(TopNode):
@@ -59,11 +70,19 @@ class TimeOptimizer(TopNode):
         p = self.params = declare(self, TimeOptimizerParams)
         self.robot = get_robot()
         self.upper = list(self.robot.upper_joint_names)
-        dt_source, self.policy = make_dt_source(p.mode, self.robot, p.control_period, p.horizon,
-                                                model_dir=p.model_dir, speed_limit=p.speed_limit,
-                                                lookahead=p.lookahead, zmp_margin=p.zmp_margin)
-        self.core = TimeOptimizerCore(p.mode, p.fixed_dt, p.control_period, p.horizon, p.k, p.weight_order, dt_source,
-                                      max_lag=p.max_lag)
+        dt_source, self.policy = make_dt_source(
+            p.mode,
+            self.robot,
+            p.control_period,
+            p.horizon,
+            model_dir=p.model_dir,
+            speed_limit=p.speed_limit,
+            lookahead=p.lookahead,
+            zmp_margin=p.zmp_margin,
+        )
+        self.core = TimeOptimizerCore(
+            p.mode, p.fixed_dt, p.control_period, p.horizon, p.k, p.weight_order, dt_source, max_lag=p.max_lag
+        )
         self.pub = self.create_publisher(MotionTarget, "/top/target", qos.CONTROL)
         if p.use_latent:
             self.create_subscription(MotionClip, "/reference/clip", self.on_clip, qos.REFERENCE)
@@ -74,7 +93,7 @@ class TimeOptimizer(TopNode):
         self._ticks: TickSync[MotionTarget] = TickSync()
         self._imu = None
         self._pending: JointState | None = None
-        self._sync_clip = None   # live_sync: the live clip being followed and the stamp of its first tick
+        self._sync_clip = None  # live_sync: the live clip being followed and the stamp of its first tick
         self._sync_t0 = 0
         self._running_state = f"running ({p.mode}, dt={p.fixed_dt})"
         self._hold_reported = ""
@@ -114,8 +133,12 @@ class TimeOptimizer(TopNode):
         if self.params.reference_margin > 0.0:
             cur = self.core.current or (self.core.clips[0] if self.core.clips else None)
             head = self.core.playhead.time if self.core.current is not None and self.core.playhead else 0.0
-            if cur is not None and not cur.live and not cur.buffer.final and \
-                    cur.buffer.newest_time < head + self.params.reference_margin:
+            if (
+                cur is not None
+                and not cur.live
+                and not cur.buffer.final
+                and cur.buffer.newest_time < head + self.params.reference_margin
+            ):
                 return False
         if not self.params.live_sync:
             return True
@@ -134,7 +157,10 @@ class TimeOptimizer(TopNode):
     def _robot_state(self, js: JointState) -> SimpleNamespace:
         """What TOP observes: joint state and IMU of the same tick (or within state_timeout)."""
         imu = self._imu
-        if imu is None or stamp_to_ns(js.header.stamp) - stamp_to_ns(imu.header.stamp) > self.params.state_timeout * 1e9:
+        if (
+            imu is None
+            or stamp_to_ns(js.header.stamp) - stamp_to_ns(imu.header.stamp) > self.params.state_timeout * 1e9
+        ):
             raise ValueError("no fresh /imu for this tick")
         names = list(self.robot.joint_names)
         o, w = imu.orientation, imu.angular_velocity
@@ -221,9 +247,12 @@ class TimeOptimizer(TopNode):
             return
         self._hold_reported = reason
         live = self.core.current is not None and self.core.current.live
-        why = {"starved": "the live source sent no new frame (operator silent?)" if live else "the reference ran dry",
-               "stale_state": "the robot state is stale", "end_of_motion": "end of the motion",
-               "waiting_for_reference": "waiting for a reference"}.get(reason, reason)
+        why = {
+            "starved": "the live source sent no new frame (operator silent?)" if live else "the reference ran dry",
+            "stale_state": "the robot state is stale",
+            "end_of_motion": "end of the motion",
+            "waiting_for_reference": "waiting for a reference",
+        }.get(reason, reason)
         self.set_state(f"holding {source_id or '-'}: {why}" if reason else self._running_state)
 
 

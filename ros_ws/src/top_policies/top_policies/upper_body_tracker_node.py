@@ -31,8 +31,16 @@ class UpperBodyTracker(TopNode):
             self.reject("/top/target", type(e).__name__, str(e))
             return
         self.accept()
-        self.pub.publish(JointCommand(header=msg.header, joint_names=self.names, position=q.tolist(),
-                                      velocity=dq.tolist(), kp=self.kp, kd=self.kd))
+        self.pub.publish(
+            JointCommand(
+                header=msg.header,
+                joint_names=self.names,
+                position=q.tolist(),
+                velocity=dq.tolist(),
+                kp=self.kp,
+                kd=self.kd,
+            )
+        )
 
 
 def main(args=None) -> None:

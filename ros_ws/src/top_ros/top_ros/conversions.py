@@ -63,10 +63,20 @@ def named_joint_array(
     return np.array([a[index[n]] for n in expected])
 
 
-def motion_frame_msg(stamp: Time, *, source_id: str, frame_index: int, source_time: float, live: bool,
-                     last_frame: bool, joint_names: Sequence[str], position: Sequence[float],
-                     velocity: Sequence[float], base_orientation_6d: Sequence[float] | np.ndarray = IDENTITY_6D,
-                     root_position: Sequence[float] = (0.0, 0.0, 0.0)) -> MotionFrame:
+def motion_frame_msg(
+    stamp: Time,
+    *,
+    source_id: str,
+    frame_index: int,
+    source_time: float,
+    live: bool,
+    last_frame: bool,
+    joint_names: Sequence[str],
+    position: Sequence[float],
+    velocity: Sequence[float],
+    base_orientation_6d: Sequence[float] | np.ndarray = IDENTITY_6D,
+    root_position: Sequence[float] = (0.0, 0.0, 0.0),
+) -> MotionFrame:
     """One reference frame on /reference/motion, in the pelvis frame (default: the base upright
     at the origin, as a fixed-root source such as teleoperation has it)."""
     msg = MotionFrame()
@@ -85,8 +95,9 @@ def motion_frame_msg(stamp: Time, *, source_id: str, frame_index: int, source_ti
     return msg
 
 
-def human_pose_msg(stamp: Time, names: Sequence[str], positions, orientations=None, confidence=None,
-                   frame_id: str = "operator") -> HumanPose:
+def human_pose_msg(
+    stamp: Time, names: Sequence[str], positions, orientations=None, confidence=None, frame_id: str = "operator"
+) -> HumanPose:
     """An operator pose: keypoint positions (K, 3) m, optional orientations (K, 4) x, y, z, w
     and confidences (K,)."""
     msg = HumanPose()
@@ -95,8 +106,9 @@ def human_pose_msg(stamp: Time, names: Sequence[str], positions, orientations=No
     msg.keypoint_names = list(names)
     msg.positions = [Point(x=float(p[0]), y=float(p[1]), z=float(p[2])) for p in positions]
     if orientations is not None:
-        msg.orientations = [Quaternion(x=float(q[0]), y=float(q[1]), z=float(q[2]), w=float(q[3]))
-                            for q in orientations]
+        msg.orientations = [
+            Quaternion(x=float(q[0]), y=float(q[1]), z=float(q[2]), w=float(q[3])) for q in orientations
+        ]
     if confidence is not None:
         msg.confidence = [float(c) for c in confidence]
     return msg

@@ -7,11 +7,17 @@ CONTROL = QoSProfile(depth=20, reliability=ReliabilityPolicy.RELIABLE, history=H
 # Reference streams (motion frames, clips): reliable, deep, the consumer buffers. Transient local:
 # a reader that matches late (the time optimizer behind a live encoder that started streaming
 # to its first reader) still gets the newest 500 frames (5 s at 100 Hz), from frame 0 on.
-REFERENCE = QoSProfile(depth=500, reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
-                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+REFERENCE = QoSProfile(
+    depth=500,
+    reliability=ReliabilityPolicy.RELIABLE,
+    history=HistoryPolicy.KEEP_LAST,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
+)
 # Status: latched so that a late joiner (the launcher) sees the newest one.
 STATUS = QoSProfile(
-    depth=1, reliability=ReliabilityPolicy.RELIABLE, durability=DurabilityPolicy.TRANSIENT_LOCAL,
+    depth=1,
+    reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL,
     history=HistoryPolicy.KEEP_LAST,
 )
 # Observers that must see every sample of a fast lockstep run (evaluation collectors): the reader

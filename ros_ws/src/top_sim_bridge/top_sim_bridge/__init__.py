@@ -1,1 +1,2 @@
-"""MuJoCo simulated Unitree G1 driver node: 500 Hz PD, lockstep and realtime modes, stability metrics, watchdog and safety."""
+"""MuJoCo simulated Unitree G1 driver node: 500 Hz PD, lockstep and realtime modes, stability
+metrics, watchdog and safety."""

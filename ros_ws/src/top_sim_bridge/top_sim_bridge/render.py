@@ -23,8 +23,9 @@ class VideoRecorder:
 
         os.makedirs(os.path.dirname(os.path.abspath(path)), exist_ok=True)
         self._tmp = path + ".partial.mp4"
-        self._writer = imageio_ffmpeg.write_frames(self._tmp, (width, height), fps=fps, codec="libx264",
-                                                   quality=7, macro_block_size=8)
+        self._writer = imageio_ffmpeg.write_frames(
+            self._tmp, (width, height), fps=fps, codec="libx264", quality=7, macro_block_size=8
+        )
         self._writer.send(None)
         self.renderer = mujoco.Renderer(sim.model, height, width)
         self.camera = mujoco.MjvCamera()
@@ -69,8 +70,9 @@ def _checked_poses(times, qpos, nq: int) -> tuple[np.ndarray, np.ndarray]:
     return times, qpos
 
 
-def render_poses(times: np.ndarray, qpos: np.ndarray, path: str, fps: float = 10.0,
-                 width: int = 480, height: int = 360) -> str:
+def render_poses(
+    times: np.ndarray, qpos: np.ndarray, path: str, fps: float = 10.0, width: int = 480, height: int = 360
+) -> str:
     """MP4 of a kinematic replay: full MuJoCo ``qpos`` rows (base position, w-x-y-z base
     quaternion, joints in model order) at sim ``times``, ``fps`` frames per sim second."""
     from top_sim_bridge.config import SimConfig
@@ -90,8 +92,9 @@ def render_poses(times: np.ndarray, qpos: np.ndarray, path: str, fps: float = 10
     return out
 
 
-def render_poses_in_subprocess(times: np.ndarray, qpos: np.ndarray, path: str, fps: float = 10.0,
-                               timeout: float = 1800.0) -> str:
+def render_poses_in_subprocess(
+    times: np.ndarray, qpos: np.ndarray, path: str, fps: float = 10.0, timeout: float = 1800.0
+) -> str:
     """``render_poses`` in a fresh interpreter, so the EGL context and its mappings never live in
     the caller. With the replay in process, the demo's forks after a long TOP run (ffmpeg, the
     next graph's nodes) failed with ENOMEM; with it here they start (the demo process is at
@@ -110,8 +113,14 @@ def render_poses_in_subprocess(times: np.ndarray, qpos: np.ndarray, path: str, f
         poses = os.path.join(tmp, "poses.npz")
         np.savez(poses, times=times, qpos=qpos)
         env = {**os.environ, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
-        proc = subprocess.run([sys.executable, "-m", "top_sim_bridge.render", poses, path, "--fps", str(fps)],
-                              capture_output=True, text=True, timeout=timeout, env=env, check=False)
+        proc = subprocess.run(
+            [sys.executable, "-m", "top_sim_bridge.render", poses, path, "--fps", str(fps)],
+            capture_output=True,
+            text=True,
+            timeout=timeout,
+            env=env,
+            check=False,
+        )
     if proc.returncode != 0:
         tail = "\n".join((proc.stdout + proc.stderr).strip().splitlines()[-10:])
         raise OSError(f"video {path}: the replay renderer exited with code {proc.returncode}:\n{tail}")

@@ -31,8 +31,16 @@ GROUPS = ("legs", "upper")
 
 @dataclass(frozen=True)
 class SimBridgeParams:
-    mode: str = param("lockstep", "lockstep: advance when commands answer the latest state; realtime: wall-clock paced", choices=("lockstep", "realtime"))
-    controller: str = param("external", "external: follow /joint_command; hold: PD to the default pose, commands ignored", choices=("external", "hold"))
+    mode: str = param(
+        "lockstep",
+        "lockstep: advance when commands answer the latest state; realtime: wall-clock paced",
+        choices=("lockstep", "realtime"),
+    )
+    controller: str = param(
+        "external",
+        "external: follow /joint_command; hold: PD to the default pose, commands ignored",
+        choices=("external", "hold"),
+    )
     timestep: float = param(0.002, "physics step (s)", 0.0005, 0.01)
     control_period: float = param(0.02, "state out / command in period (s)", 0.002, 0.1)
     watchdog_timeout: float = param(0.1, "sim-time age after which a joint's command is stale (s)", 0.0, 10.0)
@@ -40,11 +48,22 @@ class SimBridgeParams:
     damping_kd: float = param(4.0, "damping-mode kd (N m s/rad)", 0.0, 100.0)
     recovery_time: float = param(0.5, "ramp back from the safe law when commands resume (s)", 0.0, 10.0)
     payload_kg: float = param(0.0, "extra mass at each hand (kg)", 0.0, 10.0)
-    lockstep_wait_for: tuple = param(("legs", "upper"), "joint groups whose commands the lockstep waits for (empty: free-run)")
-    lockstep_timeout: float = param(1.0, "wall seconds to wait for commands before stepping anyway (after the whole graph has answered once)", 0.01, 60.0)
-    start_timeout: float = param(60.0, "lockstep: fail (exit 1, naming the joints) when the graph has not answered "
-                                       "the first state within this many wall seconds (0: wait forever)",
-                                 0.0, 86400.0)
+    lockstep_wait_for: tuple = param(
+        ("legs", "upper"), "joint groups whose commands the lockstep waits for (empty: free-run)"
+    )
+    lockstep_timeout: float = param(
+        1.0,
+        "wall seconds to wait for commands before stepping anyway (after the whole graph has answered once)",
+        0.01,
+        60.0,
+    )
+    start_timeout: float = param(
+        60.0,
+        "lockstep: fail (exit 1, naming the joints) when the graph has not answered "
+        "the first state within this many wall seconds (0: wait forever)",
+        0.0,
+        86400.0,
+    )
     realtime_factor: float = param(1.0, "realtime pacing: sim seconds per wall second", 0.01, 100.0)
     duration: float = param(0.0, "sim seconds to run, then exit (0: forever)", 0.0, 1e6)
     friction_range: tuple = param((1.0, 1.0), "domain randomisation: friction scale range")
@@ -64,13 +83,27 @@ class SimBridge(TopNode):
                 from top_core.errors import ConfigError
 
                 raise ConfigError(f"lockstep_wait_for: unknown group {g!r}; valid: {list(GROUPS)}")
-        self.sim = Simulator(from_dict(SimConfig, {
-            "timestep": p.timestep, "control_period": p.control_period, "controller": p.controller,
-            "watchdog_timeout": p.watchdog_timeout, "stale_mode": p.stale_mode, "damping_kd": p.damping_kd,
-            "recovery_time": p.recovery_time, "payload_kg": p.payload_kg,
-            "randomization": {"seed": p.seed, "friction_range": list(p.friction_range),
-                              "push_interval": p.push_interval, "push_velocity": p.push_velocity},
-        }))
+        self.sim = Simulator(
+            from_dict(
+                SimConfig,
+                {
+                    "timestep": p.timestep,
+                    "control_period": p.control_period,
+                    "controller": p.controller,
+                    "watchdog_timeout": p.watchdog_timeout,
+                    "stale_mode": p.stale_mode,
+                    "damping_kd": p.damping_kd,
+                    "recovery_time": p.recovery_time,
+                    "payload_kg": p.payload_kg,
+                    "randomization": {
+                        "seed": p.seed,
+                        "friction_range": list(p.friction_range),
+                        "push_interval": p.push_interval,
+                        "push_velocity": p.push_velocity,
+                    },
+                },
+            )
+        )
         robot = self.sim.robot
         self.joint_names = list(robot.joint_names)
         required = set()
@@ -166,16 +199,21 @@ class SimBridge(TopNode):
         # the sim waits at t=0 (a lockstep run starts when its last commander does).
         if self._graph_answered and waited > self.params.lockstep_timeout:
             missing = sorted(self.required - self.answered)
-            self.reject("/joint_command", "lockstep_timeout",
-                        f"no command for {len(missing)} joint(s) (e.g. {missing[:3]}) within "
-                        f"{self.params.lockstep_timeout} s; stepping with the latest commands (watchdog applies)")
+            self.reject(
+                "/joint_command",
+                "lockstep_timeout",
+                f"no command for {len(missing)} joint(s) (e.g. {missing[:3]}) within "
+                f"{self.params.lockstep_timeout} s; stepping with the latest commands (watchdog applies)",
+            )
             self.advance()
         elif not self._graph_answered:
             started = time.monotonic() - self._start_wall
             if self.params.start_timeout and started > self.params.start_timeout:
                 missing = sorted(self.required - self.answered)
-                msg = (f"no /joint_command answered the first state for {len(missing)} joint(s) (e.g. {missing[:3]}) "
-                       f"within start_timeout={self.params.start_timeout} s: the lockstep run never started")
+                msg = (
+                    f"no /joint_command answered the first state for {len(missing)} joint(s) (e.g. {missing[:3]}) "
+                    f"within start_timeout={self.params.start_timeout} s: the lockstep run never started"
+                )
                 self.get_logger().error(msg)
                 self.set_state(f"error: {msg}", ready=False)
                 self.exit_code = 1

@@ -21,9 +21,13 @@ from top_core.rotations import tilt_angle
 from top_core.stability import StabilityMetrics
 from top_sim_bridge.config import SimConfig
 
-_BAD_STATE_WARNINGS = np.array([
-    int(mujoco.mjtWarning.mjWARN_BADQPOS), int(mujoco.mjtWarning.mjWARN_BADQVEL), int(mujoco.mjtWarning.mjWARN_BADQACC),
-])
+_BAD_STATE_WARNINGS = np.array(
+    [
+        int(mujoco.mjtWarning.mjWARN_BADQPOS),
+        int(mujoco.mjtWarning.mjWARN_BADQVEL),
+        int(mujoco.mjtWarning.mjWARN_BADQACC),
+    ]
+)
 
 WATCHDOG_OK, WATCHDOG_DAMPING, WATCHDOG_HOLD, WATCHDOG_RECOVERING = 0, 1, 2, 3
 
@@ -36,9 +40,9 @@ REJECT_RANGE = "out_of_range"
 @dataclass(frozen=True)
 class CommandResult:
     accepted: bool
-    reason: str = ""          # one of the REJECT_* codes when rejected
-    detail: str = ""          # human-readable explanation naming the problem
-    clamped: int = 0          # targets clamped to joint limits
+    reason: str = ""  # one of the REJECT_* codes when rejected
+    detail: str = ""  # human-readable explanation naming the problem
+    clamped: int = 0  # targets clamped to joint limits
 
 
 @dataclass(frozen=True)
@@ -49,12 +53,12 @@ class RobotState:
     q: np.ndarray
     dq: np.ndarray
     tau: np.ndarray
-    base_quat: np.ndarray      # w, x, y, z (IMU orientation)
-    base_ang_vel: np.ndarray   # rad/s, base frame (gyro)
-    base_lin_acc: np.ndarray   # m/s^2, base frame (accelerometer, includes gravity)
+    base_quat: np.ndarray  # w, x, y, z (IMU orientation)
+    base_ang_vel: np.ndarray  # rad/s, base frame (gyro)
+    base_lin_acc: np.ndarray  # m/s^2, base frame (accelerometer, includes gravity)
     # ground truth, for metrics and tests only
     base_pos: np.ndarray
-    base_lin_vel: np.ndarray   # world frame
+    base_lin_vel: np.ndarray  # world frame
     base_ang_vel_world: np.ndarray
 
 
@@ -62,8 +66,12 @@ class Simulator:
     def __init__(self, config: SimConfig | None = None):
         self.config = config or SimConfig()
         self.robot = get_robot(self.config.robot)
-        self.robot_model = RobotModel.build(self.robot, timestep=self.config.timestep, payload_kg=self.config.payload_kg,
-                                   fixed_base=self.config.fixed_base)
+        self.robot_model = RobotModel.build(
+            self.robot,
+            timestep=self.config.timestep,
+            payload_kg=self.config.payload_kg,
+            fixed_base=self.config.fixed_base,
+        )
         self.model = self.robot_model.model
         self._nominal = {
             "friction": self.model.geom_friction.copy(),
@@ -100,7 +108,7 @@ class Simulator:
         self._cmd_kp[:] = self.robot.kp
         self._cmd_kd[:] = self.robot.kd
         self._cmd_ff[:] = 0.0
-        self._cmd_time = np.full(n, -np.inf)     # sim time of the newest command per joint
+        self._cmd_time = np.full(n, -np.inf)  # sim time of the newest command per joint
         self._recover_start = np.full(n, -np.inf)
         self._was_stale = np.zeros(n, dtype=bool)
         self._tau = np.zeros(n)
@@ -156,8 +164,9 @@ class Simulator:
             required = key == "position"
             if (len(arr) != n) and (required or len(arr) != 0):
                 return self._reject(
-                    REJECT_LENGTH, f"{key} has {len(arr)} values for {n} joint names"
-                    + ("" if required else " (use 0 values for defaults)")
+                    REJECT_LENGTH,
+                    f"{key} has {len(arr)} values for {n} joint names"
+                    + ("" if required else " (use 0 values for defaults)"),
                 )
         unknown = [nm for nm in names if nm not in self._name_to_idx]
         if unknown:
@@ -202,12 +211,21 @@ class Simulator:
         q = d.qpos[rm.qpos_idx]
         dq = d.qvel[rm.dof_idx]
         if cfg.controller == "hold":
-            return pd_torque(q, dq, robot.default_positions, 0.0, robot.hold_kp, robot.hold_kd, 0.0, robot.torque_limits)
+            return pd_torque(
+                q, dq, robot.default_positions, 0.0, robot.hold_kp, robot.hold_kd, 0.0, robot.torque_limits
+            )
         now = d.time
         kp_s = getattr(self, "_kp_scale", 1.0)
         kd_s = getattr(self, "_kd_scale", 1.0)
         cmd = pd_torque(
-            q, dq, self._cmd_q, self._cmd_dq, self._cmd_kp * kp_s, self._cmd_kd * kd_s, self._cmd_ff, robot.torque_limits
+            q,
+            dq,
+            self._cmd_q,
+            self._cmd_dq,
+            self._cmd_kp * kp_s,
+            self._cmd_kd * kd_s,
+            self._cmd_ff,
+            robot.torque_limits,
         ) * getattr(self, "_strength", 1.0)
         never = ~np.isfinite(self._cmd_time)
         stale = self._stale_mask(now) & ~never
@@ -235,7 +253,9 @@ class Simulator:
         commanded = np.isfinite(self._cmd_time)
         if np.any(self._stale_mask(now) & commanded):
             return WATCHDOG_DAMPING if self.config.stale_mode == "damping" else WATCHDOG_HOLD
-        if self.config.recovery_time > 0.0 and np.any(commanded & (now - self._recover_start < self.config.recovery_time)):
+        if self.config.recovery_time > 0.0 and np.any(
+            commanded & (now - self._recover_start < self.config.recovery_time)
+        ):
             return WATCHDOG_RECOVERING
         return WATCHDOG_OK
 
@@ -264,7 +284,9 @@ class Simulator:
                 bad = _BAD_STATE_WARNINGS[new_bad]
                 names = ", ".join(mujoco.mjtWarning(int(w)).name for w in bad) or "non-finite qpos/qvel"
                 self.fault = True
-                self.fault_reason = f"non-finite physics state at t={t_before:.3f} s (step {self.physics_steps}: {names})"
+                self.fault_reason = (
+                    f"non-finite physics state at t={t_before:.3f} s (step {self.physics_steps}: {names})"
+                )
                 return
         self._update_fall()
 
@@ -277,7 +299,9 @@ class Simulator:
             d.qvel[0:2] += self._rng.uniform(-v, v, size=2)
             self._next_push += self.config.randomization.push_interval
 
-    def push(self, delta_velocity: Sequence[float] = (0, 0, 0), force: Sequence[float] = (0, 0, 0), duration: float = 0.0) -> None:
+    def push(
+        self, delta_velocity: Sequence[float] = (0, 0, 0), force: Sequence[float] = (0, 0, 0), duration: float = 0.0
+    ) -> None:
         dv = np.asarray(delta_velocity, dtype=np.float64)
         f = np.asarray(force, dtype=np.float64)
         if dv.shape != (3,) or f.shape != (3,) or not (np.all(np.isfinite(dv)) and np.all(np.isfinite(f))):
@@ -304,8 +328,8 @@ class Simulator:
     # ------------------------------------------------------------------ outputs
     def state(self) -> RobotState:
         d, rm = self.data, self.robot_model
-        gyro = d.sensordata[rm.imu_gyro_adr:rm.imu_gyro_adr + 3].copy()
-        acc = d.sensordata[rm.imu_acc_adr:rm.imu_acc_adr + 3].copy()
+        gyro = d.sensordata[rm.imu_gyro_adr : rm.imu_gyro_adr + 3].copy()
+        acc = d.sensordata[rm.imu_acc_adr : rm.imu_acc_adr + 3].copy()
         return RobotState(
             time=self.time,
             q=d.qpos[rm.qpos_idx].copy(),

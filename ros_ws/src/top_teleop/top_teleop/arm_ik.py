@@ -62,8 +62,10 @@ class PointingTask(mink.Task):
 
     def __init__(self, model: mujoco.MjModel, body: int, site: int, cost: float):
         if not (0 <= body < model.nbody and 0 <= site < model.nsite):
-            raise InvalidInputError(f"pointing segment body {body} / site {site}: the model has "
-                                    f"{model.nbody} bodies and {model.nsite} sites")
+            raise InvalidInputError(
+                f"pointing segment body {body} / site {site}: the model has "
+                f"{model.nbody} bodies and {model.nsite} sites"
+            )
         super().__init__(cost=np.full(self.k, cost))
         self.body, self.site = body, site
         self.target: np.ndarray | None = None
@@ -100,9 +102,9 @@ class PointingTask(mink.Task):
 
 @dataclass(frozen=True)
 class ArmIKResult:
-    q: np.ndarray          # (15,) rad, upper-joint order (the waist as given)
-    wrist_error: float     # m, largest wrist position error of the two arms
-    hand_error: float      # rad (orientation) or unit-vector error (pointing), largest; 0 without hand goals
+    q: np.ndarray  # (15,) rad, upper-joint order (the waist as given)
+    wrist_error: float  # m, largest wrist position error of the two arms
+    hand_error: float  # rad (orientation) or unit-vector error (pointing), largest; 0 without hand goals
     iterations: int
 
 
@@ -119,13 +121,28 @@ class ArmIK:
     geom pairs closer than ``collision_detection_distance``.
     """
 
-    def __init__(self, kin: UpperBodyKinematics, *, wrist_bodies: list[int], elbow_bodies: list[int],
-                 elbow_weight: float, orientation_weight: float, pointing_weight: float, posture_weight: float,
-                 wrist_posture_weight: float, damping: float, limit_margin: float, collision_distance: float,
-                 collision_detection_distance: float, collision_gain: float = 0.85):
+    def __init__(
+        self,
+        kin: UpperBodyKinematics,
+        *,
+        wrist_bodies: list[int],
+        elbow_bodies: list[int],
+        elbow_weight: float,
+        orientation_weight: float,
+        pointing_weight: float,
+        posture_weight: float,
+        wrist_posture_weight: float,
+        damping: float,
+        limit_margin: float,
+        collision_distance: float,
+        collision_detection_distance: float,
+        collision_gain: float = 0.85,
+    ):
         if not (0.0 <= collision_distance < collision_detection_distance):
-            raise InvalidInputError(f"collision_distance={collision_distance} m must lie in [0, "
-                                    f"collision_detection_distance={collision_detection_distance} m)")
+            raise InvalidInputError(
+                f"collision_distance={collision_distance} m must lie in [0, "
+                f"collision_detection_distance={collision_detection_distance} m)"
+            )
         self.kin = kin
         self.model = model = torso_frame_arm_model(kin)
         self.configuration = mink.Configuration(model)
@@ -135,10 +152,10 @@ class ArmIK:
             return mujoco.mj_name2id(model, obj, mujoco.mj_id2name(km, obj, kid))
 
         body, site = mujoco.mjtObj.mjOBJ_BODY, mujoco.mjtObj.mjOBJ_SITE
-        arm_all = np.concatenate([kin.arm[s] for s in SIDES])                 # indices into the 15 upper joints
+        arm_all = np.concatenate([kin.arm[s] for s in SIDES])  # indices into the 15 upper joints
         jid = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, kin.joint_names[i]) for i in arm_all]
-        self._upper = arm_all                                                # upper index of each ...
-        self._qadr = model.jnt_qposadr[jid]                                  # ... qpos address
+        self._upper = arm_all  # upper index of each ...
+        self._qadr = model.jnt_qposadr[jid]  # ... qpos address
         self._vadr = model.jnt_dofadr[jid]
         self.wrist_body = [same(body, b) for b in wrist_bodies]
         self.elbow_body = [same(body, b) for b in elbow_bodies]
@@ -148,12 +165,15 @@ class ArmIK:
         self._torso_pos, self._torso_rot = d.xpos[torso].copy(), d.xmat[torso].reshape(3, 3).copy()
 
         self.wrist_tasks = [mink.FrameTask(b, "body", position_cost=1.0, orientation_cost=0.0) for b in self.wrist_body]
-        self.elbow_tasks = [mink.FrameTask(b, "body", position_cost=elbow_weight, orientation_cost=0.0)
-                            for b in self.elbow_body]
-        self.hand_tasks = [mink.FrameTask(s, "site", position_cost=0.0, orientation_cost=orientation_weight)
-                           for s in self.hand_site]
-        self.pointing_tasks = [PointingTask(model, w, s, pointing_weight)
-                               for w, s in zip(self.wrist_body, self.hand_site, strict=True)]
+        self.elbow_tasks = [
+            mink.FrameTask(b, "body", position_cost=elbow_weight, orientation_cost=0.0) for b in self.elbow_body
+        ]
+        self.hand_tasks = [
+            mink.FrameTask(s, "site", position_cost=0.0, orientation_cost=orientation_weight) for s in self.hand_site
+        ]
+        self.pointing_tasks = [
+            PointingTask(model, w, s, pointing_weight) for w, s in zip(self.wrist_body, self.hand_site, strict=True)
+        ]
         self.posture_task = mink.PostureTask(model, cost=posture_weight)
         rest = np.zeros(model.nq)
         rest[self._qadr] = kin.rest[arm_all]
@@ -174,11 +194,16 @@ class ArmIK:
         torso_geoms = self._collision_geoms(lambda b: b == torso)
         self.collision_pairs = [
             (self._collision_geoms(lambda b, s=s: self._below(b, s) and parent[parent[b]] != torso), torso_geoms)
-            for s in self._shoulders()]
+            for s in self._shoulders()
+        ]
         self.collision_gain = collision_gain
         self._collision = mink.CollisionAvoidanceLimit(
-            model, self.collision_pairs, gain=collision_gain, minimum_distance_from_collisions=collision_distance,
-            collision_detection_distance=collision_detection_distance)
+            model,
+            self.collision_pairs,
+            gain=collision_gain,
+            minimum_distance_from_collisions=collision_distance,
+            collision_detection_distance=collision_detection_distance,
+        )
         self.limits: list[mink.Limit] = [
             mink.ConfigurationLimit(model, gain=1.0, min_distance_from_limits=limit_margin),
             mink.VelocityLimit(model, {kin.joint_names[i]: kin.velocity_limits[i] for i in arm_all}),
@@ -198,7 +223,9 @@ class ArmIK:
 
     def _collision_geoms(self, on_body) -> list[int]:
         m = self.model
-        return [g for g in range(m.ngeom) if on_body(int(m.geom_bodyid[g])) and (m.geom_contype[g] | m.geom_conaffinity[g])]
+        return [
+            g for g in range(m.ngeom) if on_body(int(m.geom_bodyid[g])) and (m.geom_contype[g] | m.geom_conaffinity[g])
+        ]
 
     def to_world(self, p: np.ndarray) -> np.ndarray:
         """Torso-frame point(s) (..., 3) -> this model's world frame."""
@@ -211,8 +238,18 @@ class ArmIK:
         self.configuration.update(qpos)
 
     # ------------------------------------------------------------ solve
-    def solve(self, q: np.ndarray, elbow: np.ndarray, wrist: np.ndarray, hand_rotation: tuple, hand_direction: tuple,
-              *, iterations: int, step_tolerance: float, dt: float) -> ArmIKResult:
+    def solve(
+        self,
+        q: np.ndarray,
+        elbow: np.ndarray,
+        wrist: np.ndarray,
+        hand_rotation: tuple,
+        hand_direction: tuple,
+        *,
+        iterations: int,
+        step_tolerance: float,
+        dt: float,
+    ) -> ArmIKResult:
         """IK from upper pose ``q`` (15,) to torso-frame targets: ``elbow``, ``wrist`` (2, 3) m,
         per side a (3, 3) hand rotation or None and a (3,) unit hand direction or None (the
         rotation wins). At most ``iterations`` QP steps, fewer once the largest joint step is
@@ -230,7 +267,7 @@ class ArmIK:
         if self.elbow_weight > 0:
             tasks += self.elbow_tasks
         cost = self._posture_cost.copy()
-        hand_tasks: list[mink.Task] = []        # the hand goals, weighted or not (their errors are reported)
+        hand_tasks: list[mink.Task] = []  # the hand goals, weighted or not (their errors are reported)
         for i in range(2):
             if hand_rotation[i] is not None:
                 r = rot @ hand_rotation[i]
@@ -253,7 +290,7 @@ class ArmIK:
         # gain x (distance - minimum) m of the gap.
         h = dt / iterations
         self._collision.gain = self.collision_gain * h
-        lam = self.damping ** 2
+        lam = self.damping**2
         d = conf.data
         it = 0
         while it < iterations:

@@ -33,7 +33,7 @@ from top_teleop.skeleton import OperatorSkeleton, rot_z, unit
 from top_teleop.sources import PoseSample
 
 JOG = {"w": (0, +1), "s": (0, -1), "a": (1, +1), "d": (1, -1), "q": (2, +1), "e": (2, -1)}
-YAW_STEP = 0.05      # rad per z / c press
+YAW_STEP = 0.05  # rad per z / c press
 STEP_RANGE = (0.005, 0.1)
 HELP = "w/s a/d q/e: jog hand | tab: switch hand | z/c: turn | +/-: step | r: reset | x/esc: quit"
 
@@ -108,8 +108,10 @@ class KeyboardJog:
         def fmt(v):
             return ",".join(f"{x:+.3f}" for x in v)
 
-        return (f"targets active={self.active} step={self.step:.3f} yaw={self.yaw:+.3f} "
-                f"left={fmt(self.targets['left'])} right={fmt(self.targets['right'])}")
+        return (
+            f"targets active={self.active} step={self.step:.3f} yaw={self.yaw:+.3f} "
+            f"left={fmt(self.targets['left'])} right={fmt(self.targets['right'])}"
+        )
 
 
 _ESCAPES = {"[A": "up", "[B": "down", "[C": "right", "[D": "left"}
@@ -126,8 +128,10 @@ class TerminalKeys:
         except (AttributeError, OSError, ValueError):
             self.fd = -1
         if self.fd < 0 or not os.isatty(self.fd):
-            raise ConfigError("keyboard mode needs a terminal, but stdin is not a tty; run the node in a terminal "
-                              "(ros2 run top_teleop teleop --ros-args -p source:=keyboard) or use source:=udp")
+            raise ConfigError(
+                "keyboard mode needs a terminal, but stdin is not a tty; run the node in a terminal "
+                "(ros2 run top_teleop teleop --ros-args -p source:=keyboard) or use source:=udp"
+            )
         self._saved = None
 
     def __enter__(self) -> TerminalKeys:
@@ -153,7 +157,7 @@ class TerminalKeys:
         while i < len(text):
             ch = text[i]
             if ch == "\x1b":
-                seq = text[i + 1:i + 3]
+                seq = text[i + 1 : i + 3]
                 if seq in _ESCAPES:
                     keys.append(_ESCAPES[seq])
                     i += 3

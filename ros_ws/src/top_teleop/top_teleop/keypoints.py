@@ -31,36 +31,113 @@ SIDES = ("left", "right")
 
 # SMPL's 24 joints, in SMPL order.
 SMPL_NAMES: tuple[str, ...] = (
-    "pelvis", "left_hip", "right_hip", "spine1", "left_knee", "right_knee", "spine2", "left_ankle",
-    "right_ankle", "spine3", "left_foot", "right_foot", "neck", "left_collar", "right_collar", "head",
-    "left_shoulder", "right_shoulder", "left_elbow", "right_elbow", "left_wrist", "right_wrist",
-    "left_hand", "right_hand",
+    "pelvis",
+    "left_hip",
+    "right_hip",
+    "spine1",
+    "left_knee",
+    "right_knee",
+    "spine2",
+    "left_ankle",
+    "right_ankle",
+    "spine3",
+    "left_foot",
+    "right_foot",
+    "neck",
+    "left_collar",
+    "right_collar",
+    "head",
+    "left_shoulder",
+    "right_shoulder",
+    "left_elbow",
+    "right_elbow",
+    "left_wrist",
+    "right_wrist",
+    "left_hand",
+    "right_hand",
 )
 # What the teleop stack reads (the rest is accepted and carried, never used).
 UPPER_BODY_NAMES: tuple[str, ...] = (
-    "pelvis", "spine3", "neck", "head", "left_shoulder", "right_shoulder", "left_elbow", "right_elbow",
-    "left_wrist", "right_wrist", "left_hand", "right_hand",
+    "pelvis",
+    "spine3",
+    "neck",
+    "head",
+    "left_shoulder",
+    "right_shoulder",
+    "left_elbow",
+    "right_elbow",
+    "left_wrist",
+    "right_wrist",
+    "left_hand",
+    "right_hand",
 )
-REQUIRED: tuple[str, ...] = ("left_shoulder", "right_shoulder", "left_elbow", "right_elbow", "left_wrist", "right_wrist")
+REQUIRED: tuple[str, ...] = (
+    "left_shoulder",
+    "right_shoulder",
+    "left_elbow",
+    "right_elbow",
+    "left_wrist",
+    "right_wrist",
+)
 
 # Bodies without a side, and sided parts, after lower-casing and separator normalisation.
 _UNSIDED = {
-    "pelvis": "pelvis", "hips": "pelvis", "hip_center": "pelvis", "root": "pelvis",
-    "spine1": "spine1", "spine": "spine1", "spine2": "spine2",
-    "spine3": "spine3", "torso": "spine3", "chest": "spine3", "upper_chest": "spine3", "thorax": "spine3",
-    "neck": "neck", "head": "head",
+    "pelvis": "pelvis",
+    "hips": "pelvis",
+    "hip_center": "pelvis",
+    "root": "pelvis",
+    "spine1": "spine1",
+    "spine": "spine1",
+    "spine2": "spine2",
+    "spine3": "spine3",
+    "torso": "spine3",
+    "chest": "spine3",
+    "upper_chest": "spine3",
+    "thorax": "spine3",
+    "neck": "neck",
+    "head": "head",
 }
 _SIDED = {
-    "hip": "hip", "knee": "knee", "ankle": "ankle", "foot": "foot", "collar": "collar", "clavicle": "collar",
-    "shoulder": "shoulder", "elbow": "elbow", "wrist": "wrist", "hand": "hand", "palm": "hand",
+    "hip": "hip",
+    "knee": "knee",
+    "ankle": "ankle",
+    "foot": "foot",
+    "collar": "collar",
+    "clavicle": "collar",
+    "shoulder": "shoulder",
+    "elbow": "elbow",
+    "wrist": "wrist",
+    "hand": "hand",
+    "palm": "hand",
 }
 _SIDE_TOKENS = {"l": "left", "left": "left", "r": "right", "right": "right"}
 
 # SMPL-H's own bone names (the AMASS / SMPL+H kinematic tree), in SMPL order.
 SMPLH_BONE_NAMES: tuple[str, ...] = (
-    "Pelvis", "L_Hip", "R_Hip", "Torso", "L_Knee", "R_Knee", "Spine", "L_Ankle", "R_Ankle", "Chest", "L_Toe",
-    "R_Toe", "Neck", "L_Thorax", "R_Thorax", "Head", "L_Shoulder", "R_Shoulder", "L_Elbow", "R_Elbow", "L_Wrist",
-    "R_Wrist", "L_Hand", "R_Hand",
+    "Pelvis",
+    "L_Hip",
+    "R_Hip",
+    "Torso",
+    "L_Knee",
+    "R_Knee",
+    "Spine",
+    "L_Ankle",
+    "R_Ankle",
+    "Chest",
+    "L_Toe",
+    "R_Toe",
+    "Neck",
+    "L_Thorax",
+    "R_Thorax",
+    "Head",
+    "L_Shoulder",
+    "R_Shoulder",
+    "L_Elbow",
+    "R_Elbow",
+    "L_Wrist",
+    "R_Wrist",
+    "L_Hand",
+    "R_Hand",
 )
 _SMPLH_UNSIDED = {"torso": "spine1", "spine": "spine2", "chest": "spine3"}
 _SMPLH_SIDED = {"thorax": "collar", "toe": "foot"}
@@ -82,10 +159,10 @@ class KeypointError(InvalidInputError):
 
 
 def _tokens(name: str) -> list[str]:
-    s = re.sub(r"(?<=[a-z0-9])(?=[A-Z])", "_", name.strip())       # leftShoulder -> left_Shoulder
-    s = re.sub(r"(?<=[A-Z])(?=[A-Z][a-z])", "_", s)                # LShoulder -> L_Shoulder
+    s = re.sub(r"(?<=[a-z0-9])(?=[A-Z])", "_", name.strip())  # leftShoulder -> left_Shoulder
+    s = re.sub(r"(?<=[A-Z])(?=[A-Z][a-z])", "_", s)  # LShoulder -> L_Shoulder
     s = re.sub(r"[\s\-.]+", "_", s.lower())
-    s = re.sub(r"_+(?=\d)", "", s)                                 # spine_3 -> spine3
+    s = re.sub(r"_+(?=\d)", "", s)  # spine_3 -> spine3
     return [t for t in s.split("_") if t]
 
 
@@ -100,7 +177,7 @@ def _split_side(name: str) -> tuple[str | None, str]:
 
 
 def naming_convention(names: Sequence[str]) -> str:
-    """"smpl_h" when the names are SMPL-H's bone names (a Thorax or Toe, or Torso with Chest),
+    """ "smpl_h" when the names are SMPL-H's bone names (a Thorax or Toe, or Torso with Chest),
     else "smpl" (SMPL / SMPL-X names and the usual aliases)."""
     parts = [_split_side(n) for n in names if isinstance(n, str)]
     sided = {p for s, p in parts if s is not None}
@@ -149,8 +226,7 @@ def canonical_names(names: Sequence[str], *, ignore_unknown: bool = False) -> tu
                 continue
             raise KeypointError("unknown_keypoint", str(e)) from None
         if c in out:
-            raise KeypointError("duplicate_keypoint",
-                                f"keypoint {n!r} is {c!r}, which appears twice in {list(names)}")
+            raise KeypointError("duplicate_keypoint", f"keypoint {n!r} is {c!r}, which appears twice in {list(names)}")
         out.append(c)
         kept.append(i)
     return out, kept
@@ -194,9 +270,17 @@ class Pose:
         return Pose(self.names, self.positions, self.orientations, self.confidence, float(t))
 
 
-def make_pose(names: Sequence[str], positions, orientations=None, confidence=None, time: float = 0.0, *,
-              required: Sequence[str] = REQUIRED, ignore_unknown: bool = False,
-              max_distance: float = MAX_DISTANCE) -> Pose:
+def make_pose(
+    names: Sequence[str],
+    positions,
+    orientations=None,
+    confidence=None,
+    time: float = 0.0,
+    *,
+    required: Sequence[str] = REQUIRED,
+    ignore_unknown: bool = False,
+    max_distance: float = MAX_DISTANCE,
+) -> Pose:
     """Validate raw keypoints into a :class:`Pose`; raises KeypointError (with ``reason``).
 
     Checks: names known (or dropped with ``ignore_unknown``) and unique, ``required`` present,
@@ -211,7 +295,9 @@ def make_pose(names: Sequence[str], positions, orientations=None, confidence=Non
     except (TypeError, ValueError):
         raise KeypointError("schema", "positions must be a list of [x, y, z] numbers") from None
     if pos.shape != (len(names), 3):
-        raise KeypointError("schema", f"positions has shape {pos.shape}, expected ({len(names)}, 3): one [x, y, z] per name")
+        raise KeypointError(
+            "schema", f"positions has shape {pos.shape}, expected ({len(names)}, 3): one [x, y, z] per name"
+        )
     ori = None
     if orientations is not None and len(orientations) > 0:
         try:
@@ -243,8 +329,11 @@ def make_pose(names: Sequence[str], positions, orientations=None, confidence=Non
     dist = np.linalg.norm(pos, axis=1)
     far = [f"{canon[i]} ({dist[i]:.2f} m)" for i in np.flatnonzero(~(dist <= max_distance))]
     if far:
-        raise KeypointError("out_of_range", f"keypoints {far} are farther than {max_distance} m from the pelvis "
-                                            "(operator frame: origin at the pelvis, metres)")
+        raise KeypointError(
+            "out_of_range",
+            f"keypoints {far} are farther than {max_distance} m from the pelvis "
+            "(operator frame: origin at the pelvis, metres)",
+        )
     if ori is not None:
         if not np.all(np.isfinite(ori)):
             raise KeypointError("non_finite", "orientations contain NaN or infinite values")
@@ -252,8 +341,9 @@ def make_pose(names: Sequence[str], positions, orientations=None, confidence=Non
         unit = np.abs(n - 1.0) <= 1e-2
         bad = [canon[i] for i in np.flatnonzero(~(unit | (n == 0.0)))]
         if bad:
-            raise KeypointError("bad_quaternion", f"orientations of {bad} are not unit quaternions (x y z w) "
-                                                  "nor all-zero (unknown)")
+            raise KeypointError(
+                "bad_quaternion", f"orientations of {bad} are not unit quaternions (x y z w) nor all-zero (unknown)"
+            )
         ori = np.where(unit[:, None], ori / np.where(n > 0, n, 1.0)[:, None], 0.0)
     if conf is not None:
         bad = [canon[i] for i in np.flatnonzero(~((0.0 <= conf) & (conf <= 1.0)))]

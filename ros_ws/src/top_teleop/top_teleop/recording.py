@@ -49,15 +49,22 @@ class RecordingError(InvalidInputError):
 
 @dataclass(frozen=True)
 class PoseRecording:
-    times: np.ndarray                  # (T,) s, strictly increasing
-    names: tuple[str, ...]             # (K,) canonical
-    positions: np.ndarray              # (T, K, 3) m
-    orientations: np.ndarray | None    # (T, K, 4) x y z w or None
+    times: np.ndarray  # (T,) s, strictly increasing
+    names: tuple[str, ...]  # (K,) canonical
+    positions: np.ndarray  # (T, K, 3) m
+    orientations: np.ndarray | None  # (T, K, 4) x y z w or None
     source: str = "<memory>"
 
     @classmethod
-    def create(cls, times, names: Sequence[str], positions, orientations=None, source: str = "<memory>",
-               required: Sequence[str] = REQUIRED) -> PoseRecording:
+    def create(
+        cls,
+        times,
+        names: Sequence[str],
+        positions,
+        orientations=None,
+        source: str = "<memory>",
+        required: Sequence[str] = REQUIRED,
+    ) -> PoseRecording:
         """Validate arrays into a recording; RecordingError names ``source`` and the problem."""
         try:
             t = np.asarray(times, dtype=np.float64)
@@ -74,8 +81,10 @@ class PoseRecording:
         except KeypointError as e:
             raise RecordingError(f"{source}: {e}") from None
         if p.shape != (t.size, len(canon), 3):
-            raise RecordingError(f"{source}: positions has shape {p.shape}, expected ({t.size}, {len(canon)}, 3) "
-                                 "(frames, keypoints, xyz)")
+            raise RecordingError(
+                f"{source}: positions has shape {p.shape}, expected ({t.size}, {len(canon)}, 3) "
+                "(frames, keypoints, xyz)"
+            )
         if o is not None and o.shape != (t.size, len(canon), 4):
             raise RecordingError(f"{source}: orientations has shape {o.shape}, expected ({t.size}, {len(canon)}, 4)")
         rec = cls(t, tuple(canon), p, o, source)
@@ -108,8 +117,10 @@ class PoseRecording:
                 keys = list(z.keys())
                 missing = [k for k in NPZ_KEYS[:3] if k not in keys]
                 if missing:
-                    raise RecordingError(f"{path}: missing array(s) {missing}; it has {keys}, the layout is "
-                                         f"times (T,), names (K,), positions (T, K, 3), orientations (T, K, 4) optional")
+                    raise RecordingError(
+                        f"{path}: missing array(s) {missing}; it has {keys}, the layout is "
+                        f"times (T,), names (K,), positions (T, K, 3), orientations (T, K, 4) optional"
+                    )
                 unknown = [k for k in keys if k not in NPZ_KEYS]
                 if unknown:
                     raise RecordingError(f"{path}: unknown array(s) {unknown}; valid: {list(NPZ_KEYS)}")
@@ -121,8 +132,9 @@ class PoseRecording:
         names = arrays["names"]
         if names.ndim != 1 or names.dtype.kind not in "US":
             raise RecordingError(f"{path}: names must be a 1-D string array, got {names.dtype} {names.shape}")
-        return cls.create(arrays["times"], [str(n) for n in names], arrays["positions"], arrays.get("orientations"),
-                          source=path)
+        return cls.create(
+            arrays["times"], [str(n) for n in names], arrays["positions"], arrays.get("orientations"), source=path
+        )
 
     @classmethod
     def _load_csv(cls, path: str) -> PoseRecording:

@@ -57,35 +57,35 @@ SEGMENT_RANGE = (0.08, 0.8)  # m: an operator segment outside this is a tracking
 
 @dataclass(frozen=True)
 class RetargetConfig:
-    waist_gain: float = 1.0            # robot waist yaw per rad of operator torso yaw (0: waist fixed)
-    elbow_weight: float = 0.3          # elbow position task, relative to the wrist's 1
-    orientation_weight: float = 0.1    # m of wrist error worth one rad of hand orientation error
-    pointing_weight: float = 0.1       # hand pointing (unit vector error), same scale
-    posture_weight: float = 0.01       # pull of every joint to its rest angle (redundancy only)
+    waist_gain: float = 1.0  # robot waist yaw per rad of operator torso yaw (0: waist fixed)
+    elbow_weight: float = 0.3  # elbow position task, relative to the wrist's 1
+    orientation_weight: float = 0.1  # m of wrist error worth one rad of hand orientation error
+    pointing_weight: float = 0.1  # hand pointing (unit vector error), same scale
+    posture_weight: float = 0.01  # pull of every joint to its rest angle (redundancy only)
     wrist_posture_weight: float = 0.2  # pull of the wrists to rest when the pose gives no hand direction
-    damping: float = 0.01              # IK step damping (m)
-    iterations: int = 4                # most IK iterations per frame (warm-started: 2-3 reach 0.1 mm)
-    step_tolerance: float = 1e-3       # rad: stop when the largest joint update is below this
-    limit_margin: float = 0.05         # rad inside the joint limits
-    collision_distance: float = 0.01   # m the IK keeps between each arm's collision geoms and the torso's
+    damping: float = 0.01  # IK step damping (m)
+    iterations: int = 4  # most IK iterations per frame (warm-started: 2-3 reach 0.1 mm)
+    step_tolerance: float = 1e-3  # rad: stop when the largest joint update is below this
+    limit_margin: float = 0.05  # rad inside the joint limits
+    collision_distance: float = 0.01  # m the IK keeps between each arm's collision geoms and the torso's
     collision_detection_distance: float = 0.05  # m: geom pairs closer than this are constrained
-    smoothing_time: float = 0.03       # s, exponential smoothing of the IK solution (0: off)
+    smoothing_time: float = 0.03  # s, exponential smoothing of the IK solution (0: off)
     velocity_smoothing_time: float = 0.04  # s, smoothing of the finite-difference velocity (0: off)
-    velocity_scale: float = 0.5        # fraction of the robot's joint velocity limits the output may use
-    start_ramp_time: float = 1.0       # s after reset() over which that bound ramps up from 5 %
+    velocity_scale: float = 0.5  # fraction of the robot's joint velocity limits the output may use
+    start_ramp_time: float = 1.0  # s after reset() over which that bound ramps up from 5 %
 
     def __post_init__(self):
         check_range("waist_gain", self.waist_gain, 0.0, 2.0)
-        for name in ("elbow_weight", "orientation_weight", "pointing_weight", "posture_weight",
-                     "wrist_posture_weight"):
+        for name in ("elbow_weight", "orientation_weight", "pointing_weight", "posture_weight", "wrist_posture_weight"):
             check_range(name, getattr(self, name), 0.0, 10.0)
         check_range("damping", self.damping, 1e-6, 1.0)
         check_range("iterations", self.iterations, 1, 1000)
         check_range("step_tolerance", self.step_tolerance, 0.0, 0.1)
         check_range("limit_margin", self.limit_margin, 0.0, 0.3)
         check_range("collision_distance", self.collision_distance, 0.0, 0.1)
-        check_range("collision_detection_distance", self.collision_detection_distance,
-                    self.collision_distance + 1e-3, 0.2)
+        check_range(
+            "collision_detection_distance", self.collision_detection_distance, self.collision_distance + 1e-3, 0.2
+        )
         check_range("smoothing_time", self.smoothing_time, 0.0, 2.0)
         check_range("velocity_smoothing_time", self.velocity_smoothing_time, 0.0, 2.0)
         check_range("velocity_scale", self.velocity_scale, 0.01, 1.0)
@@ -107,62 +107,68 @@ def _angle_from_down(v: np.ndarray) -> np.ndarray:
 
 def _check_neutral(side: str, shoulder: np.ndarray, elbow: np.ndarray, wrist: np.ndarray) -> None:
     """Raise InvalidInputError unless every pose has the ``side`` arm hanging and still."""
-    for name, a, b, limit in (("upper arm", shoulder, elbow, NEUTRAL_UPPER_ARM_MAX),
-                              ("forearm", elbow, wrist, NEUTRAL_FOREARM_MAX)):
+    for name, a, b, limit in (
+        ("upper arm", shoulder, elbow, NEUTRAL_UPPER_ARM_MAX),
+        ("forearm", elbow, wrist, NEUTRAL_FOREARM_MAX),
+    ):
         worst = float(np.max(_angle_from_down(b - a)))
         if worst > limit:
             raise InvalidInputError(
                 f"calibration: the {side} {name} is {np.degrees(worst):.0f} deg from hanging straight down "
                 f"(at most {np.degrees(limit):.0f}): not the neutral pose; stand with the arms hanging and "
-                "calibrate again")
+                "calibrate again"
+            )
     spread = float(np.max(np.linalg.norm(wrist - np.median(wrist, axis=0), axis=1)))
     if spread > NEUTRAL_SPREAD:
-        raise InvalidInputError(f"calibration: the {side} wrist moved {spread:.3f} m during calibration (at most "
-                                f"{NEUTRAL_SPREAD} m): hold the neutral pose still and calibrate again")
+        raise InvalidInputError(
+            f"calibration: the {side} wrist moved {spread:.3f} m during calibration (at most "
+            f"{NEUTRAL_SPREAD} m): hold the neutral pose still and calibrate again"
+        )
 
 
 @dataclass(frozen=True)
 class Calibration:
     """Operator-to-robot scales per side (left, right) and optional hand orientation offsets."""
 
-    upper_arm_scale: np.ndarray        # (2,) robot / operator shoulder-elbow length
-    forearm_scale: np.ndarray          # (2,) robot / operator elbow-wrist length
-    operator_upper_arm: np.ndarray     # (2,) m
-    operator_forearm: np.ndarray       # (2,) m
-    hand_offsets: tuple                # per side: (3, 3) operator-hand -> robot-hand rotation, or None
+    upper_arm_scale: np.ndarray  # (2,) robot / operator shoulder-elbow length
+    forearm_scale: np.ndarray  # (2,) robot / operator elbow-wrist length
+    operator_upper_arm: np.ndarray  # (2,) m
+    operator_forearm: np.ndarray  # (2,) m
+    hand_offsets: tuple  # per side: (3, 3) operator-hand -> robot-hand rotation, or None
 
     def describe(self) -> str:
         return ", ".join(
             f"{s}: upper {self.operator_upper_arm[i]:.3f} m x{self.upper_arm_scale[i]:.2f}, "
             f"fore {self.operator_forearm[i]:.3f} m x{self.forearm_scale[i]:.2f}"
             f"{', hand orientation' if self.hand_offsets[i] is not None else ''}"
-            for i, s in enumerate(SIDES))
+            for i, s in enumerate(SIDES)
+        )
 
 
 @dataclass(frozen=True)
 class ArmTargets:
     """Targets of one frame in the robot's torso frame (before the waist is applied)."""
 
-    waist: float                       # rad, commanded waist yaw
-    elbow: np.ndarray                  # (2, 3)
-    wrist: np.ndarray                  # (2, 3)
-    hand_rotation: tuple               # per side (3, 3) or None
-    hand_direction: tuple              # per side (3,) unit or None
+    waist: float  # rad, commanded waist yaw
+    elbow: np.ndarray  # (2, 3)
+    wrist: np.ndarray  # (2, 3)
+    hand_rotation: tuple  # per side (3, 3) or None
+    hand_direction: tuple  # per side (3,) unit or None
 
 
 @dataclass(frozen=True)
 class IKSolution:
-    q: np.ndarray                      # (15,) rad, robot.upper_joint_names order
-    wrist_error: float                 # m, largest wrist position error of the two arms
-    hand_error: float                  # rad (orientation) or unit-vector error (pointing), largest
+    q: np.ndarray  # (15,) rad, robot.upper_joint_names order
+    wrist_error: float  # m, largest wrist position error of the two arms
+    hand_error: float  # rad (orientation) or unit-vector error (pointing), largest
     iterations: int
 
 
 @dataclass(frozen=True)
 class RetargetResult:
-    q: np.ndarray                      # (15,) rad, filtered: what is published
-    dq: np.ndarray                     # (15,) rad/s, smoothed finite difference of q
-    ik: IKSolution                     # the unfiltered solve of this frame
+    q: np.ndarray  # (15,) rad, filtered: what is published
+    dq: np.ndarray  # (15,) rad/s, smoothed finite difference of q
+    ik: IKSolution  # the unfiltered solve of this frame
 
 
 def _quat_xyzw_matrix(q: np.ndarray) -> np.ndarray:
@@ -193,8 +199,15 @@ class JointFilter:
 
     START_FRACTION = 0.05
 
-    def __init__(self, lower: np.ndarray, upper: np.ndarray, max_velocity: np.ndarray, smoothing_time: float,
-                 velocity_smoothing_time: float, ramp_time: float = 0.0):
+    def __init__(
+        self,
+        lower: np.ndarray,
+        upper: np.ndarray,
+        max_velocity: np.ndarray,
+        smoothing_time: float,
+        velocity_smoothing_time: float,
+        ramp_time: float = 0.0,
+    ):
         self.lower, self.upper, self.max_velocity = lower, upper, max_velocity
         self.tau, self.tau_v, self.ramp_time = smoothing_time, velocity_smoothing_time, ramp_time
         self.q = self.smoothed = self.dq = None
@@ -214,8 +227,9 @@ class JointFilter:
         self.elapsed += dt
         ramp = 1.0 if self.ramp_time <= 0 else min(1.0, max(self.START_FRACTION, self.elapsed / self.ramp_time))
         bound = self.max_velocity * (ramp * dt)
-        q = np.minimum(np.maximum(self.q + np.minimum(np.maximum(self.smoothed - self.q, -bound), bound),
-                                  self.lower), self.upper)
+        q = np.minimum(
+            np.maximum(self.q + np.minimum(np.maximum(self.smoothed - self.q, -bound), bound), self.lower), self.upper
+        )
         v = (q - self.q) / dt
         b = 1.0 - np.exp(-dt / self.tau_v) if self.tau_v > 0 else 1.0
         self.dq = self.dq + b * (v - self.dq)
@@ -229,8 +243,13 @@ class Retargeter:
     ``kinematics`` may be shared (it is only read); building one takes a few seconds.
     """
 
-    def __init__(self, robot: RobotDescription | None = None, config: RetargetConfig | None = None, *,
-                 kinematics: UpperBodyKinematics | None = None):
+    def __init__(
+        self,
+        robot: RobotDescription | None = None,
+        config: RetargetConfig | None = None,
+        *,
+        kinematics: UpperBodyKinematics | None = None,
+    ):
         self.config = cfg = config or RetargetConfig()
         self.kin = kin = kinematics or UpperBodyKinematics(robot)
         self.robot = kin.robot
@@ -242,15 +261,19 @@ class Retargeter:
         self.upper = kin.upper - cfg.limit_margin
         self.rest = kin.rest.copy()
         if len(kin.torso_joints) != 1:
-            raise ConfigError(f"retargeting expects one torso (waist yaw) joint, the robot has "
-                              f"{[self.joint_names[i] for i in kin.torso_joints]}")
+            raise ConfigError(
+                f"retargeting expects one torso (waist yaw) joint, the robot has "
+                f"{[self.joint_names[i] for i in kin.torso_joints]}"
+            )
         self.waist = int(kin.torso_joints[0])
         self.torso_body = int(kin.robot_model.torso_body)
-        self.arm = [np.array(list(kin.role[s].values())) for s in SIDES]   # chain order, shoulder first
+        self.arm = [np.array(list(kin.role[s].values())) for s in SIDES]  # chain order, shoulder first
         self.elbow_body = [self._body_id(b) for b in self.robot.elbow_bodies]
         jb = m.jnt_bodyid
-        self.wrist_body = [int(jb[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT,
-                                                    self.joint_names[kin.role[s]["wrist_pitch"]])]) for s in SIDES]
+        self.wrist_body = [
+            int(jb[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, self.joint_names[kin.role[s]["wrist_pitch"]])])
+            for s in SIDES
+        ]
         self.hand_site = [int(x) for x in kin.hand_sites]
 
         # Robot geometry at rest, in the torso frame.
@@ -268,15 +291,24 @@ class Retargeter:
         self.hand_rest_t = [rt.T @ d.site_xmat[s].reshape(3, 3) for s in self.hand_site]
 
         vmax = kin.velocity_limits * cfg.velocity_scale
-        self.filter = JointFilter(self.lower, self.upper, vmax, cfg.smoothing_time, cfg.velocity_smoothing_time,
-                                  cfg.start_ramp_time)
+        self.filter = JointFilter(
+            self.lower, self.upper, vmax, cfg.smoothing_time, cfg.velocity_smoothing_time, cfg.start_ramp_time
+        )
         self.calibration: Calibration | None = None
-        self.ik = ArmIK(kin, wrist_bodies=self.wrist_body, elbow_bodies=self.elbow_body,
-                        elbow_weight=cfg.elbow_weight, orientation_weight=cfg.orientation_weight,
-                        pointing_weight=cfg.pointing_weight, posture_weight=cfg.posture_weight,
-                        wrist_posture_weight=cfg.wrist_posture_weight, damping=cfg.damping,
-                        limit_margin=cfg.limit_margin, collision_distance=cfg.collision_distance,
-                        collision_detection_distance=cfg.collision_detection_distance)
+        self.ik = ArmIK(
+            kin,
+            wrist_bodies=self.wrist_body,
+            elbow_bodies=self.elbow_body,
+            elbow_weight=cfg.elbow_weight,
+            orientation_weight=cfg.orientation_weight,
+            pointing_weight=cfg.pointing_weight,
+            posture_weight=cfg.posture_weight,
+            wrist_posture_weight=cfg.wrist_posture_weight,
+            damping=cfg.damping,
+            limit_margin=cfg.limit_margin,
+            collision_distance=cfg.collision_distance,
+            collision_detection_distance=cfg.collision_detection_distance,
+        )
         self.reset()
 
     def _body_id(self, name: str) -> int:
@@ -285,7 +317,9 @@ class Retargeter:
             raise UnknownNameError("body", name, [self.model.body(k).name for k in range(self.model.nbody)])
         return i
 
-    def _shoulder_centre(self, side: int, rt: np.ndarray, pt: np.ndarray, samples: int = 300) -> tuple[np.ndarray, float]:
+    def _shoulder_centre(
+        self, side: int, rt: np.ndarray, pt: np.ndarray, samples: int = 300
+    ) -> tuple[np.ndarray, float]:
         """Functional shoulder centre (torso frame) and upper-arm length: a sphere fitted to the elbow.
 
         NOTE: the G1's three shoulder axes do not meet (offsets of several cm), so no body origin
@@ -302,7 +336,7 @@ class Retargeter:
             self._fk(q[k])
             pts[k] = rt.T @ (self.data.xpos[self.elbow_body[side]] - pt)
         a = np.c_[2.0 * pts, np.ones(samples)]
-        x, *_ = np.linalg.lstsq(a, (pts ** 2).sum(axis=1), rcond=None)
+        x, *_ = np.linalg.lstsq(a, (pts**2).sum(axis=1), rcond=None)
         centre = x[:3]
         return centre, float(np.linalg.norm(pts - centre, axis=1).mean())
 
@@ -333,10 +367,15 @@ class Retargeter:
             w = np.array([p.position(f"{side}_wrist") for p in poses])
             upper[i] = float(np.median(np.linalg.norm(e - s, axis=1)))
             fore[i] = float(np.median(np.linalg.norm(w - e, axis=1)))
-            for name, v in ((f"{side} upper arm (shoulder-elbow)", upper[i]), (f"{side} forearm (elbow-wrist)", fore[i])):
+            for name, v in (
+                (f"{side} upper arm (shoulder-elbow)", upper[i]),
+                (f"{side} forearm (elbow-wrist)", fore[i]),
+            ):
                 if not (SEGMENT_RANGE[0] <= v <= SEGMENT_RANGE[1]):
-                    raise InvalidInputError(f"calibration: operator {name} is {v:.3f} m, outside {SEGMENT_RANGE} m; "
-                                            "are the keypoints in metres and the operator in view?")
+                    raise InvalidInputError(
+                        f"calibration: operator {name} is {v:.3f} m, outside {SEGMENT_RANGE} m; "
+                        "are the keypoints in metres and the operator in view?"
+                    )
             _check_neutral(side, s, e, w)
             r_hand = _hand_orientation(poses[0], side)
             if r_hand is None:
@@ -344,8 +383,9 @@ class Retargeter:
             else:
                 r_local = rot_z(torso_yaw(poses[0])).T @ r_hand
                 offsets.append(r_local.T @ self.hand_rest_t[i])
-        self.calibration = Calibration(self.robot_upper_arm / upper, self.robot_forearm / fore, upper, fore,
-                                       tuple(offsets))
+        self.calibration = Calibration(
+            self.robot_upper_arm / upper, self.robot_forearm / fore, upper, fore, tuple(offsets)
+        )
         return self.calibration
 
     # ------------------------------------------------------------ mapping
@@ -355,8 +395,9 @@ class Retargeter:
         if cal is None:
             raise InvalidInputError("retargeter is not calibrated: call calibrate() with a neutral pose first")
         yaw = torso_yaw(pose)
-        waist = min(max(self.rest[self.waist] + self.config.waist_gain * yaw, self.lower[self.waist]),
-                    self.upper[self.waist])
+        waist = min(
+            max(self.rest[self.waist] + self.config.waist_gain * yaw, self.lower[self.waist]), self.upper[self.waist]
+        )
         r_op = rot_z(yaw)
         elbows, wrists, rots, dirs = np.zeros((2, 3)), np.zeros((2, 3)), [], []
         for i, side in enumerate(SIDES):
@@ -385,16 +426,24 @@ class Retargeter:
         d.qpos[self.kin.qpos_adr] = q
         mujoco.mj_kinematics(self.model, d)
 
-    def solve(self, targets: ArmTargets, q_init: np.ndarray | None = None, iterations: int | None = None,
-              dt: float = 0.01) -> IKSolution:
+    def solve(
+        self, targets: ArmTargets, q_init: np.ndarray | None = None, iterations: int | None = None, dt: float = 0.01
+    ) -> IKSolution:
         """IK for ``targets`` from ``q_init`` (default: the previous solution); no joint moves
         faster than its velocity limit over ``dt`` (s, the frame period)."""
         q = np.array(self.q_ik if q_init is None else q_init, dtype=np.float64)
         q[self.waist] = targets.waist
         q = np.minimum(np.maximum(q, self.lower), self.upper)
-        res = self.ik.solve(q, targets.elbow, targets.wrist, targets.hand_rotation, targets.hand_direction,
-                            iterations=self.config.iterations if iterations is None else iterations,
-                            step_tolerance=self.config.step_tolerance, dt=dt)
+        res = self.ik.solve(
+            q,
+            targets.elbow,
+            targets.wrist,
+            targets.hand_rotation,
+            targets.hand_direction,
+            iterations=self.config.iterations if iterations is None else iterations,
+            step_tolerance=self.config.step_tolerance,
+            dt=dt,
+        )
         return IKSolution(q=res.q, wrist_error=res.wrist_error, hand_error=res.hand_error, iterations=res.iterations)
 
     # ------------------------------------------------------------ per frame
@@ -412,8 +461,12 @@ class Retargeter:
         self._fk(np.asarray(q, dtype=np.float64))
         d = self.data
         rt, pt = d.xmat[self.torso_body].reshape(3, 3), d.xpos[self.torso_body]
-        return {"shoulder": pt + self.shoulder_t @ rt.T, "elbow": d.xpos[self.elbow_body].copy(),
-                "wrist": d.xpos[self.wrist_body].copy(), "hand": d.site_xpos[self.hand_site].copy(),
-                "hand_rotation": d.site_xmat[self.hand_site].reshape(2, 3, 3).copy(),
-                "torso": d.xpos[self.torso_body].copy(),
-                "torso_rotation": d.xmat[self.torso_body].reshape(3, 3).copy()}
+        return {
+            "shoulder": pt + self.shoulder_t @ rt.T,
+            "elbow": d.xpos[self.elbow_body].copy(),
+            "wrist": d.xpos[self.wrist_body].copy(),
+            "hand": d.site_xpos[self.hand_site].copy(),
+            "hand_rotation": d.site_xmat[self.hand_site].reshape(2, 3, 3).copy(),
+            "torso": d.xpos[self.torso_body].copy(),
+            "torso_rotation": d.xmat[self.torso_body].reshape(3, 3).copy(),
+        }

@@ -45,9 +45,9 @@ def slerp(a: np.ndarray, b: np.ndarray, s: float) -> np.ndarray:
     return (np.sin((1 - s) * ang) * a + np.sin(s * ang) * b) / np.sin(ang)
 
 
-REACH = (1.0, 4.0)     # s: slow reach up
-WAVE = (4.0, 6.0)      # s: fast wave
-RETURN = (6.0, 9.0)    # s: slow return
+REACH = (1.0, 4.0)  # s: slow reach up
+WAVE = (4.0, 6.0)  # s: fast wave
+RETURN = (6.0, 9.0)  # s: slow return
 
 
 def _phase(t: float) -> float:
@@ -59,24 +59,36 @@ def _phase(t: float) -> float:
     return 1.0 - min_jerk((t - RETURN[0]) / (RETURN[1] - RETURN[0]))
 
 
-def fast_wave(rate: float = 100.0, duration: float = 10.0, seed: int = 0, noise: float = 0.002,
-              skeleton: OperatorSkeleton | None = None) -> PoseRecording:
+def fast_wave(
+    rate: float = 100.0,
+    duration: float = 10.0,
+    seed: int = 0,
+    noise: float = 0.002,
+    skeleton: OperatorSkeleton | None = None,
+) -> PoseRecording:
     sk = skeleton or OperatorSkeleton()
     rng = np.random.default_rng(seed)
     times = np.arange(int(round(duration * rate)) + 1) / rate
     frames, names = [], None
     for t in times:
         s = _phase(t)
-        upper = {"left": slerp(NEUTRAL_UPPER["left"], REACH_UPPER_LEFT, s),
-                 "right": slerp(NEUTRAL_UPPER["right"], WAVE_UPPER_RIGHT, s)}
-        fore = {"left": slerp(NEUTRAL_FORE["left"], REACH_FORE_LEFT, s),
-                "right": slerp(NEUTRAL_FORE["right"], WAVE_FORE_RIGHT, s)}
+        upper = {
+            "left": slerp(NEUTRAL_UPPER["left"], REACH_UPPER_LEFT, s),
+            "right": slerp(NEUTRAL_UPPER["right"], WAVE_UPPER_RIGHT, s),
+        }
+        fore = {
+            "left": slerp(NEUTRAL_FORE["left"], REACH_FORE_LEFT, s),
+            "right": slerp(NEUTRAL_FORE["right"], WAVE_FORE_RIGHT, s),
+        }
         if WAVE[0] <= t <= WAVE[1]:
             envelope = min_jerk((t - WAVE[0]) / 0.25) * min_jerk((WAVE[1] - t) / 0.25)
             th = 0.6 * envelope * np.sin(2 * np.pi * 2.5 * (t - WAVE[0]))
             # swing about the forearm-up pose, in the frontal (y-z) plane
             fore["right"] = unit([WAVE_FORE_RIGHT[0], -np.sin(th), np.cos(th)])
-        hand = {"left": slerp(NEUTRAL_HAND["left"], fore["left"], s), "right": slerp(NEUTRAL_HAND["right"], fore["right"], s)}
+        hand = {
+            "left": slerp(NEUTRAL_HAND["left"], fore["left"], s),
+            "right": slerp(NEUTRAL_HAND["right"], fore["right"], s),
+        }
         yaw = 0.15 * np.sin(np.pi * min(max((t - REACH[0]) / (RETURN[1] - REACH[0]), 0.0), 1.0))
         pose = sk.pose(upper, fore, hand, yaw=yaw, time=float(t))
         names = pose.names

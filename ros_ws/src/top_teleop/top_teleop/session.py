@@ -39,27 +39,36 @@ from top_teleop.sources import PoseSample, PoseSource
 
 @dataclass(frozen=True)
 class LiveFrame:
-    index: int                 # frame_index, from 0
-    source_time: float         # s, index * period
-    position: np.ndarray       # (15,) rad, robot.upper_joint_names order
-    velocity: np.ndarray       # (15,) rad/s
-    last: bool                 # the clip's final frame (a file's end, or a stream that started over)
-    stale: bool                # the source was stale: this frame holds
-    ik_error: float            # m, wrist error of the IK (nan when retargeting failed)
-    clip: int = 0              # which operator stream of the session (0, then 1 after a restart, ...)
+    index: int  # frame_index, from 0
+    source_time: float  # s, index * period
+    position: np.ndarray  # (15,) rad, robot.upper_joint_names order
+    velocity: np.ndarray  # (15,) rad/s
+    last: bool  # the clip's final frame (a file's end, or a stream that started over)
+    stale: bool  # the source was stale: this frame holds
+    ik_error: float  # m, wrist error of the IK (nan when retargeting failed)
+    clip: int = 0  # which operator stream of the session (0, then 1 after a restart, ...)
 
 
 @dataclass(frozen=True)
 class TickOutput:
     frames: list[LiveFrame]
-    poses: list[Pose]          # new operator poses since the previous tick (for /teleop/human_pose)
+    poses: list[Pose]  # new operator poses since the previous tick (for /teleop/human_pose)
     errors: list[tuple[str, str]]  # (reason, detail) of failures this tick
 
 
 class TeleopSession:
-    def __init__(self, source: PoseSource, retargeter: Retargeter, *, period: float = 0.01,
-                 calibration_frames: int = 10, max_burst: int = 10, sampled: bool = False, label: str = "",
-                 recalibrate_on_restart: bool = False):
+    def __init__(
+        self,
+        source: PoseSource,
+        retargeter: Retargeter,
+        *,
+        period: float = 0.01,
+        calibration_frames: int = 10,
+        max_burst: int = 10,
+        sampled: bool = False,
+        label: str = "",
+        recalibrate_on_restart: bool = False,
+    ):
         check_range("period", period, 0.001, 0.1)
         check_range("calibration_frames", calibration_frames, 1, 1000)
         check_range("max_burst", max_burst, 1, 1000)
@@ -68,7 +77,7 @@ class TeleopSession:
         self.period = float(period)
         self.calibration_frames = int(calibration_frames)
         self.max_burst = int(max_burst)
-        self.sampled = bool(sampled)   # True: poll(source) at each frame's session time (files)
+        self.sampled = bool(sampled)  # True: poll(source) at each frame's session time (files)
         self.label = label
         self.recalibrate_on_restart = bool(recalibrate_on_restart)
         self.t0: float | None = None
@@ -187,8 +196,18 @@ class TeleopSession:
     def _start_next_clip(self, frames: list[LiveFrame]) -> None:
         """The operator's stream started over: close the current clip, start the next at frame 0."""
         if self.sent and self._q is not None:
-            frames.append(LiveFrame(self.sent, self.sent * self.period, self._q, np.zeros_like(self._q), True,
-                                    False, float("nan"), self.clip))
+            frames.append(
+                LiveFrame(
+                    self.sent,
+                    self.sent * self.period,
+                    self._q,
+                    np.zeros_like(self._q),
+                    True,
+                    False,
+                    float("nan"),
+                    self.clip,
+                )
+            )
         self.clip += 1
         self.sent = 0
         self.t0 = None
@@ -215,10 +234,14 @@ class TeleopSession:
         if not self.calibrated:
             got = len(self._gather or [])
             note = f"; {self.calibration_note}" if self.calibration_note else ""
-            return (f"{label}calibrating ({got}/{self.calibration_frames} poses): operator in the neutral pose, "
-                    f"arms hanging{note}{extra}")
+            return (
+                f"{label}calibrating ({got}/{self.calibration_frames} poses): operator in the neutral pose, "
+                f"arms hanging{note}{extra}"
+            )
         stale = self._last_sample is not None and self._last_sample.stale
         ik = max(self._errors) * 1e3 if self._errors else float("nan")
         recal = " | recalibrating" if self._gather is not None else ""
-        return (f"{label}{self.rate(now):.0f} Hz | ik {ik:.1f} mm | stale: {'yes (holding)' if stale else 'no'} | "
-                f"frames {self.sent} | overruns {self.overruns}{recal}{extra}")
+        return (
+            f"{label}{self.rate(now):.0f} Hz | ik {ik:.1f} mm | stale: {'yes (holding)' if stale else 'no'} | "
+            f"frames {self.sent} | overruns {self.overruns}{recal}{extra}"
+        )

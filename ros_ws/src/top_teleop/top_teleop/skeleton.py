@@ -40,7 +40,7 @@ NEUTRAL_HAND = {"left": unit([0.05, 0.2, -1.0]), "right": unit([0.05, -0.2, -1.0
 class OperatorSkeleton:
     """Segment lengths (m) of a nominal adult operator."""
 
-    shoulder_width: float = 0.38   # between the shoulder joints
+    shoulder_width: float = 0.38  # between the shoulder joints
     shoulder_height: float = 0.48  # above the pelvis
     spine3_height: float = 0.30
     neck_height: float = 0.54
@@ -57,8 +57,12 @@ class OperatorSkeleton:
         """Full pose from per-side unit directions (torso frame), torso yaw ``yaw`` (rad)."""
         r = rot_z(yaw)
         names = ["pelvis", "spine3", "neck", "head"]
-        pts = [np.zeros(3), r @ [0.0, 0.0, self.spine3_height], r @ [0.0, 0.0, self.neck_height],
-               r @ [0.02, 0.0, self.head_height]]
+        pts = [
+            np.zeros(3),
+            r @ [0.0, 0.0, self.spine3_height],
+            r @ [0.0, 0.0, self.neck_height],
+            r @ [0.02, 0.0, self.head_height],
+        ]
         for side in SIDES:
             s = self.shoulder(side, yaw)
             e = s + self.upper_arm * (r @ unit(upper[side]))

@@ -18,11 +18,11 @@ from top_teleop.keypoints import Pose
 
 @dataclass(frozen=True)
 class PoseSample:
-    pose: Pose | None      # newest pose (None: nothing received yet)
-    stale: bool            # True when the pose is older than the source's stale timeout
-    seq: int               # increases with every new pose (unchanged while holding)
+    pose: Pose | None  # newest pose (None: nothing received yet)
+    stale: bool  # True when the pose is older than the source's stale timeout
+    seq: int  # increases with every new pose (unchanged while holding)
     finished: bool = False  # a file source past its end (not looping)
-    stream: int = 0        # increases when the operator's stream starts over (a restarted sender)
+    stream: int = 0  # increases when the operator's stream starts over (a restarted sender)
 
 
 class PoseSource(Protocol):

@@ -50,7 +50,9 @@ class TeleopParams:
     session_id: str = param("", "source_id of the frames ('' = teleop/<source>/<start time>)")
     motion_topic: str = param("/reference/motion", "where the live MotionFrames go")
     pose_topic: str = param("/teleop/human_pose", "operator poses: published (file/udp/keyboard) or read (topic)")
-    wait_for_subscribers: int = param(1, "start the session once this many subscribers match motion_topic (frame 0 must not be lost)", 0, 1000)
+    wait_for_subscribers: int = param(
+        1, "start the session once this many subscribers match motion_topic (frame 0 must not be lost)", 0, 1000
+    )
     stale_timeout: float = param(0.5, "s without a new pose after which a live source is stale (holds)", 0.01, 60.0)
     calibration_frames: int = param(10, "neutral-pose frames used for calibration", 1, 1000)
     max_burst: int = param(10, "most frames published per tick when ticks run late", 1, 1000)
@@ -58,20 +60,35 @@ class TeleopParams:
     udp_port: int = param(9870, "UDP port (0: any free port)", 0, 65535)
     udp_max_datagram: int = param(16384, "largest accepted datagram (bytes)", 64, 65507)
     udp_max_rate: float = param(200.0, "accepted datagrams per second", 1.0, 10000.0)
-    udp_restart_gap: float = param(1.0, "a pose time this many s older than the last starts a new operator stream "
-                                   "(a restarted sender): a new clip", 0.0, 1e6)
-    recalibrate_on_restart: bool = param(False, "recalibrate from the next poses when the operator's stream starts over")
+    udp_restart_gap: float = param(
+        1.0,
+        "a pose time this many s older than the last starts a new operator stream (a restarted sender): a new clip",
+        0.0,
+        1e6,
+    )
+    recalibrate_on_restart: bool = param(
+        False, "recalibrate from the next poses when the operator's stream starts over"
+    )
     ignore_unknown_keypoints: bool = param(False, "drop unknown keypoint names instead of rejecting the pose")
     file_rate: float = param(1.0, "file playback speed (recording s per s)", 0.01, 100.0)
     file_loop: bool = param(False, "loop the file (the wrap-around is smoothed by the filter, not blended)")
-    exit_at_end: bool = param(False, "exit once the last file frame has been executed (/top/target reports the motion complete) or end_timeout after it was sent")
-    end_timeout: float = param(10.0, "exit_at_end: most s (of the session clock) to wait for the robot to finish the motion", 0.0, 600.0)
+    exit_at_end: bool = param(
+        False,
+        "exit once the last file frame has been executed (/top/target reports the motion complete) or "
+        "end_timeout after it was sent",
+    )
+    end_timeout: float = param(
+        10.0, "exit_at_end: most s (of the session clock) to wait for the robot to finish the motion", 0.0, 600.0
+    )
     keyboard_step: float = param(0.02, "keyboard jog step (m)", 0.005, 0.1)
     waist_gain: float = param(1.0, "robot waist yaw per rad of operator torso yaw", 0.0, 2.0)
     smoothing_time: float = param(0.03, "exponential smoothing of the joint targets (s, 0: off)", 0.0, 2.0)
     velocity_scale: float = param(0.5, "fraction of the joint velocity limits the stream may use", 0.01, 1.0)
-    pace: str = param("steady", "frame clock: steady (wall time) or clock (/clock of a lockstep sim; file sources only)",
-                      choices=PACES)
+    pace: str = param(
+        "steady",
+        "frame clock: steady (wall time) or clock (/clock of a lockstep sim; file sources only)",
+        choices=PACES,
+    )
 
 
 def pose_to_msg(pose: Pose, stamp) -> HumanPose:
@@ -95,14 +112,19 @@ class Teleop(TopNode):
         if self.kind not in ("file", "udp", "keyboard", "topic") or (self.kind == "file") != bool(arg):
             raise ConfigError(f"parameter source={p.source!r} is not one of {list(SOURCES)}")
         if p.pace == "clock" and self.kind != "file":
-            raise ConfigError(f"parameter pace=clock needs a file source, got source={p.source!r}: a live "
-                              "operator moves in wall time (use pace=steady)")
+            raise ConfigError(
+                f"parameter pace=clock needs a file source, got source={p.source!r}: a live "
+                "operator moves in wall time (use pace=steady)"
+            )
         self.keys = None
         self.bridge = None
         # NOTE: the retargeter first: it is the slow, fallible part, and a later failure would
         # leave a bound socket or a terminal in cbreak mode behind.
-        self.retargeter = Retargeter(config=RetargetConfig(
-            waist_gain=p.waist_gain, smoothing_time=p.smoothing_time, velocity_scale=p.velocity_scale))
+        self.retargeter = Retargeter(
+            config=RetargetConfig(
+                waist_gain=p.waist_gain, smoothing_time=p.smoothing_time, velocity_scale=p.velocity_scale
+            )
+        )
         if self.kind == "file":
             from top_teleop.recording import FilePlayer
 
@@ -111,10 +133,17 @@ class Teleop(TopNode):
         elif self.kind == "udp":
             from top_teleop.udp_bridge import UdpBridgeConfig, UdpPoseBridge
 
-            source = self.bridge = UdpPoseBridge(UdpBridgeConfig(
-                host=p.udp_host, port=p.udp_port, max_datagram=p.udp_max_datagram, max_rate=p.udp_max_rate,
-                stale_timeout=p.stale_timeout, ignore_unknown=p.ignore_unknown_keypoints,
-                restart_gap=p.udp_restart_gap))
+            source = self.bridge = UdpPoseBridge(
+                UdpBridgeConfig(
+                    host=p.udp_host,
+                    port=p.udp_port,
+                    max_datagram=p.udp_max_datagram,
+                    max_rate=p.udp_max_rate,
+                    stale_timeout=p.stale_timeout,
+                    ignore_unknown=p.ignore_unknown_keypoints,
+                    restart_gap=p.udp_restart_gap,
+                )
+            )
             host, port = self.bridge.address
             label = f"udp {host}:{port}"
             self.get_logger().info(f"listening for operator datagrams on udp {host}:{port}")
@@ -133,10 +162,16 @@ class Teleop(TopNode):
             label = f"topic {p.pose_topic}"
             self.create_subscription(HumanPose, p.pose_topic, self.on_pose, POSE_IN)
         self.joint_names = list(self.retargeter.joint_names)
-        self.session = TeleopSession(source, self.retargeter, period=1.0 / p.rate,
-                                     calibration_frames=p.calibration_frames, max_burst=p.max_burst,
-                                     sampled=self.kind == "file", label=label,
-                                     recalibrate_on_restart=p.recalibrate_on_restart)
+        self.session = TeleopSession(
+            source,
+            self.retargeter,
+            period=1.0 / p.rate,
+            calibration_frames=p.calibration_frames,
+            max_burst=p.max_burst,
+            sampled=self.kind == "file",
+            label=label,
+            recalibrate_on_restart=p.recalibrate_on_restart,
+        )
         self.session_id = p.session_id or f"teleop/{self.kind}/{int(time.time())}"
         self.pub = self.create_publisher(MotionFrame, p.motion_topic, qos.REFERENCE)
         self.pub_pose = self.create_publisher(HumanPose, p.pose_topic, qos.CONTROL) if self.kind != "topic" else None
@@ -178,8 +213,10 @@ class Teleop(TopNode):
     def on_calibrate(self, request: Trigger.Request, response: Trigger.Response) -> Trigger.Response:
         self.session.request_calibration()
         response.success = True
-        response.message = (f"re-calibrating from the next {self.params.calibration_frames} poses: "
-                            "operator in the neutral pose (arms hanging)")
+        response.message = (
+            f"re-calibrating from the next {self.params.calibration_frames} poses: "
+            "operator in the neutral pose (arms hanging)"
+        )
         return response
 
     def on_target(self, msg: MotionTarget) -> None:
@@ -226,14 +263,24 @@ class Teleop(TopNode):
                 self.on_status()
             if self.params.exit_at_end and (self._executed or now - self._ended_at >= self.params.end_timeout):
                 if not self._executed:
-                    self.get_logger().warning(f"exit_at_end: the motion was not reported complete within "
-                                              f"{self.params.end_timeout} s of the last frame")
+                    self.get_logger().warning(
+                        f"exit_at_end: the motion was not reported complete within "
+                        f"{self.params.end_timeout} s of the last frame"
+                    )
                 self.done = True
 
     def _frame_msg(self, f, stamp) -> MotionFrame:
-        return motion_frame_msg(stamp, source_id=self.clip_id(f.clip), frame_index=f.index, source_time=f.source_time,
-                                live=True, last_frame=f.last, joint_names=self.joint_names, position=f.position,
-                                velocity=f.velocity)
+        return motion_frame_msg(
+            stamp,
+            source_id=self.clip_id(f.clip),
+            frame_index=f.index,
+            source_time=f.source_time,
+            live=True,
+            last_frame=f.last,
+            joint_names=self.joint_names,
+            position=f.position,
+            velocity=f.velocity,
+        )
 
     def clip_id(self, clip: int) -> str:
         """source_id of the session's ``clip``-th operator stream (the session id, then id/1, id/2...)."""
@@ -265,8 +312,10 @@ class Teleop(TopNode):
         elif s.calibration_note:
             self.get_logger().warning(f"{s.calibration_note}; stand in the neutral pose (arms hanging, still)")
         else:
-            self.get_logger().info(f"calibrating from the next {s.calibration_frames} poses: stand in the neutral "
-                                   "pose (arms hanging beside the body, still)")
+            self.get_logger().info(
+                f"calibrating from the next {s.calibration_frames} poses: stand in the neutral "
+                "pose (arms hanging beside the body, still)"
+            )
 
     def destroy_node(self):
         if self.keys is not None:

@@ -56,15 +56,15 @@ UDP_MAX = 65507
 
 @dataclass(frozen=True)
 class UdpBridgeConfig:
-    host: str = "127.0.0.1"        # bind address; "0.0.0.0" exposes the bridge to the network
-    port: int = DEFAULT_PORT       # 0: any free port (tests)
-    max_datagram: int = 16384      # bytes
-    max_rate: float = 200.0        # accepted datagrams per second (token bucket)
-    burst: int = 5                 # datagrams the bucket holds
-    stale_timeout: float = 0.5     # s without an accepted pose -> stale
-    max_per_poll: int = 256        # datagrams read per poll, so that a flood cannot stall the caller
-    ignore_unknown: bool = False   # drop unknown keypoint names instead of rejecting the pose
-    restart_gap: float = 1.0       # s: a time this much older than the last starts a new stream
+    host: str = "127.0.0.1"  # bind address; "0.0.0.0" exposes the bridge to the network
+    port: int = DEFAULT_PORT  # 0: any free port (tests)
+    max_datagram: int = 16384  # bytes
+    max_rate: float = 200.0  # accepted datagrams per second (token bucket)
+    burst: int = 5  # datagrams the bucket holds
+    stale_timeout: float = 0.5  # s without an accepted pose -> stale
+    max_per_poll: int = 256  # datagrams read per poll, so that a flood cannot stall the caller
+    ignore_unknown: bool = False  # drop unknown keypoint names instead of rejecting the pose
+    restart_gap: float = 1.0  # s: a time this much older than the last starts a new stream
 
     def __post_init__(self):
         check_range("port", self.port, 0, 65535)
@@ -76,14 +76,16 @@ class UdpBridgeConfig:
         check_range("restart_gap", self.restart_gap, 0.0, 1e6)
 
 
-def parse_datagram(data: bytes, max_datagram: int = UDP_MAX, *, ignore_unknown: bool = False,
-                   required=REQUIRED) -> Pose:
+def parse_datagram(
+    data: bytes, max_datagram: int = UDP_MAX, *, ignore_unknown: bool = False, required=REQUIRED
+) -> Pose:
     """Bytes -> validated Pose; raises KeypointError with a ``reason`` code."""
     return parse_datagram_session(data, max_datagram, ignore_unknown=ignore_unknown, required=required)[0]
 
 
-def parse_datagram_session(data: bytes, max_datagram: int = UDP_MAX, *, ignore_unknown: bool = False,
-                           required=REQUIRED) -> tuple[Pose, str | None]:
+def parse_datagram_session(
+    data: bytes, max_datagram: int = UDP_MAX, *, ignore_unknown: bool = False, required=REQUIRED
+) -> tuple[Pose, str | None]:
     """Bytes -> (validated Pose, the datagram's ``session`` or None); KeypointError as above."""
     if len(data) > max_datagram:
         raise KeypointError("oversized", f"datagram of more than {max_datagram} bytes (max_datagram)")
@@ -96,8 +98,9 @@ def parse_datagram_session(data: bytes, max_datagram: int = UDP_MAX, *, ignore_u
     except (json.JSONDecodeError, RecursionError) as e:
         raise KeypointError("malformed_json", f"datagram is not valid JSON: {e}") from None
     if not isinstance(obj, dict):
-        raise KeypointError("schema", f"datagram must be a JSON object with keys {list(SCHEMA_KEYS)}, "
-                                      f"got {type(obj).__name__}")
+        raise KeypointError(
+            "schema", f"datagram must be a JSON object with keys {list(SCHEMA_KEYS)}, got {type(obj).__name__}"
+        )
     unknown = sorted(set(obj) - set(SCHEMA_KEYS))
     if unknown:
         raise KeypointError("schema", f"unknown key(s) {unknown}; valid keys: {list(SCHEMA_KEYS)}")
@@ -111,7 +114,8 @@ def parse_datagram_session(data: bytes, max_datagram: int = UDP_MAX, *, ignore_u
     for key, width in (("positions", 3), ("orientations", 4)):
         v = obj.get(key, [])
         if not isinstance(v, list) or not all(
-                isinstance(p, list) and len(p) == width and all(_is_number(x) for x in p) for p in v):
+            isinstance(p, list) and len(p) == width and all(_is_number(x) for x in p) for p in v
+        ):
             raise KeypointError("schema", f"{key!r} must be a list of [{', '.join('xyzw'[:width])}] number lists")
         arrays[key] = v
     conf = obj.get("confidence", [])
@@ -121,13 +125,22 @@ def parse_datagram_session(data: bytes, max_datagram: int = UDP_MAX, *, ignore_u
     if not _is_number(t):
         raise KeypointError("schema", f"'time' must be a number (s), got {t!r}")
     if obj.get("frame", "operator") != "operator":
-        raise KeypointError("schema", f"'frame' is {obj['frame']!r}; only 'operator' (pelvis origin, x forward, "
-                                      "y left, z up) is supported")
+        raise KeypointError(
+            "schema",
+            f"'frame' is {obj['frame']!r}; only 'operator' (pelvis origin, x forward, y left, z up) is supported",
+        )
     session = obj.get("session")
     if session is not None and not isinstance(session, str):
         raise KeypointError("schema", f"'session' must be a string, got {session!r}")
-    pose = make_pose(names, arrays["positions"], arrays["orientations"] or None, conf or None, float(t),
-                     required=required, ignore_unknown=ignore_unknown)
+    pose = make_pose(
+        names,
+        arrays["positions"],
+        arrays["orientations"] or None,
+        conf or None,
+        float(t),
+        required=required,
+        ignore_unknown=ignore_unknown,
+    )
     return pose, session
 
 
@@ -147,8 +160,10 @@ class UdpPoseBridge:
             self.sock.bind((cfg.host, cfg.port))
         except OSError as e:
             self.sock.close()
-            raise ConfigError(f"UDP bridge cannot bind {cfg.host}:{cfg.port}: {e.strerror}; "
-                              "choose another port (udp_port) or stop the other listener") from None
+            raise ConfigError(
+                f"UDP bridge cannot bind {cfg.host}:{cfg.port}: {e.strerror}; "
+                "choose another port (udp_port) or stop the other listener"
+            ) from None
         self.sock.setblocking(False)
         # the kernel's receive time of each datagram (Linux: SO_TIMESTAMPNS), for the rate limit
         self._stamped = False
@@ -162,12 +177,12 @@ class UdpPoseBridge:
         self.accepted = 0
         self.rejected: Counter[str] = Counter()
         self.last_error = ""
-        self.errors: list[tuple[str, str]] = []   # (reason, detail) since the last take_errors()
+        self.errors: list[tuple[str, str]] = []  # (reason, detail) since the last take_errors()
         self._tokens = float(cfg.burst)
         self._refill_at: float | None = None
         self._last_time = -math.inf
         self._session: str | None = None
-        self.stream = 0       # operator streams after the first (a restarted sender)
+        self.stream = 0  # operator streams after the first (a restarted sender)
 
     @property
     def address(self) -> tuple[str, int]:
@@ -204,8 +219,11 @@ class UdpPoseBridge:
         new_session = session is not None and self._session is not None and session != self._session
         restarted = self.accepted > 0 and (new_session or pose.time < self._last_time - cfg.restart_gap)
         if pose.time < self._last_time and not restarted:
-            self._reject("out_of_order", f"time {pose.time:.3f} s is older than the last accepted "
-                                         f"{self._last_time:.3f} s (by less than restart_gap {cfg.restart_gap:g} s)")
+            self._reject(
+                "out_of_order",
+                f"time {pose.time:.3f} s is older than the last accepted "
+                f"{self._last_time:.3f} s (by less than restart_gap {cfg.restart_gap:g} s)",
+            )
             return None
         if restarted:
             self.stream += 1

@@ -25,8 +25,25 @@ from top_core.retiming.playhead import (
 from top_core.retiming.retimers import RETIMER_MODES, make_retimer
 
 __all__ = [
-    "DT_MAX", "DT_MIN", "FRAME_PERIOD", "MODES", "POLICY_MODES", "RETIMER_MODES", "WEIGHT_ORDERS",
-    "CatchUp", "CatchUpConfig", "ChunkBlender", "ClipFrames", "Playhead", "ReferenceBuffer", "Target",
-    "TimeOptimizerCore", "catchup_dt", "chunk_weights", "clamp_dt", "lag_growth", "make_retimer",
+    "DT_MAX",
+    "DT_MIN",
+    "FRAME_PERIOD",
+    "MODES",
+    "POLICY_MODES",
+    "RETIMER_MODES",
+    "WEIGHT_ORDERS",
+    "CatchUp",
+    "CatchUpConfig",
+    "ChunkBlender",
+    "ClipFrames",
+    "Playhead",
+    "ReferenceBuffer",
+    "Target",
+    "TimeOptimizerCore",
+    "catchup_dt",
+    "chunk_weights",
+    "clamp_dt",
+    "lag_growth",
+    "make_retimer",
     "reference_speed",
 ]

@@ -15,11 +15,12 @@ Behaviour:
 - **Idle**: the policy's dt passes through unchanged while the lag plus the lag that would
   still build up while ramping down to the original speed (``lag_growth``) stays below
   ``max_lag``, and again once the lag falls below ``release_fraction * max_lag``.
-- **Catching up** starts when that sum plus ``engage_margin`` (lag still in flight) reaches ``max_lag`` (so the ramp ends at the bound
-  instead of overshooting it by up to 0.7 s when the policy plays 10x slower) and ends below
-  the release level. The target dt is ``dt_catch = dt_floor + (dt_original - dt_floor) * (1 - s)``
-  with ``s = max(0, 1 - (speed / static_speed)^2)`` (1 when still, 0 from ``static_speed`` on),
-  so near-static stretches are compressed the most and motion plays at the original speed (the
+- **Catching up** starts when that sum plus ``engage_margin`` (lag still in flight) reaches
+  ``max_lag`` (so the ramp ends at the bound instead of overshooting it by up to 0.7 s when the
+  policy plays 10x slower) and ends below the release level. The target dt is
+  ``dt_catch = dt_floor + (dt_original - dt_floor) * (1 - s)`` with
+  ``s = max(0, 1 - (speed / static_speed)^2)`` (1 when still, 0 from ``static_speed`` on), so
+  near-static stretches are compressed the most and motion plays at the original speed (the
   policy's slow-down is overridden there, but it adds no lag).
 - **Never faster than the operator on motion**: at or above ``static_speed`` the applied dt is
   at least ``dt_original``, at any lag. When the still stretches cannot absorb the lag, it grows
@@ -56,17 +57,17 @@ from top_core.config import check_range
 from top_core.errors import InvalidInputError
 from top_core.retiming.playhead import DT_MAX, DT_MIN, FRAME_PERIOD
 
-POLICY_DT_RANGE = (DT_MIN, DT_MAX)   # s, what the TOP policy may ask for
+POLICY_DT_RANGE = (DT_MIN, DT_MAX)  # s, what the TOP policy may ask for
 
 
 @dataclass(frozen=True)
 class CatchUpConfig:
-    max_lag: float = 1.0             # s behind the newest live frame
-    release_fraction: float = 0.5    # catch-up ends below release_fraction * max_lag
-    dt_floor: float = 0.005          # s per source interval: the fastest playback (2x)
+    max_lag: float = 1.0  # s behind the newest live frame
+    release_fraction: float = 0.5  # catch-up ends below release_fraction * max_lag
+    dt_floor: float = 0.005  # s per source interval: the fastest playback (2x)
     dt_original: float = FRAME_PERIOD  # s per source interval: the source's own speed
-    static_speed: float = 0.5        # rad/s from which a stretch counts as motion (never compressed)
-    max_log_rate: float = 2.0        # 1/s, largest |d ln(dt ratio) / dt|
+    static_speed: float = 0.5  # rad/s from which a stretch counts as motion (never compressed)
+    max_log_rate: float = 2.0  # 1/s, largest |d ln(dt ratio) / dt|
     # s of lag not yet visible when the decision is made: live frames reach the time optimizer
     # through the encoder in bursts (up to ~0.1 s late on a loaded machine: a lockstep teleop
     # session measured 0.11 s past the bound with no margin), so catching up starts this early.
@@ -117,7 +118,7 @@ def catchup_dt(speed: float, config: CatchUpConfig) -> float:
     lag: past the bound fast stretches are still never compressed (the lag then exceeds the
     bound, and the session summary counts the time over it)."""
     c = config
-    s = max(0.0, 1.0 - (speed / c.static_speed) ** 2)   # 1 when still, 0 from static_speed on
+    s = max(0.0, 1.0 - (speed / c.static_speed) ** 2)  # 1 when still, 0 from static_speed on
     return c.dt_floor + (c.dt_original - c.dt_floor) * (1.0 - s)
 
 
@@ -130,7 +131,7 @@ class CatchUp:
 
     def reset(self) -> None:
         self.engaged = False
-        self.ratio = 1.0         # applied dt / policy dt, in (0, 1]
+        self.ratio = 1.0  # applied dt / policy dt, in (0, 1]
         self.target = 1.0
         self.last_dt: float | None = None
 
@@ -160,7 +161,7 @@ class CatchUp:
             # a fast stretch never plays faster than the operator, even on the tick the ramp from
             # a compressed still stretch reaches it
             dt = max(dt, min(c.dt_original, policy_dt))
-        self.ratio = dt / policy_dt   # NOTE: from the clamped dt, so that the ratio never winds up below the floor
+        self.ratio = dt / policy_dt  # NOTE: from the clamped dt, so that the ratio never winds up below the floor
         self.last_dt = dt
         return dt
 

@@ -37,9 +37,17 @@ class ClipFrames:
 
 
 class TimeOptimizerCore:
-    def __init__(self, mode: str = "fixed", fixed_dt: float = 0.01, control_period: float = 0.02,
-                 horizon: int = 10, k: float = 0.5, weight_order: str = "oldest_first",
-                 dt_source: Callable[[dict], np.ndarray] | None = None, max_lag: float = 1.0):
+    def __init__(
+        self,
+        mode: str = "fixed",
+        fixed_dt: float = 0.01,
+        control_period: float = 0.02,
+        horizon: int = 10,
+        k: float = 0.5,
+        weight_order: str = "oldest_first",
+        dt_source: Callable[[dict], np.ndarray] | None = None,
+        max_lag: float = 1.0,
+    ):
         if mode not in MODES:
             raise ConfigError(f"time_optimizer mode {mode!r} is not one of {list(MODES)}")
         if not (DT_MIN <= fixed_dt <= DT_MAX):
@@ -61,8 +69,17 @@ class TimeOptimizerCore:
         self.catchup = CatchUp(CatchUpConfig(max_lag=max_lag))
 
     # ---------------------------------------------------------------- input
-    def add_frame(self, source_id: str, frame_index: int, position, velocity, orientation_6d=None, latent=None,
-                  last: bool = False, live: bool = False) -> None:
+    def add_frame(
+        self,
+        source_id: str,
+        frame_index: int,
+        position,
+        velocity,
+        orientation_6d=None,
+        latent=None,
+        last: bool = False,
+        live: bool = False,
+    ) -> None:
         """Append one source frame. A new source_id (or frame 0) starts a new clip, queued behind the current."""
         tail = self.clips[-1] if self.clips else self.current
         if tail is None or tail.source_id != source_id or frame_index == 0 or tail.buffer.final:
@@ -95,8 +112,12 @@ class TimeOptimizerCore:
         if self.current.live and not hold:
             buf = self.current.buffer
             i = min(int(ph.time / buf.frame_period), len(buf) - 1)
-            dt = self.catchup.step(lag=buf.newest_time - ph.time, policy_dt=dt,
-                                   speed=reference_speed(buf.velocities[i]), period=self.control_period)
+            dt = self.catchup.step(
+                lag=buf.newest_time - ph.time,
+                policy_dt=dt,
+                speed=reference_speed(buf.velocities[i]),
+                period=self.control_period,
+            )
             return ph.advance(dt, hold=hold, dt_min=self.catchup.config.dt_floor)
         return ph.advance(dt, hold=hold)
 

@@ -93,14 +93,14 @@ class Target:
     velocity: np.ndarray
     orientation_6d: np.ndarray
     latent: np.ndarray | None
-    playhead: float          # s of source time
+    playhead: float  # s of source time
     applied_dt: float
     slow_factor: float
-    lag: float               # s behind the newest received frame (live sources)
+    lag: float  # s behind the newest received frame (live sources)
     holding: bool
     hold_reason: str
     complete: bool
-    frame: int               # index of the source frame at or before the playhead
+    frame: int  # index of the source frame at or before the playhead
 
 
 class ReferenceBuffer:
@@ -128,7 +128,9 @@ class ReferenceBuffer:
             raise InvalidInputError("frame position/velocity must be finite and of equal length")
         self.positions.append(p)
         self.velocities.append(v)
-        self.orientations.append(np.asarray(orientation_6d if orientation_6d is not None else (1, 0, 0, 0, 1, 0), dtype=np.float64))
+        self.orientations.append(
+            np.asarray(orientation_6d if orientation_6d is not None else (1, 0, 0, 0, 1, 0), dtype=np.float64)
+        )
         self.latents.append(None if latent is None else np.asarray(latent, dtype=np.float32))
         self.final = bool(last)
 
@@ -178,11 +180,24 @@ class Playhead:
         a = float(np.clip(x - i, 0.0, 1.0)) if j > i else 0.0
         pos = (1 - a) * buf.positions[i] + a * buf.positions[j]
         holding = bool(reason)
-        vel = np.zeros_like(pos) if holding else ((1 - a) * buf.velocities[i] + a * buf.velocities[j]) * (buf.frame_period / dt)
+        vel = (
+            np.zeros_like(pos)
+            if holding
+            else ((1 - a) * buf.velocities[i] + a * buf.velocities[j]) * (buf.frame_period / dt)
+        )
         ori = (1 - a) * buf.orientations[i] + a * buf.orientations[j]
         lat = buf.latents[i] if a < 0.5 or buf.latents[j] is None else buf.latents[j]
         return Target(
-            position=pos, velocity=vel, orientation_6d=ori, latent=lat, playhead=t, applied_dt=dt,
-            slow_factor=dt / buf.frame_period, lag=buf.newest_time - t, holding=holding, hold_reason=reason,
-            complete=buf.final and t >= buf.newest_time - 1e-12, frame=i,
+            position=pos,
+            velocity=vel,
+            orientation_6d=ori,
+            latent=lat,
+            playhead=t,
+            applied_dt=dt,
+            slow_factor=dt / buf.frame_period,
+            lag=buf.newest_time - t,
+            holding=holding,
+            hold_reason=reason,
+            complete=buf.final and t >= buf.newest_time - 1e-12,
+            frame=i,
         )

@@ -83,7 +83,7 @@ class FrameDtRetimer:
         s = playhead_time
         for j in range(self.horizon):
             i0 = min(int(math.floor(s / fp + 1e-9)), n - 1)
-            out[j] = float(np.clip(per_frame[i0:min(i0 + width, n - 1) + 1].max(), DT_MIN, DT_MAX))
+            out[j] = float(np.clip(per_frame[i0 : min(i0 + width, n - 1) + 1].max(), DT_MIN, DT_MAX))
             s += self.control_period * fp / out[j]
         return out
 
@@ -104,8 +104,9 @@ class SpeedLimit(FrameDtRetimer):
 
 
 class ZmpPreview(FrameDtRetimer):
-    def __init__(self, model, margin: float = 0.02, horizon: int = 10, control_period: float = 0.02,
-                 lookahead: float = 0.3):
+    def __init__(
+        self, model, margin: float = 0.02, horizon: int = 10, control_period: float = 0.02, lookahead: float = 0.3
+    ):
         """``model``: a :class:`top_core.centroidal.CentroidalModel` of the robot."""
         check_range("zmp_margin", margin, 0.0, 0.2)
         super().__init__(horizon, control_period, lookahead)
@@ -123,8 +124,16 @@ class ZmpPreview(FrameDtRetimer):
         return FRAME_PERIOD / min(1.0, math.sqrt(r2))
 
 
-def make_retimer(mode: str, robot=None, *, horizon: int = 10, control_period: float = 0.02,
-                 speed_limit: float = 1.0, lookahead: float = 0.3, zmp_margin: float = 0.02) -> FrameDtRetimer:
+def make_retimer(
+    mode: str,
+    robot=None,
+    *,
+    horizon: int = 10,
+    control_period: float = 0.02,
+    speed_limit: float = 1.0,
+    lookahead: float = 0.3,
+    zmp_margin: float = 0.02,
+) -> FrameDtRetimer:
     """The re-timer of a time-optimizer ``mode`` (one of RETIMER_MODES)."""
     if mode == "speed_limit":
         return SpeedLimit(speed_limit, horizon, control_period, lookahead)

@@ -48,36 +48,40 @@ class RobotDescription:
     """
 
     name: str
-    model_path: Callable[[], str]            # returns the MJCF scene path (model not copied into the repo)
+    model_path: Callable[[], str]  # returns the MJCF scene path (model not copied into the repo)
     joints: tuple[JointSpec, ...]
-    locked_joints: tuple[str, ...]           # removed from the model: bodies welded at 0
+    locked_joints: tuple[str, ...]  # removed from the model: bodies welded at 0
     base_body: str
     torso_body: str
     imu_site: str
-    foot_bodies: tuple[str, str]             # left, right
-    hand_bodies: tuple[str, str]             # left, right (bodies the hand sites attach to)
+    foot_bodies: tuple[str, str]  # left, right
+    hand_bodies: tuple[str, str]  # left, right (bodies the hand sites attach to)
     hand_site_offset: tuple[float, float, float]  # m, hand site in the hand body frame
     shoulder_bodies: tuple[str, str]
     elbow_bodies: tuple[str, str]
-    default_base_height: float               # m, pelvis height in the default stance
-    fall_min_base_height: float              # m, below this the robot has fallen
-    fall_max_tilt: float                     # rad, base tilt (from upright) above this is a fall
+    default_base_height: float  # m, pelvis height in the default stance
+    fall_min_base_height: float  # m, below this the robot has fallen
+    fall_max_tilt: float  # rad, base tilt (from upright) above this is a fall
     mirror: Mapping[str, tuple[str, float]]  # joint -> (mirror-image joint, sign), see above
-    plot_joints: tuple[str, ...]             # upper joints a figure shows when it cannot show all of them
+    plot_joints: tuple[str, ...]  # upper joints a figure shows when it cannot show all of them
     extra: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         names = self.joint_names
         if set(self.mirror) != set(names):
-            raise ConfigError(f"robot {self.name}: mirror map must cover exactly the joints; missing "
-                              f"{[n for n in names if n not in self.mirror]}, unknown "
-                              f"{[n for n in self.mirror if n not in names]}")
+            raise ConfigError(
+                f"robot {self.name}: mirror map must cover exactly the joints; missing "
+                f"{[n for n in names if n not in self.mirror]}, unknown "
+                f"{[n for n in self.mirror if n not in names]}"
+            )
         for joint, (image, sign) in self.mirror.items():
             if image not in self.mirror:
                 raise UnknownNameError(f"mirror image of joint {joint!r}", image, names)
             if sign not in (1.0, -1.0) or self.mirror[image] != (joint, sign):
-                raise ConfigError(f"robot {self.name}: mirror of {joint!r} is {(image, sign)}, of {image!r} "
-                                  f"{self.mirror[image]}; need a sign of +-1 and a symmetric map")
+                raise ConfigError(
+                    f"robot {self.name}: mirror of {joint!r} is {(image, sign)}, of {image!r} "
+                    f"{self.mirror[image]}; need a sign of +-1 and a symmetric map"
+                )
         for joint in self.plot_joints:
             if joint not in self.upper_joint_names:
                 raise UnknownNameError("plot joint (an upper joint)", joint, self.upper_joint_names)

@@ -25,7 +25,25 @@ from top_motion.bag.typestore import ensure_type, find_msg_file, msg_search_dirs
 from top_motion.bag.writer import AtomicBagWriter, BagSummary, frame_message, write_clips
 
 __all__ = [
-    "BAG_EPOCH_NS", "CLIP_INFO_TOPIC", "CUSTOM_KEY", "FRAME_ID", "MOTION_TOPIC", "MOTION_TYPE", "STRING_TYPE",
-    "AtomicBagWriter", "BagSummary", "Frame", "MotionBag", "bag_info", "bag_size", "check_joint_names",
-    "ensure_type", "find_msg_file", "frame_message", "load_clips", "msg_search_dirs", "typestore", "write_clips",
+    "BAG_EPOCH_NS",
+    "CLIP_INFO_TOPIC",
+    "CUSTOM_KEY",
+    "FRAME_ID",
+    "MOTION_TOPIC",
+    "MOTION_TYPE",
+    "STRING_TYPE",
+    "AtomicBagWriter",
+    "BagSummary",
+    "Frame",
+    "MotionBag",
+    "bag_info",
+    "bag_size",
+    "check_joint_names",
+    "ensure_type",
+    "find_msg_file",
+    "frame_message",
+    "load_clips",
+    "msg_search_dirs",
+    "typestore",
+    "write_clips",
 ]

@@ -41,7 +41,7 @@ class FastFrameParser:
             end = o + 4 + n
             if n < 1 or end > size:
                 raise ValueError("string runs past the end")
-            return bytes(b[o + 4:end - 1]).decode(), end
+            return bytes(b[o + 4 : end - 1]).decode(), end
 
         _, o = string(8)  # after the stamp (int32 sec, uint32 nanosec): frame_id
         source_id, o = string(o)
@@ -52,7 +52,7 @@ class FastFrameParser:
         live, last = bool(b[o + 8]), bool(b[o + 9])
         start = (o + 10 + 3) & ~3
         known = len(self._names_raw)
-        if known and bytes(b[start:start + known]) == self._names_raw:
+        if known and bytes(b[start : start + known]) == self._names_raw:
             o = start + known
         else:
             (count,) = _U32.unpack_from(b, start)

@@ -21,17 +21,17 @@ from top_motion.clip import DT, Clip, motion_statistics
 class Frame:
     """One MotionFrame as values (the player converts it to a message)."""
 
-    timestamp_ns: int                 # bag time
+    timestamp_ns: int  # bag time
     source_id: str
     frame_index: int
-    source_time: float                # s
+    source_time: float  # s
     live: bool
     last_frame: bool
     joint_names: tuple[str, ...]
-    position: np.ndarray              # rad
-    velocity: np.ndarray              # rad/s
+    position: np.ndarray  # rad
+    velocity: np.ndarray  # rad/s
     base_orientation_6d: np.ndarray
-    root_position: np.ndarray         # m
+    root_position: np.ndarray  # m
     raw: bytes = field(default=b"", repr=False)
 
 
@@ -81,8 +81,9 @@ class MotionBag:
         self.info_connection = topics.get(CLIP_INFO_TOPIC)
         if self.info_connection is not None and self.info_connection.msgtype != STRING_TYPE:
             self.close()
-            raise self._err(f"wrong message type {self.info_connection.msgtype!r}, expected {STRING_TYPE!r}",
-                            CLIP_INFO_TOPIC)
+            raise self._err(
+                f"wrong message type {self.info_connection.msgtype!r}, expected {STRING_TYPE!r}", CLIP_INFO_TOPIC
+            )
         self.frame_count = int(conn.msgcount)
         self.custom = {}
         meta = getattr(reader.storage, "metadata", None)  # only rosbag2 folders carry custom_data
@@ -135,8 +136,9 @@ class MotionBag:
         except BagError:
             raise
         except Exception as e:  # noqa: BLE001 - truncated chunks, bad compression, bad records
-            raise self._err(f"cannot read messages ({type(e).__name__}: {e}); the file is truncated or corrupted",
-                            topic) from e
+            raise self._err(
+                f"cannot read messages ({type(e).__name__}: {e}); the file is truncated or corrupted", topic
+            ) from e
 
     def frames(self, start_ns: int | None = None, *, keep_raw: bool = False) -> Iterator[Frame]:
         """Frames in bag order from ``start_ns`` (bag time, ns), each validated."""
@@ -148,25 +150,46 @@ class MotionBag:
                 try:
                     m = self.store.deserialize_cdr(data, MOTION_TYPE)
                 except Exception as e:  # noqa: BLE001
-                    raise self._err(f"message at t={t} ns does not deserialize as {MOTION_TYPE} "
-                                    f"({type(e).__name__}: {e}); the bag is corrupted") from e
-                parsed = (m.source_id, int(m.frame_index), float(m.source_time), bool(m.live), bool(m.last_frame),
-                          tuple(m.joint_names), np.asarray(m.position, dtype=np.float64),
-                          np.asarray(m.velocity, dtype=np.float64),
-                          np.asarray(m.base_orientation_6d, dtype=np.float64),
-                          np.asarray(m.root_position, dtype=np.float64))
+                    raise self._err(
+                        f"message at t={t} ns does not deserialize as {MOTION_TYPE} "
+                        f"({type(e).__name__}: {e}); the bag is corrupted"
+                    ) from e
+                parsed = (
+                    m.source_id,
+                    int(m.frame_index),
+                    float(m.source_time),
+                    bool(m.live),
+                    bool(m.last_frame),
+                    tuple(m.joint_names),
+                    np.asarray(m.position, dtype=np.float64),
+                    np.asarray(m.velocity, dtype=np.float64),
+                    np.asarray(m.base_orientation_6d, dtype=np.float64),
+                    np.asarray(m.root_position, dtype=np.float64),
+                )
             sid, index, source_time, live, last, names, pos, vel, ori, root = parsed
             if not (len(names) == len(pos) == len(vel)):
-                raise self._err(f"frame {index} of {sid!r}: {len(names)} joint names, "
-                                f"{len(pos)} positions, {len(vel)} velocities")
+                raise self._err(
+                    f"frame {index} of {sid!r}: {len(names)} joint names, {len(pos)} positions, {len(vel)} velocities"
+                )
             if not (np.isfinite(pos).all() and np.isfinite(vel).all() and np.isfinite(source_time)):
                 raise self._err(f"frame {index} of {sid!r}: NaN or infinite values")
             if self.expected_joints is not None and names is not checked:
                 check_joint_names(names, self.expected_joints, self._err)
                 checked = names
-            yield Frame(timestamp_ns=int(t), source_id=sid, frame_index=index, source_time=source_time, live=live,
-                        last_frame=last, joint_names=names, position=pos, velocity=vel, base_orientation_6d=ori,
-                        root_position=root, raw=bytes(data) if keep_raw else b"")
+            yield Frame(
+                timestamp_ns=int(t),
+                source_id=sid,
+                frame_index=index,
+                source_time=source_time,
+                live=live,
+                last_frame=last,
+                joint_names=names,
+                position=pos,
+                velocity=vel,
+                base_orientation_6d=ori,
+                root_position=root,
+                raw=bytes(data) if keep_raw else b"",
+            )
 
 
 def check_joint_names(names: Sequence[str], expected: Sequence[str], err) -> None:
@@ -176,12 +199,15 @@ def check_joint_names(names: Sequence[str], expected: Sequence[str], err) -> Non
     unknown = [n for n in names if n not in expected]
     missing = [n for n in expected if n not in names]
     if unknown or missing or len(set(names)) != len(names):
-        raise err(f"joint names do not match the robot: unknown {unknown}, missing {missing}"
-                  f"{', duplicates' if len(set(names)) != len(names) else ''}; expected {list(expected)}")
+        raise err(
+            f"joint names do not match the robot: unknown {unknown}, missing {missing}"
+            f"{', duplicates' if len(set(names)) != len(names) else ''}; expected {list(expected)}"
+        )
 
 
-def load_clips(path: str | Path, topic: str = MOTION_TOPIC, *, joint_names: Sequence[str] | None = None,
-               verify: bool = True) -> list[Clip]:
+def load_clips(
+    path: str | Path, topic: str = MOTION_TOPIC, *, joint_names: Sequence[str] | None = None, verify: bool = True
+) -> list[Clip]:
     """Every clip of a motion bag, joints reordered into ``joint_names`` (default: the robot's
     upper joints). ``verify`` checks frame continuity and each clip's crc32 from clip_info."""
     if joint_names is None:
@@ -208,8 +234,11 @@ def load_clips(path: str | Path, topic: str = MOTION_TOPIC, *, joint_names: Sequ
             meta = dict(info) if info is not None else {"source_id": sid, **motion_statistics(pos, vel, expected)}
             meta.pop("joint_names", None)
             category = meta.get("category") or (sid.split("/")[1] if sid.count("/") >= 2 else "unknown")
-            clips.append(Clip(source_id=sid, category=category, joint_names=expected, positions=pos,
-                              velocities=vel, metadata=meta))
+            clips.append(
+                Clip(
+                    source_id=sid, category=category, joint_names=expected, positions=pos, velocities=vel, metadata=meta
+                )
+            )
 
         for f in bag.frames(keep_raw=verify):
             order = None if f.joint_names == expected else [f.joint_names.index(n) for n in expected]
@@ -245,8 +274,13 @@ def bag_info(path: str | Path, topic: str = MOTION_TOPIC) -> dict:
             cats[i.get("category", "unknown")] = cats.get(i.get("category", "unknown"), 0) + 1
         frames = bag.frame_count
         return {
-            "path": str(bag.path), "topic": topic, "frames": frames, "clips": len(infos) or None,
-            "minutes": round(frames * DT / 60.0, 2), "categories": cats, "size_bytes": bag_size(bag.path),
+            "path": str(bag.path),
+            "topic": topic,
+            "frames": frames,
+            "clips": len(infos) or None,
+            "minutes": round(frames * DT / 60.0, 2),
+            "categories": cats,
+            "size_bytes": bag_size(bag.path),
             "dataset": bag.custom,
             "peak_joint_speed_max": max((i.get("peak_joint_speed", 0.0) for i in infos), default=None),
         }

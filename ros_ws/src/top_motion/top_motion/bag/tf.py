@@ -35,8 +35,17 @@ def _latched_qos():
     from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 
     zero = QosTime(0, 0)
-    return Qos(QosHistory.KEEP_LAST, 1, QosReliability.RELIABLE, QosDurability.TRANSIENT_LOCAL, zero, zero,
-               QosLiveliness.AUTOMATIC, zero, False)
+    return Qos(
+        QosHistory.KEEP_LAST,
+        1,
+        QosReliability.RELIABLE,
+        QosDurability.TRANSIENT_LOCAL,
+        zero,
+        zero,
+        QosLiveliness.AUTOMATIC,
+        zero,
+        False,
+    )
 
 
 def _stamp_ns(header) -> int:
@@ -46,17 +55,24 @@ def _stamp_ns(header) -> int:
 def tf_message(store, frames: LinkFrames, state: RobotState):
     """The rosbags TFMessage of one robot state (serialize with ``store.serialize_cdr``)."""
     T = store.types
-    stamp = T["builtin_interfaces/msg/Time"](sec=int(state.stamp_ns // 1_000_000_000),
-                                              nanosec=int(state.stamp_ns % 1_000_000_000))
+    stamp = T["builtin_interfaces/msg/Time"](
+        sec=int(state.stamp_ns // 1_000_000_000), nanosec=int(state.stamp_ns % 1_000_000_000)
+    )
     out = []
     for x in frames.transforms(state.q, state.base):
         w, qx, qy, qz = (float(v) for v in x.rotation)
-        out.append(T["geometry_msgs/msg/TransformStamped"](
-            header=T["std_msgs/msg/Header"](stamp=stamp, frame_id=x.parent), child_frame_id=x.child,
-            transform=T["geometry_msgs/msg/Transform"](
-                translation=T["geometry_msgs/msg/Vector3"](x=float(x.translation[0]), y=float(x.translation[1]),
-                                                           z=float(x.translation[2])),
-                rotation=T["geometry_msgs/msg/Quaternion"](x=qx, y=qy, z=qz, w=w))))
+        out.append(
+            T["geometry_msgs/msg/TransformStamped"](
+                header=T["std_msgs/msg/Header"](stamp=stamp, frame_id=x.parent),
+                child_frame_id=x.child,
+                transform=T["geometry_msgs/msg/Transform"](
+                    translation=T["geometry_msgs/msg/Vector3"](
+                        x=float(x.translation[0]), y=float(x.translation[1]), z=float(x.translation[2])
+                    ),
+                    rotation=T["geometry_msgs/msg/Quaternion"](x=qx, y=qy, z=qz, w=w),
+                ),
+            )
+        )
     return T[TF_TYPE](transforms=out)
 
 
@@ -87,8 +103,9 @@ class TfWriter:
                 text = self.store.types[STRING_TYPE](data=robot_urdf(self.frames.rm))
                 self.writer.write(description, log_time_ns, self.store.serialize_cdr(text, STRING_TYPE))
                 self._tf = self.writer.add_topic(TF_TOPIC, TF_TYPE)
-            self.writer.write(self._tf, log_time_ns, self.store.serialize_cdr(tf_message(self.store, self.frames, s),
-                                                                              TF_TYPE))
+            self.writer.write(
+                self._tf, log_time_ns, self.store.serialize_cdr(tf_message(self.store, self.frames, s), TF_TYPE)
+            )
             n += 1
         self.written += n
         return n

@@ -36,8 +36,17 @@ def _reliable_qos():
     from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 
     zero = QosTime(0, 0)
-    return Qos(QosHistory.KEEP_LAST, 500, QosReliability.RELIABLE, QosDurability.VOLATILE, zero, zero,
-               QosLiveliness.AUTOMATIC, zero, False)
+    return Qos(
+        QosHistory.KEEP_LAST,
+        500,
+        QosReliability.RELIABLE,
+        QosDurability.VOLATILE,
+        zero,
+        zero,
+        QosLiveliness.AUTOMATIC,
+        zero,
+        False,
+    )
 
 
 def _empty_dir(path: Path) -> bool:
@@ -76,14 +85,19 @@ class AtomicBagWriter:
         self.written = 0
         self._done = False
 
-    def add_topic(self, topic: str, typename: str, *, msgdef: str | None = None, rihs01: str | None = None,
-                  qos=None):
+    def add_topic(self, topic: str, typename: str, *, msgdef: str | None = None, rihs01: str | None = None, qos=None):
         """Connection for ``topic``; the definition comes from the typestore (or ``msgdef``)."""
         if msgdef is None:
             ensure_type(self.store, typename)
         profiles = [qos or _reliable_qos()]
-        return self.writer.add_connection(topic, typename, typestore=self.store if msgdef is None else None,
-                                          msgdef=msgdef, rihs01=rihs01, offered_qos_profiles=profiles)
+        return self.writer.add_connection(
+            topic,
+            typename,
+            typestore=self.store if msgdef is None else None,
+            msgdef=msgdef,
+            rihs01=rihs01,
+            offered_qos_profiles=profiles,
+        )
 
     def set_custom(self, key: str, value: dict) -> None:
         self.writer.set_custom_data(key, json.dumps(value, sort_keys=True))
@@ -133,20 +147,41 @@ class AtomicBagWriter:
         return False
 
 
-def frame_message(store, *, stamp_ns: int, source_id: str, frame_index: int, source_time: float,
-                  last_frame: bool, joint_names: Sequence[str], position: np.ndarray, velocity: np.ndarray,
-                  live: bool = False, root_position: Sequence[float] = (0.0, 0.0, 0.0)):
+def frame_message(
+    store,
+    *,
+    stamp_ns: int,
+    source_id: str,
+    frame_index: int,
+    source_time: float,
+    last_frame: bool,
+    joint_names: Sequence[str],
+    position: np.ndarray,
+    velocity: np.ndarray,
+    live: bool = False,
+    root_position: Sequence[float] = (0.0, 0.0, 0.0),
+):
     """A rosbags MotionFrame object (serialize with ``store.serialize_cdr``)."""
     T = store.types
     header = T["std_msgs/msg/Header"](
-        stamp=T["builtin_interfaces/msg/Time"](sec=int(stamp_ns // 1_000_000_000), nanosec=int(stamp_ns % 1_000_000_000)),
-        frame_id=FRAME_ID)
+        stamp=T["builtin_interfaces/msg/Time"](
+            sec=int(stamp_ns // 1_000_000_000), nanosec=int(stamp_ns % 1_000_000_000)
+        ),
+        frame_id=FRAME_ID,
+    )
     return T[MOTION_TYPE](
-        header=header, source_id=source_id, frame_index=int(frame_index), source_time=float(source_time),
-        live=bool(live), last_frame=bool(last_frame), joint_names=list(joint_names),
+        header=header,
+        source_id=source_id,
+        frame_index=int(frame_index),
+        source_time=float(source_time),
+        live=bool(live),
+        last_frame=bool(last_frame),
+        joint_names=list(joint_names),
         position=np.ascontiguousarray(position, dtype=np.float64),
         velocity=np.ascontiguousarray(velocity, dtype=np.float64),
-        base_orientation_6d=IDENTITY_6D.copy(), root_position=np.asarray(root_position, dtype=np.float64))
+        base_orientation_6d=IDENTITY_6D.copy(),
+        root_position=np.asarray(root_position, dtype=np.float64),
+    )
 
 
 @dataclass
@@ -157,8 +192,15 @@ class BagSummary:
     size_bytes: int
 
 
-def write_clips(path: str | Path, clips: Iterable[Clip], *, dataset: dict | None = None, compress: bool = True,
-                overwrite: bool = False, root_position: Sequence[float] = (0.0, 0.0, 0.0)) -> BagSummary:
+def write_clips(
+    path: str | Path,
+    clips: Iterable[Clip],
+    *,
+    dataset: dict | None = None,
+    compress: bool = True,
+    overwrite: bool = False,
+    root_position: Sequence[float] = (0.0, 0.0, 0.0),
+) -> BagSummary:
     """Write ``clips`` as a motion bag at ``path`` (a folder that must not exist yet).
 
     ``dataset``: JSON-able summary stored in metadata.yaml custom_data (clip and frame counts are
@@ -180,14 +222,27 @@ def write_clips(path: str | Path, clips: Iterable[Clip], *, dataset: dict | None
                 joint_names = tuple(clip.joint_names)
             raw = []
             for i in range(clip.frames):
-                msg = frame_message(store, stamp_ns=t_ns + i * step, source_id=clip.source_id, frame_index=i,
-                                    source_time=round(i * clip.dt, 9), last_frame=(i == clip.frames - 1),
-                                    joint_names=clip.joint_names, position=clip.positions[i],
-                                    velocity=clip.velocities[i], root_position=root_position)
+                msg = frame_message(
+                    store,
+                    stamp_ns=t_ns + i * step,
+                    source_id=clip.source_id,
+                    frame_index=i,
+                    source_time=round(i * clip.dt, 9),
+                    last_frame=(i == clip.frames - 1),
+                    joint_names=clip.joint_names,
+                    position=clip.positions[i],
+                    velocity=clip.velocities[i],
+                    root_position=root_position,
+                )
                 raw.append(bytes(store.serialize_cdr(msg, MOTION_TYPE)))
             info = dict(clip.metadata)
-            info.update(source_id=clip.source_id, category=clip.category, frames=clip.frames,
-                        crc32=_crc(raw), joint_names=list(clip.joint_names))
+            info.update(
+                source_id=clip.source_id,
+                category=clip.category,
+                frames=clip.frames,
+                crc32=_crc(raw),
+                joint_names=list(clip.joint_names),
+            )
             text = store.types[STRING_TYPE](data=json.dumps(info, sort_keys=True))
             w.write(c_info, t_ns, store.serialize_cdr(text, STRING_TYPE))
             for i, data in enumerate(raw):
@@ -197,9 +252,15 @@ def write_clips(path: str | Path, clips: Iterable[Clip], *, dataset: dict | None
             n_frames += clip.frames
             categories[clip.category] = categories.get(clip.category, 0) + 1
         summary = dict(dataset or {})
-        summary.update(clips=n_clips, frames=n_frames, categories=categories,
-                       joint_names=list(joint_names or ()), dt=DT, motion_topic=MOTION_TOPIC,
-                       clip_info_topic=CLIP_INFO_TOPIC)
+        summary.update(
+            clips=n_clips,
+            frames=n_frames,
+            categories=categories,
+            joint_names=list(joint_names or ()),
+            dt=DT,
+            motion_topic=MOTION_TOPIC,
+            clip_info_topic=CLIP_INFO_TOPIC,
+        )
         w.set_custom(CUSTOM_KEY, summary)
     return BagSummary(Path(path), n_clips, n_frames, bag_size(path))
 

@@ -31,6 +31,18 @@ from top_motion.generator.profiles import MIN_JERK_PEAK, envelope, min_jerk, sud
 from top_motion.generator.track import POSITION_QUANTUM, quantize
 
 __all__ = [
-    "CATEGORIES", "GENERATOR_VERSION", "MIN_JERK_PEAK", "MOTION_SETS", "POSITION_QUANTUM", "SETS", "SPLITS",
-    "GeneratorConfig", "MotionGenerator", "MotionSet", "envelope", "min_jerk", "quantize", "sudden_stop_profile",
+    "CATEGORIES",
+    "GENERATOR_VERSION",
+    "MIN_JERK_PEAK",
+    "MOTION_SETS",
+    "POSITION_QUANTUM",
+    "SETS",
+    "SPLITS",
+    "GeneratorConfig",
+    "MotionGenerator",
+    "MotionSet",
+    "envelope",
+    "min_jerk",
+    "quantize",
+    "sudden_stop_profile",
 ]

@@ -31,15 +31,22 @@ class MotionGenerator:
     right arm, from the robot's mirror map).
     """
 
-    def __init__(self, set_name: str, config: GeneratorConfig | None = None, *,
-                 robot: RobotDescription | None = None, kinematics: UpperBodyKinematics | None = None):
+    def __init__(
+        self,
+        set_name: str,
+        config: GeneratorConfig | None = None,
+        *,
+        robot: RobotDescription | None = None,
+        kinematics: UpperBodyKinematics | None = None,
+    ):
         if set_name not in SETS:
             raise UnknownNameError("motion set", set_name, SETS)
         self.set_name = set_name
         self.motion_set = MOTION_SETS[set_name]
         self.config = config or GeneratorConfig()
         self.kin = kinematics or UpperBodyKinematics(
-            robot, collision_margin=self.config.collision_margin, limit_margin=self.config.limit_margin)
+            robot, collision_margin=self.config.collision_margin, limit_margin=self.config.limit_margin
+        )
         k = self.kin
         self.joint_names = k.joint_names
         self.rest = k.rest.copy()
@@ -59,8 +66,10 @@ class MotionGenerator:
             left, right = (self.joint_names[self.role[s][r]] for s in SIDES)
             image, sign = robot.mirror_of(left)
             if image != right:
-                raise InvalidInputError(f"robot {robot.name}: the mirror image of {left!r} is {image!r}, but the "
-                                        f"{r} joint of the {SIDES[1]} arm is {right!r}")
+                raise InvalidInputError(
+                    f"robot {robot.name}: the mirror image of {left!r} is {image!r}, but the "
+                    f"{r} joint of the {SIDES[1]} arm is {right!r}"
+                )
             out[r] = sign
         return out
 
@@ -105,19 +114,35 @@ class MotionGenerator:
                 continue
             source_id = f"{self.set_name}/{category}/{split}-{index:04d}"
             meta = {
-                "source_id": source_id, "set": self.set_name, "split": split, "category": category,
-                "index": index, "seed": int(seed), "attempts": attempt + 1, "rejections": reasons,
-                "generator_version": GENERATOR_VERSION, "frames": len(positions), "dt": DT,
+                "source_id": source_id,
+                "set": self.set_name,
+                "split": split,
+                "category": category,
+                "index": index,
+                "seed": int(seed),
+                "attempts": attempt + 1,
+                "rejections": reasons,
+                "generator_version": GENERATOR_VERSION,
+                "frames": len(positions),
+                "dt": DT,
                 "duration_s": round((len(positions) - 1) * DT, 4),
             }
             meta.update(motion_statistics(positions, velocities, self.joint_names))
             hands = np.array([self.kin.hand_positions(q) for q in positions[::2]])
             hand_speed = np.linalg.norm(np.diff(hands, axis=0), axis=2) / (2 * DT)
             meta["peak_hand_speed"] = round(float(hand_speed.max()), 4)
-            return Clip(source_id=source_id, category=category, joint_names=self.joint_names,
-                        positions=positions, velocities=velocities, metadata=meta)
-        raise ConfigError(f"set {self.set_name}: could not generate clip {index} ({category}, seed {seed}, split "
-                          f"{split}) in {cfg.max_attempts} attempts; failures by reason: {reasons}")
+            return Clip(
+                source_id=source_id,
+                category=category,
+                joint_names=self.joint_names,
+                positions=positions,
+                velocities=velocities,
+                metadata=meta,
+            )
+        raise ConfigError(
+            f"set {self.set_name}: could not generate clip {index} ({category}, seed {seed}, split "
+            f"{split}) in {cfg.max_attempts} attempts; failures by reason: {reasons}"
+        )
 
     def _check_segment(self, frames: np.ndarray) -> None:
         """Limits and self-collision of new frames (every ``collision_stride``-th and the last)."""

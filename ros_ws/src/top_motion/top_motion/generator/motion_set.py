@@ -21,9 +21,9 @@ Builder = Callable[["MotionGenerator", np.random.Generator, Track], None]
 
 @dataclass(frozen=True)
 class MotionSet:
-    name: str                           # "M", "T", "R"
-    builders: Mapping[str, Builder]     # category -> builder; categories take turns in this order
-    return_speed: tuple[float, float]   # rad/s, range of the final move back to rest
+    name: str  # "M", "T", "R"
+    builders: Mapping[str, Builder]  # category -> builder; categories take turns in this order
+    return_speed: tuple[float, float]  # rad/s, range of the final move back to rest
 
     @property
     def categories(self) -> tuple[str, ...]:

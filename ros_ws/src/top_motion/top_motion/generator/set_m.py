@@ -53,14 +53,21 @@ def _starts(g: MotionGenerator, base: np.ndarray, sides: list[str]) -> list[np.n
                 for elbow in (0.1, 0.8):
                     q = base.copy()
                     for s in sides:
-                        g.set_left_angles(q, s, {"shoulder_pitch": pitch, "shoulder_roll": roll,
-                                                 "shoulder_yaw": yaw, "elbow": elbow})
+                        g.set_left_angles(
+                            q, s, {"shoulder_pitch": pitch, "shoulder_roll": roll, "shoulder_yaw": yaw, "elbow": elbow}
+                        )
                     starts.append(q)
     return starts
 
 
-def _solve(g: MotionGenerator, q_from: np.ndarray, targets: dict[str, np.ndarray], *,
-           waist: float | None = None, wrists: dict[str, np.ndarray] | None = None) -> np.ndarray:
+def _solve(
+    g: MotionGenerator,
+    q_from: np.ndarray,
+    targets: dict[str, np.ndarray],
+    *,
+    waist: float | None = None,
+    wrists: dict[str, np.ndarray] | None = None,
+) -> np.ndarray:
     base = q_from.copy()
     if waist is not None:
         base[g.waist] = waist
@@ -73,8 +80,16 @@ def _solve(g: MotionGenerator, q_from: np.ndarray, targets: dict[str, np.ndarray
     return res.q
 
 
-def _sample_solve(g: MotionGenerator, rng: np.random.Generator, q_from: np.ndarray, make_targets, *,
-                  waist: float, wrists: dict[str, np.ndarray] | None = None, tries: int = 6):
+def _sample_solve(
+    g: MotionGenerator,
+    rng: np.random.Generator,
+    q_from: np.ndarray,
+    make_targets,
+    *,
+    waist: float,
+    wrists: dict[str, np.ndarray] | None = None,
+    tries: int = 6,
+):
     """Solve for targets drawn by ``make_targets(rng)``, drawing again when unreachable."""
     for _ in range(tries):
         targets = make_targets(rng)
@@ -100,9 +115,11 @@ def _only(g: MotionGenerator, q_now: np.ndarray, q_new: np.ndarray, sides) -> np
 
 def _pick(g: MotionGenerator, rng, track: Track, side: str, speed: float, pause, yaw: float) -> np.ndarray:
     """Approach a table point from above, descend, grasp, lift. Returns the grasp target."""
+
     def approach(r):
         p = _workspace(g, r, side, "table", yaw)
         return {side: p + np.array([0.0, 0.0, r.uniform(0.06, 0.1)])}
+
     q_pre, tg = _sample_solve(g, rng, track.q, approach, waist=yaw, wrists=_wrists(rng, [side]))
     pick = tg[side] - np.array([0.0, 0.0, 0.07])
     q_pick = _solve(g, q_pre, {side: pick})
@@ -114,14 +131,18 @@ def _pick(g: MotionGenerator, rng, track: Track, side: str, speed: float, pause,
     return pick
 
 
-def _place(g: MotionGenerator, rng, track: Track, side: str, speed: float, pause, yaw: float,
-           spot: np.ndarray | None = None) -> None:
+def _place(
+    g: MotionGenerator, rng, track: Track, side: str, speed: float, pause, yaw: float, spot: np.ndarray | None = None
+) -> None:
     """Carry to a table point (or ``spot``), lower, release, retreat upwards."""
     if spot is None:
         q_over, tg = _sample_solve(
-            g, rng, track.q,
+            g,
+            rng,
+            track.q,
             lambda r: {side: _workspace(g, r, side, "table", yaw) + np.array([0.0, 0.0, 0.1])},
-            waist=yaw)
+            waist=yaw,
+        )
         spot = tg[side] - np.array([0.0, 0.0, 0.1])
     else:
         q_over = _solve(g, track.q, {side: spot + np.array([0.0, 0.0, 0.1])}, waist=yaw)
@@ -141,8 +162,13 @@ def reach(g: MotionGenerator, rng, track: Track) -> None:
         sides = list(SIDES) if mode == "both" else [str(mode)]
         yaw = float(rng.uniform(-0.35, 0.35))
         q, _ = _sample_solve(
-            g, rng, track.q, lambda r, sides=sides, yaw=yaw: {s: _workspace(g, r, s, "front", yaw) for s in sides},
-            waist=yaw, wrists=_wrists(rng, sides))
+            g,
+            rng,
+            track.q,
+            lambda r, sides=sides, yaw=yaw: {s: _workspace(g, r, s, "front", yaw) for s in sides},
+            waist=yaw,
+            wrists=_wrists(rng, sides),
+        )
         track.move(q, speed)
         track.hold(pause())
         if rng.random() < 0.4:
@@ -196,6 +222,7 @@ def wipe(g: MotionGenerator, rng, track: Track) -> None:
 
     def above(r):
         return {side: _workspace(g, r, side, "table", yaw) + np.array([0.0, 0.0, 0.07])}
+
     q_above, tg = _sample_solve(g, rng, track.q, above, waist=yaw, wrists=_wrists(rng, [side], 0.2))
     q_on = _solve(g, q_above, {side: tg[side] - np.array([0.0, 0.0, 0.07])})
     # The path starts where the hand actually is (IK leaves up to 1 mm), so the first path

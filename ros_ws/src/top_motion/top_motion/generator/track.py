@@ -26,8 +26,9 @@ class Reject(Exception):
 class Track:
     """Frames of one clip, appended segment by segment; every segment starts where the last ended."""
 
-    def __init__(self, q0: np.ndarray, target_duration: float, max_frames: int,
-                 check: Callable[[np.ndarray], None] | None = None):
+    def __init__(
+        self, q0: np.ndarray, target_duration: float, max_frames: int, check: Callable[[np.ndarray], None] | None = None
+    ):
         self.check = check
         self.chunks = [q0[None, :].copy()]
         self.q = q0.copy()
@@ -53,8 +54,16 @@ class Track:
         self.n += len(frames)
         self.q = frames[-1].copy()
 
-    def move(self, q: np.ndarray, speed: float, *, min_time: float = 0.3, profile: str = "min_jerk",
-             accel: float = 0.3, decel: float = 0.1) -> None:
+    def move(
+        self,
+        q: np.ndarray,
+        speed: float,
+        *,
+        min_time: float = 0.3,
+        profile: str = "min_jerk",
+        accel: float = 0.3,
+        decel: float = 0.1,
+    ) -> None:
         """Point-to-point joint move whose fastest joint peaks at ``speed`` rad/s."""
         dq = q - self.q
         dist = float(np.max(np.abs(dq)))

@@ -32,23 +32,23 @@ SOURCE_REFERENCE_DURATION = 15.0
 @dataclass
 class EpisodeLog:
     source_id: str
-    source_duration: float           # s of source motion in the clip
+    source_duration: float  # s of source motion in the clip
     control_period: float
-    t: list                          # sim time per tick
-    q: list                          # (27,) measured
-    target_upper: list               # (15,) re-timed reference
-    leg_command: list                # (12,)
-    hand_pos: list                   # (2, 3) world
-    hand_rot: list                   # (2, 3, 3) world
-    ref_hand_pos: list               # (2, 3) fixed-root execution
+    t: list  # sim time per tick
+    q: list  # (27,) measured
+    target_upper: list  # (15,) re-timed reference
+    leg_command: list  # (12,)
+    hand_pos: list  # (2, 3) world
+    hand_rot: list  # (2, 3, 3) world
+    ref_hand_pos: list  # (2, 3) fixed-root execution
     ref_hand_rot: list
-    gravity_xy: list                 # (2,)
-    zml: list                        # m (NaN when no ZMP)
+    gravity_xy: list  # (2,)
+    zml: list  # m (NaN when no ZMP)
     zmp_inside: list
     applied_dt: list
-    fell_at: float | None = None     # sim time of the fall
+    fell_at: float | None = None  # sim time of the fall
     completed: bool = False
-    complete_at: float | None = None # sim time at which the last source frame was reached
+    complete_at: float | None = None  # sim time at which the last source frame was reached
 
 
 @dataclass
@@ -108,24 +108,39 @@ def episode_metrics(log: EpisodeLog, upper_idx: np.ndarray, leg_idx: np.ndarray)
     finite = zml[np.isfinite(zml)]
     success = log.fell_at is None
     return EpisodeMetrics(
-        source_id=log.source_id, success=success, completed=log.completed,
+        source_id=log.source_id,
+        success=success,
+        completed=log.completed,
         time_cost=exec_time * SOURCE_REFERENCE_DURATION / max(progress, 1e-9),
-        execution_time=exec_time, e_jpe_upper=e_jpe, e_eepe_upper=e_eepe, e_eeoe_upper=e_eeoe, e_g=e_g,
-        acc_lower=float(np.mean(np.abs(ddq[:, leg_idx]))), acc_upper=float(np.mean(np.abs(ddq[:, upper_idx]))),
-        action_rate_lower=ar_l, action_rate_upper=ar_u,
+        execution_time=exec_time,
+        e_jpe_upper=e_jpe,
+        e_eepe_upper=e_eepe,
+        e_eeoe_upper=e_eeoe,
+        e_g=e_g,
+        acc_lower=float(np.mean(np.abs(ddq[:, leg_idx]))),
+        acc_upper=float(np.mean(np.abs(ddq[:, upper_idx]))),
+        action_rate_lower=ar_l,
+        action_rate_upper=ar_u,
         zml_mean=float(finite.mean()) if finite.size else float("nan"),
         zml_min=float(finite.min()) if finite.size else float("nan"),
-        zmp_inside_share=float(inside.mean()), dt_mean=float(np.mean(log.applied_dt)),
+        zmp_inside_share=float(inside.mean()),
+        dt_mean=float(np.mean(log.applied_dt)),
     )
 
 
 COLUMNS = [
-    ("time_cost", "time cost (s)", "{:.1f}"), ("success", "success (%)", "{:.1f}"),
-    ("e_jpe_upper", "E_jpe upper (rad)", "{:.4f}"), ("e_eepe_upper", "E_eepe (m)", "{:.4f}"),
-    ("e_eeoe_upper", "E_eeoe (rad)", "{:.4f}"), ("e_g", "E_g", "{:.4f}"),
-    ("acc_lower", "acc lower", "{:.2f}"), ("acc_upper", "acc upper", "{:.2f}"),
-    ("action_rate_lower", "act. rate lower", "{:.4f}"), ("action_rate_upper", "act. rate upper", "{:.4f}"),
-    ("zml_mean", "ZML d mean (m)", "{:.4f}"), ("zml_min", "ZML d min (m)", "{:.4f}"),
+    ("time_cost", "time cost (s)", "{:.1f}"),
+    ("success", "success (%)", "{:.1f}"),
+    ("e_jpe_upper", "E_jpe upper (rad)", "{:.4f}"),
+    ("e_eepe_upper", "E_eepe (m)", "{:.4f}"),
+    ("e_eeoe_upper", "E_eeoe (rad)", "{:.4f}"),
+    ("e_g", "E_g", "{:.4f}"),
+    ("acc_lower", "acc lower", "{:.2f}"),
+    ("acc_upper", "acc upper", "{:.2f}"),
+    ("action_rate_lower", "act. rate lower", "{:.4f}"),
+    ("action_rate_upper", "act. rate upper", "{:.4f}"),
+    ("zml_mean", "ZML d mean (m)", "{:.4f}"),
+    ("zml_min", "ZML d min (m)", "{:.4f}"),
     ("zmp_inside_share", "ZMP inside (%)", "{:.1f}"),
 ]
 

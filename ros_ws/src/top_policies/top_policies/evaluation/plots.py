@@ -28,8 +28,14 @@ def pareto(results_by_set: dict[str, dict[str, dict]], png: str) -> str:
     for set_name, res in results_by_set.items():
         for name, agg in res.items():
             for ax, key in zip(axes, ("success", "e_g"), strict=True):
-                ax.scatter(agg["time_cost"], agg[key], marker=MARKERS.get(set_name, "^"), color=colors[name], s=46,
-                           label=f"{name} ({set_name})")
+                ax.scatter(
+                    agg["time_cost"],
+                    agg[key],
+                    marker=MARKERS.get(set_name, "^"),
+                    color=colors[name],
+                    s=46,
+                    label=f"{name} ({set_name})",
+                )
                 ax.annotate(name, (agg["time_cost"], agg[key]), fontsize=7, xytext=(3, 3), textcoords="offset points")
     axes[0].set_ylabel("success rate (%)")
     axes[1].set_ylabel("E_g (mean |projected gravity xy|)")
@@ -48,8 +54,11 @@ def pareto(results_by_set: dict[str, dict[str, dict]], png: str) -> str:
 
 def pareto_front(points: dict[str, tuple[float, float]]) -> list[str]:
     """Names of the non-dominated points of {name: (time cost, success)}, fastest first."""
-    front = [n for n, (t, s) in points.items()
-             if not any((t2 <= t and s2 >= s) and (t2 < t or s2 > s) for m, (t2, s2) in points.items() if m != n)]
+    front = [
+        n
+        for n, (t, s) in points.items()
+        if not any((t2 <= t and s2 >= s) and (t2 < t or s2 > s) for m, (t2, s2) in points.items() if m != n)
+    ]
     return sorted(front, key=lambda n: points[n][0])
 
 
@@ -69,12 +78,24 @@ def pareto_set(results: dict[str, dict], set_name: str, png: str) -> str:
     families = sorted({_family(n) for n in pts})
     colors = {f: plt.cm.tab10(i % 10) for i, f in enumerate(families)}
     front = pareto_front({n: p for n, p in pts.items() if not n.startswith("oracle")})  # controllers only
-    ax.plot([pts[n][0] for n in front], [pts[n][1] for n in front], color="0.75", lw=2.5, zorder=1,
-            label="non-dominated front of the controllers (the oracle sees the outcome)")
+    ax.plot(
+        [pts[n][0] for n in front],
+        [pts[n][1] for n in front],
+        color="0.75",
+        lw=2.5,
+        zorder=1,
+        label="non-dominated front of the controllers (the oracle sees the outcome)",
+    )
     for name, (t, s) in pts.items():
         is_top = name == "top"
-        ax.scatter(t, s, color="red" if is_top else colors[_family(name)], s=90 if is_top else 40,
-                   marker="*" if is_top else "o", zorder=3)
+        ax.scatter(
+            t,
+            s,
+            color="red" if is_top else colors[_family(name)],
+            s=90 if is_top else 40,
+            marker="*" if is_top else "o",
+            zorder=3,
+        )
         ax.annotate(name, (t, s), fontsize=7, xytext=(4, -3 if is_top else 3), textcoords="offset points")
     ax.set_xlabel("time cost (s per 15 s of source)")
     ax.set_ylabel("success rate (%)")
@@ -99,7 +120,7 @@ def timeseries(logs: dict[str, EpisodeLog], upper_idx: np.ndarray, png: str, tit
         err = np.mean(np.abs(q - np.asarray(lg.target_upper)), axis=1)
         tilt = np.linalg.norm(np.asarray(lg.gravity_xy), axis=1)
         label = name + (f" (fell at {lg.fell_at:.1f} s)" if lg.fell_at is not None else "")
-        line, = axes[0].plot(t, err, lw=1, label=label)
+        (line,) = axes[0].plot(t, err, lw=1, label=label)
         axes[1].plot(t, tilt, lw=1, color=line.get_color())
         axes[2].plot(t, lg.applied_dt, lw=1, color=line.get_color())
         if lg.fell_at is not None:
@@ -121,8 +142,9 @@ def timeseries(logs: dict[str, EpisodeLog], upper_idx: np.ndarray, png: str, tit
     return png
 
 
-def k_sensitivity(results: dict[str, dict], ks: tuple[float, ...], orders: tuple[str, ...], png: str,
-                  title: str = "") -> str:
+def k_sensitivity(
+    results: dict[str, dict], ks: tuple[float, ...], orders: tuple[str, ...], png: str, title: str = ""
+) -> str:
     """Success and time cost against k, one curve per weight ordering (``top:k=<k>:<order>`` rows)."""
     plt = _plt()
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))

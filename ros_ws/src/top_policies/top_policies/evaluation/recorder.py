@@ -30,8 +30,15 @@ class EpisodeRecorder:
     ``twin``: the pinned-base simulator to reuse across episodes (default: a new one).
     """
 
-    def __init__(self, robot: RobotDescription, source_id: str, n_frames: int, control_period: float,
-                 base_start: np.ndarray | Callable[[], np.ndarray], twin: Simulator | None = None):
+    def __init__(
+        self,
+        robot: RobotDescription,
+        source_id: str,
+        n_frames: int,
+        control_period: float,
+        base_start: np.ndarray | Callable[[], np.ndarray],
+        twin: Simulator | None = None,
+    ):
         self.robot = robot
         self._ref = twin if twin is not None else Simulator(SimConfig(fixed_base=True))
         self._base_start = base_start
@@ -39,9 +46,19 @@ class EpisodeRecorder:
         self.log = EpisodeLog(source_id, (n_frames - 1) * FRAME_PERIOD, control_period, *[[] for _ in range(12)])
         self._settled = 0
 
-    def record(self, t: float, q: np.ndarray, target_upper: np.ndarray, leg_command: np.ndarray,
-               hand_pos: np.ndarray, hand_rot: np.ndarray, base_quat: np.ndarray, zml: float, zmp_inside: bool,
-               applied_dt: float) -> None:
+    def record(
+        self,
+        t: float,
+        q: np.ndarray,
+        target_upper: np.ndarray,
+        leg_command: np.ndarray,
+        hand_pos: np.ndarray,
+        hand_rot: np.ndarray,
+        base_quat: np.ndarray,
+        zml: float,
+        zmp_inside: bool,
+        applied_dt: float,
+    ) -> None:
         """One tick: the measured state after the command for ``target_upper`` (hand poses (2, 3)
         and (2, 3, 3) in the world; ``base_quat`` w, x, y, z)."""
         ref, log = self._ref, self.log

@@ -30,7 +30,7 @@ from top_sim_bridge.simulator import Simulator
 @dataclass(frozen=True)
 class ControllerSpec:
     name: str
-    mode: str                       # fixed | top | no_chunk | no_prior | speed_limit | zmp_preview | fixed_root
+    mode: str  # fixed | top | no_chunk | no_prior | speed_limit | zmp_preview | fixed_root
     fixed_dt: float = 0.01
     lower_dir: str = "models/lower_body"
     top_dir: str = "models/top"
@@ -38,10 +38,10 @@ class ControllerSpec:
     k: float = 0.5
     weight_order: str = "oldest_first"
     horizon: int = 10
-    lower: str = "policy"           # policy | stiff_stance (legs held at the stance, hold gains)
-    speed_limit: float = 1.0        # rad/s (speed_limit)
-    zmp_margin: float = 0.02        # m (zmp_preview)
-    lookahead: float = 0.3          # s of source time (speed_limit, zmp_preview)
+    lower: str = "policy"  # policy | stiff_stance (legs held at the stance, hold gains)
+    speed_limit: float = 1.0  # rad/s (speed_limit)
+    zmp_margin: float = 0.02  # m (zmp_preview)
+    lookahead: float = 0.3  # s of source time (speed_limit, zmp_preview)
 
     @property
     def uses_top_policy(self) -> bool:
@@ -72,13 +72,15 @@ class ControllerSpec:
     @classmethod
     def parse(cls, text: str, **dirs) -> ControllerSpec:
         if text.startswith(f"{STIFF_STANCE}+"):
-            rest = text[len(STIFF_STANCE) + 1:]
+            rest = text[len(STIFF_STANCE) + 1 :]
             if rest == "top":  # TOP trained on the stiff stance (models/top_stiff), without z
                 return cls(text, "top", lower=STIFF_STANCE, **_siblings(dirs, "_stiff", ("top_dir", "top")))
             inner = cls.parse(rest, **dirs)
             if inner.mode not in ("fixed", *RETIMER_MODES):
-                raise ConfigError(f"controller {text!r}: {STIFF_STANCE} pairs with fixed:<dt>, speed_limit:<V>, "
-                                  f"zmp_preview[:<margin>] or top (the TOP trained on it, models/top_stiff)")
+                raise ConfigError(
+                    f"controller {text!r}: {STIFF_STANCE} pairs with fixed:<dt>, speed_limit:<V>, "
+                    f"zmp_preview[:<margin>] or top (the TOP trained on it, models/top_stiff)"
+                )
             return replace(inner, name=text, lower=STIFF_STANCE)
         if text.startswith("fixed:"):
             return cls(text, "fixed", fixed_dt=_number(text, text.split(":", 1)[1], 0.01, 0.1), **dirs)
@@ -99,7 +101,9 @@ class ControllerSpec:
             return cls(text, "top", k=k, weight_order=parts[1] if len(parts) == 2 else "oldest_first", **dirs)
         if text == "no_prior":
             # the ablation pairs the no-prior TOP with the lower-body policy trained without z
-            return cls(text, "no_prior", **_siblings(dirs, "_no_prior", ("lower_dir", "lower_body"), ("top_dir", "top")))
+            return cls(
+                text, "no_prior", **_siblings(dirs, "_no_prior", ("lower_dir", "lower_body"), ("top_dir", "top"))
+            )
         if text == "no_chunk":
             # TOP trained with N = 1 (models/top_no_chunk), on the same lower-body policy
             return cls(text, "no_chunk", horizon=1, **_siblings(dirs, "_no_chunk", ("top_dir", "top")))
@@ -107,8 +111,10 @@ class ControllerSpec:
 
 
 STIFF_STANCE = "stiff_stance"
-CONTROLLER_FORMS = ("fixed:<dt>, speed_limit:<V rad/s>, zmp_preview[:<margin m>], top, top:k=<k>[:<order>], "
-                    f"no_chunk, no_prior, fixed_root, {STIFF_STANCE}+<fixed:..|speed_limit:..|zmp_preview..|top>")
+CONTROLLER_FORMS = (
+    "fixed:<dt>, speed_limit:<V rad/s>, zmp_preview[:<margin m>], top, top:k=<k>[:<order>], "
+    f"no_chunk, no_prior, fixed_root, {STIFF_STANCE}+<fixed:..|speed_limit:..|zmp_preview..|top>"
+)
 
 
 def _number(text: str, value: str, lo: float, hi: float) -> float:
@@ -152,20 +158,31 @@ class Evaluator:
 
             self.encoder = EncoderRuntime(spec.encoder_dir, self.robot)
         self.dt_source, self.top = make_dt_source(
-            spec.time_optimizer_mode, self.robot, base.control_period, spec.horizon, model_dir=spec.top_dir,
-            speed_limit=spec.speed_limit, lookahead=spec.lookahead, zmp_margin=spec.zmp_margin)
+            spec.time_optimizer_mode,
+            self.robot,
+            base.control_period,
+            spec.horizon,
+            model_dir=spec.top_dir,
+            speed_limit=spec.speed_limit,
+            lookahead=spec.lookahead,
+            zmp_margin=spec.zmp_margin,
+        )
         # the legs' gains: the hold gains for the stiff stance (legs commanded to the default pose),
         # or those the lower-body policy was trained with; none given: the robot's defaults
-        gains = "hold" if spec.lower == STIFF_STANCE else (
-            self.controller.runtime.leg_gains if self.controller is not None else "policy")
+        gains = (
+            "hold"
+            if spec.lower == STIFF_STANCE
+            else (self.controller.runtime.leg_gains if self.controller is not None else "policy")
+        )
         kp, kd = self.robot.gains(gains)
         self._gains = {"kp": kp, "kd": kd} if gains != "policy" else {}
 
     def _core(self) -> TimeOptimizerCore:
         s = self.spec
         dt = s.fixed_dt if s.mode == "fixed" else 0.01
-        return TimeOptimizerCore(s.time_optimizer_mode, dt, self.sim.config.control_period, s.horizon, s.k,
-                                 s.weight_order, self.dt_source)
+        return TimeOptimizerCore(
+            s.time_optimizer_mode, dt, self.sim.config.control_period, s.horizon, s.k, s.weight_order, self.dt_source
+        )
 
     def run_clip(self, clip, max_time: float = 200.0) -> EpisodeLog:
         """Execute one clip from the standing pose until it completes, the robot falls, or max_time."""
@@ -196,8 +213,16 @@ class Evaluator:
             q_cmd[up] = target.position
             dq_cmd[up] = target.velocity
             if self.controller is not None:
-                q_cmd[leg] = self.controller.step(st.q, st.dq, st.base_quat, st.base_ang_vel, target.position,
-                                                  target.velocity, target.orientation_6d, target.latent)
+                q_cmd[leg] = self.controller.step(
+                    st.q,
+                    st.dq,
+                    st.base_quat,
+                    st.base_ang_vel,
+                    target.position,
+                    target.velocity,
+                    target.orientation_6d,
+                    target.latent,
+                )
             sim.set_command(all_names, q_cmd, dq_cmd, **self._gains)
             sim.step_control_period()
             self._record(rec, target, q_cmd[leg].copy())
@@ -213,9 +238,18 @@ class Evaluator:
         d = sim.data
         st = sim.state()
         m = sim.stability()
-        rec.record(sim.time, st.q, target.position.copy(), leg_cmd, d.site_xpos[rm.hand_sites].copy(),
-                   d.site_xmat[rm.hand_sites].reshape(2, 3, 3).copy(), st.base_quat, m.zml_distance, m.zmp_inside,
-                   target.applied_dt)
+        rec.record(
+            sim.time,
+            st.q,
+            target.position.copy(),
+            leg_cmd,
+            d.site_xpos[rm.hand_sites].copy(),
+            d.site_xmat[rm.hand_sites].reshape(2, 3, 3).copy(),
+            st.base_quat,
+            m.zml_distance,
+            m.zmp_inside,
+            target.applied_dt,
+        )
 
     def _base_start(self) -> np.ndarray:
         """Where the robot's base starts: the default pose's, or a pinned base's position."""
@@ -226,5 +260,8 @@ class Evaluator:
 def default_dirs(root: str | None = None) -> dict:
     """The committed model folders under ``root`` (default: TOP_ROOT, else the working directory)."""
     root = root if root is not None else os.environ.get("TOP_ROOT", ".")
-    return {"lower_dir": os.path.join(root, "models/lower_body"), "top_dir": os.path.join(root, "models/top"),
-            "encoder_dir": os.path.join(root, "models/vae")}
+    return {
+        "lower_dir": os.path.join(root, "models/lower_body"),
+        "top_dir": os.path.join(root, "models/top"),
+        "encoder_dir": os.path.join(root, "models/vae"),
+    }

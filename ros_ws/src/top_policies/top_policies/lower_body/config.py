@@ -45,10 +45,29 @@ class RewardWeights:
 
 
 LEGACY_LOWER_REWARDS = RewardWeights(
-    lin_vel_xy=0.0, lin_vel_z=0.0, ang_vel_xy=0.0, orientation=0.0, base_acc=0.0, stand_still=0.0, feet_contact=0.0,
-    feet_contact_slip=0.0, action_acc=0.0, dof_vel=0.0,
-    alive=0.5, base_height=1.0, upright=1.0, base_lin_vel=-2.0, base_ang_vel=-0.05, feet_slip=-1.0, feet_air=-1.0,
-    leg_deviation=-0.1, action_rate=-0.01, joint_acc=-2.5e-7, torque=-1e-5, termination=-200.0)
+    lin_vel_xy=0.0,
+    lin_vel_z=0.0,
+    ang_vel_xy=0.0,
+    orientation=0.0,
+    base_acc=0.0,
+    stand_still=0.0,
+    feet_contact=0.0,
+    feet_contact_slip=0.0,
+    action_acc=0.0,
+    dof_vel=0.0,
+    alive=0.5,
+    base_height=1.0,
+    upright=1.0,
+    base_lin_vel=-2.0,
+    base_ang_vel=-0.05,
+    feet_slip=-1.0,
+    feet_air=-1.0,
+    leg_deviation=-0.1,
+    action_rate=-0.01,
+    joint_acc=-2.5e-7,
+    torque=-1e-5,
+    termination=-200.0,
+)
 
 
 @dataclass(frozen=True)
@@ -64,30 +83,30 @@ class DomainRandomization:
     """
 
     enabled: bool = True
-    friction: tuple[float, float] = (0.35, 1.25)           # scale of the sliding friction
-    base_mass_delta: tuple[float, float] = (-2.8, 2.8)     # kg on the pelvis (paper +-5 kg x 0.556)
-    com_displacement: float = 0.04                         # m, per axis on the torso CoM (paper 0.05 x 0.8)
+    friction: tuple[float, float] = (0.35, 1.25)  # scale of the sliding friction
+    base_mass_delta: tuple[float, float] = (-2.8, 2.8)  # kg on the pelvis (paper +-5 kg x 0.556)
+    com_displacement: float = 0.04  # m, per axis on the torso CoM (paper 0.05 x 0.8)
     link_mass_scale: tuple[float, float] = (0.8, 1.2)
     link_inertia_scale: tuple[float, float] = (0.8, 1.2)
-    hand_mass_delta: tuple[float, float] = (-0.3, 0.9)     # kg on each hand (paper -0.5..1.5 x 0.59)
-    payload_mass: tuple[float, float] = (0.0, 3.5)         # kg more on each hand (paper -1.0..3.5, see above)
+    hand_mass_delta: tuple[float, float] = (-0.3, 0.9)  # kg on each hand (paper -0.5..1.5 x 0.59)
+    payload_mass: tuple[float, float] = (0.0, 3.5)  # kg more on each hand (paper -1.0..3.5, see above)
     kp_scale: tuple[float, float] = (0.8, 1.2)
     kd_scale: tuple[float, float] = (0.8, 1.2)
-    motor_strength: tuple[float, float] = (0.9, 1.1)       # scale of every actuator's output
-    joint_damping: tuple[float, float] = (0.17, 2.2)       # N m s/rad added to every joint (paper 0.3..4.0 x 0.556)
-    action_delay: tuple[float, float] = (0.0, 0.010)       # s, leg command latency
-    push_interval: float = 5.0                             # s between base velocity pushes
-    push_velocity: float = 1.0                             # m/s, max horizontal push
-    push_ang_velocity: float = 0.4                         # rad/s, max base angular velocity push (each axis)
-    disturbance_interval: float = 8.0                      # s between torque disturbances
-    disturbance_torque: float = 13.0                       # N m on the base (paper 30 x 0.44), for disturbance_duration
+    motor_strength: tuple[float, float] = (0.9, 1.1)  # scale of every actuator's output
+    joint_damping: tuple[float, float] = (0.17, 2.2)  # N m s/rad added to every joint (paper 0.3..4.0 x 0.556)
+    action_delay: tuple[float, float] = (0.0, 0.010)  # s, leg command latency
+    push_interval: float = 5.0  # s between base velocity pushes
+    push_velocity: float = 1.0  # m/s, max horizontal push
+    push_ang_velocity: float = 0.4  # rad/s, max base angular velocity push (each axis)
+    disturbance_interval: float = 8.0  # s between torque disturbances
+    disturbance_torque: float = 13.0  # N m on the base (paper 30 x 0.44), for disturbance_duration
     disturbance_duration: float = 0.5
-    init_base_tilt: float = 0.03                           # rad, initial roll/pitch noise
-    init_base_velocity: float = 0.1                        # m/s, initial base velocity noise
-    obs_noise_q: float = 0.1                               # rad
-    obs_noise_dq: float = 1.0                              # rad/s
+    init_base_tilt: float = 0.03  # rad, initial roll/pitch noise
+    init_base_velocity: float = 0.1  # m/s, initial base velocity noise
+    obs_noise_q: float = 0.1  # rad
+    obs_noise_dq: float = 1.0  # rad/s
     obs_noise_gravity: float = 0.05
-    obs_noise_ang_vel: float = 0.1                         # rad/s
+    obs_noise_ang_vel: float = 0.1  # rad/s
 
 
 @dataclass(frozen=True)
@@ -96,8 +115,8 @@ class Curriculum:
 
     enabled: bool = True
     initial: float = 0.5
-    step_up: float = 0.2       # on success (episode ends without a fall)
-    step_down: float = 0.1     # on a fall
+    step_up: float = 0.2  # on success (episode ends without a fall)
+    step_down: float = 0.1  # on a fall
     # NOTE: per-clip factors move only when an episode of that clip ends; with 300 clips and a
     # CPU budget of a few thousand episodes, small steps would leave most clips near their start.
 
@@ -106,14 +125,14 @@ class Curriculum:
 class LowerBodyEnvConfig:
     robot: str = "unitree_g1"
     num_envs: int = 64
-    physics_dt: float = 0.005        # s; the graph validates at 0.002
-    control_period: float = 0.02     # s (50 Hz policy)
-    episode_length: float = 10.0     # s
-    random_start: float = 0.7        # episodes start at a random point in the first 70% of the clip
-    action_scale: float = 0.25       # rad per unit action
-    leg_gains: str = "policy"        # the legs' PD gains: policy (kp/kd, unitree_rl_gym) | hold (the stiff hold gains)
-    history: int = 4                 # previous proprioceptive frames in the observation
-    use_latent: bool = True          # False: the "w/o motion prior" ablation
+    physics_dt: float = 0.005  # s; the graph validates at 0.002
+    control_period: float = 0.02  # s (50 Hz policy)
+    episode_length: float = 10.0  # s
+    random_start: float = 0.7  # episodes start at a random point in the first 70% of the clip
+    action_scale: float = 0.25  # rad per unit action
+    leg_gains: str = "policy"  # the legs' PD gains: policy (kp/kd, unitree_rl_gym) | hold (the stiff hold gains)
+    history: int = 4  # previous proprioceptive frames in the observation
+    use_latent: bool = True  # False: the "w/o motion prior" ablation
     dt_range: tuple[float, float] = (DT_MIN, DT_MAX)  # random fixed dt per episode
     threads: int = 2
     seed: int = 0
@@ -152,4 +171,4 @@ class LowerBodyTrainConfig:
     env: LowerBodyEnvConfig = field(default_factory=LowerBodyEnvConfig)
     ppo: PPOConfig = field(default_factory=PPOConfig)
     dataset: str = "cache/datasets/M_train"  # one bag folder, or several joined by commas
-    encoder: str = "models/vae"      # VAE model folder (ignored when env.use_latent is false)
+    encoder: str = "models/vae"  # VAE model folder (ignored when env.use_latent is false)

@@ -14,12 +14,15 @@ class LowerBodyController:
         self.runtime = runtime
         self.robot = robot
         meta = runtime.meta
-        self.builder = ObservationBuilder(robot, batch=1, history=int(meta["history"]), latent_dim=int(meta["latent_dim"]))
+        self.builder = ObservationBuilder(
+            robot, batch=1, history=int(meta["history"]), latent_dim=int(meta["latent_dim"])
+        )
         if self.builder.layout.dim != runtime.obs_dim:
             from top_core.errors import ModelMetadataError
 
             raise ModelMetadataError(
-                f"{runtime.path}: observation dim {runtime.obs_dim} does not match the builder's {self.builder.layout.dim}"
+                f"{runtime.path}: observation dim {runtime.obs_dim} does not match the builder's "
+                f"{self.builder.layout.dim}"
             )
         self.last_action = np.zeros(12)
 
@@ -35,9 +38,16 @@ class LowerBodyController:
         """q, dq: (27,) control order; quat: IMU orientation w,x,y,z; gyro: base-frame rad/s;
         target_*: upper-body target (15,) and 6D orientation; z: latent (or None)."""
         g = projected_gravity_batch(np.asarray(quat_wxyz, dtype=np.float64)[None])
-        p = self.builder.proprio(np.asarray(q)[None], np.asarray(dq)[None], g, np.asarray(gyro)[None], self.last_action[None])
-        return self.builder.build(p, np.asarray(target_ori6d)[None], np.asarray(target_q)[None],
-                                  np.asarray(target_dq)[None], None if z is None else np.asarray(z)[None])
+        p = self.builder.proprio(
+            np.asarray(q)[None], np.asarray(dq)[None], g, np.asarray(gyro)[None], self.last_action[None]
+        )
+        return self.builder.build(
+            p,
+            np.asarray(target_ori6d)[None],
+            np.asarray(target_q)[None],
+            np.asarray(target_dq)[None],
+            None if z is None else np.asarray(z)[None],
+        )
 
     def step(self, *args, **kwargs) -> np.ndarray:
         """Leg position targets (12,) for this tick."""

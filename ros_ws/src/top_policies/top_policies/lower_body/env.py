@@ -32,11 +32,11 @@ from top_policies.lower_body.observation import ObservationBuilder, leg_targets,
 class MotionLibrary:
     """Training clips flattened into one array, with optional per-frame latents."""
 
-    positions: np.ndarray      # (F, 15)
-    velocities: np.ndarray     # (F, 15)
-    latents: np.ndarray        # (F, D) (D = 0 without a prior)
-    offsets: np.ndarray        # (C,) first frame of each clip
-    lengths: np.ndarray        # (C,)
+    positions: np.ndarray  # (F, 15)
+    velocities: np.ndarray  # (F, 15)
+    latents: np.ndarray  # (F, D) (D = 0 without a prior)
+    offsets: np.ndarray  # (C,) first frame of each clip
+    lengths: np.ndarray  # (C,)
     names: list[str]
 
     @classmethod
@@ -46,8 +46,14 @@ class MotionLibrary:
         lengths = np.array([len(p) for p in pos])
         offsets = np.concatenate([[0], np.cumsum(lengths)[:-1]])
         lat = np.concatenate(latents) if latents is not None else np.zeros((lengths.sum(), 0))
-        return cls(np.concatenate(pos), np.concatenate(vel), lat.astype(np.float32), offsets, lengths,
-                   [c.source_id for c in clips])
+        return cls(
+            np.concatenate(pos),
+            np.concatenate(vel),
+            lat.astype(np.float32),
+            offsets,
+            lengths,
+            [c.source_id for c in clips],
+        )
 
     @property
     def num_clips(self) -> int:
@@ -93,9 +99,19 @@ class LowerBodyEnv:
         n = self.num_envs = cfg.num_envs
         self.substeps = int(round(cfg.control_period / cfg.physics_dt))
         self.max_ticks = cfg.episode_ticks
-        self._nominal = {k: getattr(m, k).copy() for k in (
-            "geom_friction", "body_mass", "body_inertia", "body_ipos", "actuator_gainprm", "actuator_biasprm",
-            "actuator_forcerange", "dof_damping")}
+        self._nominal = {
+            k: getattr(m, k).copy()
+            for k in (
+                "geom_friction",
+                "body_mass",
+                "body_inertia",
+                "body_ipos",
+                "actuator_gainprm",
+                "actuator_biasprm",
+                "actuator_forcerange",
+                "dof_damping",
+            )
+        }
         self.models = [copy.deepcopy(m) for _ in range(n)] if cfg.randomization.enabled else [m] * n
         self.datas = [mujoco.MjData(m) for _ in range(max(1, cfg.threads))]
         self._scratch = mujoco.MjData(m)
@@ -123,7 +139,7 @@ class LowerBodyEnv:
         self.ticks = np.zeros(n, dtype=np.int64)
         self.action = np.zeros((n, 12))
         self.last_action = np.zeros((n, 12))
-        self.prev_action = np.zeros((n, 12))       # a_{t-2}
+        self.prev_action = np.zeros((n, 12))  # a_{t-2}
         self.prev_lin_vel = np.zeros((n, 3))
         self.prev_leg_target = np.tile(robot.default_positions[leg], (n, 1))
         self.delay_steps = np.zeros(n, dtype=np.int64)
@@ -191,14 +207,18 @@ class LowerBodyEnv:
                 d.qvel[0:2] = rng.uniform(-dr.init_base_velocity, dr.init_base_velocity, 2)
             d.qpos[:] = qpos
             mujoco.mj_kinematics(self.model, d)
-            self.feet_z0[k] = [d.site_xpos[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, s)][2]
-                               for s in ("left_foot", "right_foot")]
+            self.feet_z0[k] = [
+                d.site_xpos[mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, s)][2]
+                for s in ("left_foot", "right_foot")
+            ]
             st = np.zeros(self.nstate)
             mujoco.mj_getState(self.model, d, st, self._spec)
             self.state[k] = st
         self.prev_dq[ids] = 0.0
-        self.prev_lin_vel[ids] = self.state[ids][:, self._qvel0:self._qvel0 + 3]
-        self.delay_steps[ids] = (rng.uniform(*dr.action_delay, ids.size) / cfg.physics_dt).round().astype(int) if dr.enabled else 0
+        self.prev_lin_vel[ids] = self.state[ids][:, self._qvel0 : self._qvel0 + 3]
+        self.delay_steps[ids] = (
+            (rng.uniform(*dr.action_delay, ids.size) / cfg.physics_dt).round().astype(int) if dr.enabled else 0
+        )
         self.next_push[ids] = dr.push_interval if dr.enabled and dr.push_interval > 0 else np.inf
         self.next_disturb[ids] = dr.disturbance_interval if dr.enabled and dr.disturbance_interval > 0 else np.inf
         self.disturb_until[ids] = 0.0
@@ -239,8 +259,8 @@ class LowerBodyEnv:
         s = self.state
         q = s[:, self._qpos0 + self._qidx]
         dq = s[:, self._qvel0 + self._didx]
-        quat = s[:, self._qpos0 + 3:self._qpos0 + 7]
-        ang = s[:, self._qvel0 + 3:self._qvel0 + 6]  # base frame for a free joint
+        quat = s[:, self._qpos0 + 3 : self._qpos0 + 7]
+        ang = s[:, self._qvel0 + 3 : self._qvel0 + 6]  # base frame for a free joint
         dr = self.cfg.randomization
         pg = projected_gravity_batch(quat)
         if noise and dr.enabled:
@@ -253,9 +273,10 @@ class LowerBodyEnv:
         q_up, dq_up, z = self._reference()
         ori = np.tile(IDENTITY_6D, (self.num_envs, 1))
         obs = self.obs_builder.build(proprio, ori, q_up, dq_up, z)
-        height = s[:, self._qpos0 + 2:self._qpos0 + 3]
-        priv = np.concatenate([s[:, self._qvel0:self._qvel0 + 3], height, self.alpha[self.clip][:, None],
-                               self.dt[:, None]], axis=1).astype(np.float32)
+        height = s[:, self._qpos0 + 2 : self._qpos0 + 3]
+        priv = np.concatenate(
+            [s[:, self._qvel0 : self._qvel0 + 3], height, self.alpha[self.clip][:, None], self.dt[:, None]], axis=1
+        ).astype(np.float32)
         return obs, np.concatenate([obs, priv], axis=1)
 
     def step(self, action: np.ndarray):
@@ -276,17 +297,20 @@ class LowerBodyEnv:
         for k in range(self.substeps):
             legs = np.where((k < self.delay_steps)[:, None], self.prev_leg_target, leg_t)
             q_des[:, self._leg] = legs
-            ctrl[:, k, :self.model.nu] = servo_ctrl(q_des, dq_des, self._kp, self._kd, 0.0)
+            ctrl[:, k, : self.model.nu] = servo_ctrl(q_des, dq_des, self._kp, self._kd, 0.0)
         self.prev_leg_target = leg_t
         # disturbances: base pushes (velocity impulses) and base torques
         t = self.ticks * cfg.control_period
         dr = cfg.randomization
         push = t >= self.next_push
         if push.any():
-            self.state[push, self._qvel0:self._qvel0 + 2] += self.rng.uniform(-dr.push_velocity, dr.push_velocity, (push.sum(), 2))
+            self.state[push, self._qvel0 : self._qvel0 + 2] += self.rng.uniform(
+                -dr.push_velocity, dr.push_velocity, (push.sum(), 2)
+            )
             if dr.push_ang_velocity > 0:
-                self.state[push, self._qvel0 + 3:self._qvel0 + 6] += self.rng.uniform(
-                    -dr.push_ang_velocity, dr.push_ang_velocity, (push.sum(), 3))
+                self.state[push, self._qvel0 + 3 : self._qvel0 + 6] += self.rng.uniform(
+                    -dr.push_ang_velocity, dr.push_ang_velocity, (push.sum(), 3)
+                )
             self.next_push[push] += dr.push_interval
         start = t >= self.next_disturb
         if start.any():
@@ -294,7 +318,9 @@ class LowerBodyEnv:
             self.disturb_until[start] = t[start] + dr.disturbance_duration
             self.next_disturb[start] += dr.disturbance_interval
         active = t < self.disturb_until
-        ctrl[:, :, self.model.nu + 3:self.model.nu + 6] = np.where(active[:, None, None], self.disturb[:, None, :], 0.0)
+        ctrl[:, :, self.model.nu + 3 : self.model.nu + 6] = np.where(
+            active[:, None, None], self.disturb[:, None, :], 0.0
+        )
 
         st, sd = rollout.rollout(self.models, self.datas, self.state, ctrl, control_spec=self._ctrl_spec)
         self.state = st[:, -1].copy()
@@ -304,7 +330,7 @@ class LowerBodyEnv:
         s = self.state
         finite = np.all(np.isfinite(s), axis=1)
         s[~finite] = 0.0
-        quat = s[:, self._qpos0 + 3:self._qpos0 + 7]
+        quat = s[:, self._qpos0 + 3 : self._qpos0 + 7]
         quat = np.where(finite[:, None], quat, [1.0, 0, 0, 0])
         pg = projected_gravity_batch(quat)
         height = s[:, self._qpos0 + 2]
@@ -315,23 +341,34 @@ class LowerBodyEnv:
 
         def sens(name):
             a, dim = self._sensor[name]
-            return sd[:, a:a + dim]
+            return sd[:, a : a + dim]
 
         feet_pos = np.stack([sens("left_foot_framepos"), sens("right_foot_framepos")], axis=1)
         feet_vel = np.stack([sens("left_foot_framelinvel"), sens("right_foot_framelinvel")], axis=1)
         torques = np.concatenate([sens(f"{nm}_force") for nm in robot.leg_joint_names], axis=1)
         x = R.RewardInputs(
-            base_height=height, nominal_height=robot.default_base_height, projected_gravity=pg,
-            base_lin_vel=s[:, self._qvel0:self._qvel0 + 3], base_ang_vel=s[:, self._qvel0 + 3:self._qvel0 + 6],
-            feet_vel=feet_vel, feet_height=feet_pos[:, :, 2] - self.feet_z0, leg_q=s[:, self._qpos0 + self._qidx[self._leg]],
-            leg_q_default=robot.default_positions[self._leg], action=self.action, last_action=self.last_action,
-            leg_qacc=(dq[:, self._leg] - self.prev_dq[:, self._leg]) / cfg.control_period, leg_torque=torques,
-            fallen=fallen, prev_base_lin_vel=self.prev_lin_vel, prev_action=self.prev_action, leg_dq=dq[:, self._leg],
+            base_height=height,
+            nominal_height=robot.default_base_height,
+            projected_gravity=pg,
+            base_lin_vel=s[:, self._qvel0 : self._qvel0 + 3],
+            base_ang_vel=s[:, self._qvel0 + 3 : self._qvel0 + 6],
+            feet_vel=feet_vel,
+            feet_height=feet_pos[:, :, 2] - self.feet_z0,
+            leg_q=s[:, self._qpos0 + self._qidx[self._leg]],
+            leg_q_default=robot.default_positions[self._leg],
+            action=self.action,
+            last_action=self.last_action,
+            leg_qacc=(dq[:, self._leg] - self.prev_dq[:, self._leg]) / cfg.control_period,
+            leg_torque=torques,
+            fallen=fallen,
+            prev_base_lin_vel=self.prev_lin_vel,
+            prev_action=self.prev_action,
+            leg_dq=dq[:, self._leg],
         )
         reward, parts = R.compute(x, cfg.rewards)
         reward = np.nan_to_num(reward, nan=0.0, posinf=0.0, neginf=-1e3) * cfg.control_period
         self.prev_dq = dq
-        self.prev_lin_vel = s[:, self._qvel0:self._qvel0 + 3].copy()
+        self.prev_lin_vel = s[:, self._qvel0 : self._qvel0 + 3].copy()
         for k, v in parts.items():
             self.episode_sums.setdefault(k, np.zeros(n))
             self.episode_sums[k] += v * cfg.control_period

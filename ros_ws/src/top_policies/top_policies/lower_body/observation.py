@@ -53,10 +53,17 @@ class ObservationLayout:
 
     def describe(self) -> dict:
         return {
-            "proprio": ["q - q_default", f"{DQ_SCALE} dq", "projected_gravity", f"{ANG_VEL_SCALE} base_ang_vel",
-                        "last_leg_action"],
+            "proprio": [
+                "q - q_default",
+                f"{DQ_SCALE} dq",
+                "projected_gravity",
+                f"{ANG_VEL_SCALE} base_ang_vel",
+                "last_leg_action",
+            ],
             "goal": ["base_orientation_6d", "upper_target - upper_default", f"{DQ_SCALE} upper_target_velocity"],
-            "latent_dim": self.latent_dim, "history": self.history, "dim": self.dim,
+            "latent_dim": self.latent_dim,
+            "history": self.history,
+            "dim": self.dim,
             "order": ["proprio", "goal", "latent", "history (oldest first)"],
         }
 
@@ -82,10 +89,16 @@ class ObservationBuilder:
         """q, dq (B, 27) control order; gravity (B, 3) projected gravity (see projected_gravity_batch);
         ang_vel (B, 3) base frame (the IMU gyro); last_action (B, 12)."""
         q = np.atleast_2d(q)
-        return np.concatenate([
-            q - self._q0, DQ_SCALE * np.atleast_2d(dq), np.atleast_2d(gravity),
-            ANG_VEL_SCALE * np.atleast_2d(ang_vel), np.atleast_2d(last_action),
-        ], axis=1).astype(np.float32)
+        return np.concatenate(
+            [
+                q - self._q0,
+                DQ_SCALE * np.atleast_2d(dq),
+                np.atleast_2d(gravity),
+                ANG_VEL_SCALE * np.atleast_2d(ang_vel),
+                np.atleast_2d(last_action),
+            ],
+            axis=1,
+        ).astype(np.float32)
 
     def build(self, proprio: np.ndarray, goal_orientation_6d, goal_q, goal_dq, latent=None) -> np.ndarray:
         """(B, dim) observation from this step's proprio vector (:meth:`proprio`) and the goal;
@@ -96,10 +109,14 @@ class ObservationBuilder:
         if fresh.any():
             self._hist[fresh] = p[fresh, None, :]
             self._primed[fresh] = True
-        goal = np.concatenate([
-            np.atleast_2d(goal_orientation_6d), np.atleast_2d(goal_q) - self._q0_upper,
-            DQ_SCALE * np.atleast_2d(goal_dq),
-        ], axis=1).astype(np.float32)
+        goal = np.concatenate(
+            [
+                np.atleast_2d(goal_orientation_6d),
+                np.atleast_2d(goal_q) - self._q0_upper,
+                DQ_SCALE * np.atleast_2d(goal_dq),
+            ],
+            axis=1,
+        ).astype(np.float32)
         parts = [p, goal]
         if self.layout.latent_dim:
             parts.append(np.atleast_2d(latent).astype(np.float32))

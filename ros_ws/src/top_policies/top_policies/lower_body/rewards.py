@@ -21,23 +21,23 @@ from top_policies.lower_body.config import RewardWeights
 
 @dataclass
 class RewardInputs:
-    base_height: np.ndarray         # (B,) m
-    nominal_height: float           # m
-    projected_gravity: np.ndarray   # (B, 3)
-    base_lin_vel: np.ndarray        # (B, 3) world frame
-    base_ang_vel: np.ndarray        # (B, 3) base frame
-    feet_vel: np.ndarray            # (B, 2, 3) world frame
-    feet_height: np.ndarray         # (B, 2) m above their initial height
-    leg_q: np.ndarray               # (B, 12)
-    leg_q_default: np.ndarray       # (12,)
-    action: np.ndarray              # (B, 12)
-    last_action: np.ndarray         # (B, 12)
-    leg_qacc: np.ndarray            # (B, 12) rad/s^2
-    leg_torque: np.ndarray          # (B, 12) N m
-    fallen: np.ndarray              # (B,) bool
-    prev_base_lin_vel: np.ndarray | None = None   # (B, 3) at the previous tick
-    prev_action: np.ndarray | None = None         # (B, 12) a_{t-2}
-    leg_dq: np.ndarray | None = None              # (B, 12) rad/s
+    base_height: np.ndarray  # (B,) m
+    nominal_height: float  # m
+    projected_gravity: np.ndarray  # (B, 3)
+    base_lin_vel: np.ndarray  # (B, 3) world frame
+    base_ang_vel: np.ndarray  # (B, 3) base frame
+    feet_vel: np.ndarray  # (B, 2, 3) world frame
+    feet_height: np.ndarray  # (B, 2) m above their initial height
+    leg_q: np.ndarray  # (B, 12)
+    leg_q_default: np.ndarray  # (12,)
+    action: np.ndarray  # (B, 12)
+    last_action: np.ndarray  # (B, 12)
+    leg_qacc: np.ndarray  # (B, 12) rad/s^2
+    leg_torque: np.ndarray  # (B, 12) N m
+    fallen: np.ndarray  # (B,) bool
+    prev_base_lin_vel: np.ndarray | None = None  # (B, 3) at the previous tick
+    prev_action: np.ndarray | None = None  # (B, 12) a_{t-2}
+    leg_dq: np.ndarray | None = None  # (B, 12) rad/s
 
 
 CONTACT_HEIGHT = 0.005  # m above the foot's starting height: in contact

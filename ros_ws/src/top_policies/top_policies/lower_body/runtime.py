@@ -22,11 +22,19 @@ def session(path: str) -> ort.InferenceSession:
 class LowerBodyRuntime:
     def __init__(self, model_dir: str, robot: RobotDescription, control_period: float):
         self.path = os.path.join(model_dir, POLICY_FILE)
-        self.meta = load_policy_metadata(model_dir, {
-            "kind": "lower_body_policy", "robot": robot.name, "joint_names": list(robot.joint_names),
-            "leg_joint_names": list(robot.leg_joint_names), "upper_joint_names": list(robot.upper_joint_names),
-            "default_positions": [float(x) for x in robot.default_positions], "control_period": control_period,
-        }, required=("action_scale", "history"))
+        self.meta = load_policy_metadata(
+            model_dir,
+            {
+                "kind": "lower_body_policy",
+                "robot": robot.name,
+                "joint_names": list(robot.joint_names),
+                "leg_joint_names": list(robot.leg_joint_names),
+                "upper_joint_names": list(robot.upper_joint_names),
+                "default_positions": [float(x) for x in robot.default_positions],
+                "control_period": control_period,
+            },
+            required=("action_scale", "history"),
+        )
         self.sess = session(self.path)
         check_session_props(self.sess, self.meta, self.path, encoding="str")
         self._in = self.sess.get_inputs()[0].name

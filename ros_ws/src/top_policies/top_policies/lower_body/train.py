@@ -35,16 +35,32 @@ def rsl_rl_config(cfg: LowerBodyTrainConfig) -> dict:
         "logger": "tensorboard",
         "check_for_nan": True,
         "algorithm": {
-            "class_name": "PPO", "num_learning_epochs": p.num_learning_epochs, "num_mini_batches": p.num_mini_batches,
-            "clip_param": p.clip_param, "gamma": p.gamma, "lam": p.lam, "value_loss_coef": 1.0,
-            "entropy_coef": p.entropy_coef, "learning_rate": p.learning_rate, "max_grad_norm": 1.0,
-            "schedule": "adaptive", "desired_kl": p.desired_kl,
+            "class_name": "PPO",
+            "num_learning_epochs": p.num_learning_epochs,
+            "num_mini_batches": p.num_mini_batches,
+            "clip_param": p.clip_param,
+            "gamma": p.gamma,
+            "lam": p.lam,
+            "value_loss_coef": 1.0,
+            "entropy_coef": p.entropy_coef,
+            "learning_rate": p.learning_rate,
+            "max_grad_norm": 1.0,
+            "schedule": "adaptive",
+            "desired_kl": p.desired_kl,
         },
-        "actor": {"class_name": "MLPModel", "hidden_dims": list(p.hidden_dims), "activation": "elu",
-                  "obs_normalization": True,
-                  "distribution_cfg": {"class_name": "GaussianDistribution", "init_std": p.init_std}},
-        "critic": {"class_name": "MLPModel", "hidden_dims": list(p.hidden_dims), "activation": "elu",
-                   "obs_normalization": True},
+        "actor": {
+            "class_name": "MLPModel",
+            "hidden_dims": list(p.hidden_dims),
+            "activation": "elu",
+            "obs_normalization": True,
+            "distribution_cfg": {"class_name": "GaussianDistribution", "init_std": p.init_std},
+        },
+        "critic": {
+            "class_name": "MLPModel",
+            "hidden_dims": list(p.hidden_dims),
+            "activation": "elu",
+            "obs_normalization": True,
+        },
     }
 
 
@@ -54,8 +70,9 @@ def dataset_paths(dataset: str) -> list[str]:
     if not paths or any(not p for p in paths):
         from top_core.errors import ConfigError
 
-        raise ConfigError(f"dataset {dataset!r}: expected a bag folder or comma-separated bag folders, "
-                          "with no empty entries")
+        raise ConfigError(
+            f"dataset {dataset!r}: expected a bag folder or comma-separated bag folders, with no empty entries"
+        )
     return paths
 
 
@@ -73,8 +90,7 @@ def load_motions(dataset: str, encoder: str, use_latent: bool, latent_cache: str
         from top_core.errors import ConfigError
 
         dup = sorted(i for i, n in counts.items() if n > 1)[:5]
-        raise ConfigError(f"dataset {dataset!r}: clip source ids appear more than once ({dup}); "
-                          "list each bag once")
+        raise ConfigError(f"dataset {dataset!r}: clip source ids appear more than once ({dup}); list each bag once")
     latents = None
     if use_latent:
         from top_policies.latents import cached_clip_latents
@@ -153,7 +169,9 @@ def main(argv=None) -> int:
         base["env"]["use_latent"] = False
     cfg = from_dict(LowerBodyTrainConfig, base)
     command = "top train lower " + " ".join(shlex.quote(a) for a in (argv if argv is not None else sys.argv[1:]))
-    train(cfg, args.out, load_motions(cfg.dataset, cfg.encoder, cfg.env.use_latent), resume=args.resume, command=command)
+    train(
+        cfg, args.out, load_motions(cfg.dataset, cfg.encoder, cfg.env.use_latent), resume=args.resume, command=command
+    )
     return 0
 
 
@@ -187,8 +205,11 @@ def train(cfg: LowerBodyTrainConfig, out: str, motions, resume: bool = False, co
         elif "curriculum_alpha" in infos and len(infos["curriculum_alpha"]) == env.env.alpha.size:
             env.env.alpha[:] = infos["curriculum_alpha"]  # the curriculum resumes where it was
         elif "curriculum_alpha" in infos:
-            print(f"[train lower] the dataset changed ({len(infos['curriculum_alpha'])} -> {env.env.alpha.size} clips): "
-                  f"the curriculum restarts at alpha {cfg.env.curriculum.initial}", flush=True)
+            print(
+                f"[train lower] the dataset changed ({len(infos['curriculum_alpha'])} -> {env.env.alpha.size} clips): "
+                f"the curriculum restarts at alpha {cfg.env.curriculum.initial}",
+                flush=True,
+            )
         print(f"[train lower] resumed from {ckpt} (iteration {runner.current_learning_iteration})", flush=True)
     from top_policies.lower_body.export import export
 
@@ -210,12 +231,19 @@ def train(cfg: LowerBodyTrainConfig, out: str, motions, resume: bool = False, co
         done_it += n
         runner.current_learning_iteration = done_it
         remaining = cfg.ppo.iterations - done_it
-        row = {"iteration": done_it, "env_steps": done_it * steps_per_it, "wall_s": round(time.time() - t_start, 1),
-               "steps_per_s": round(n * steps_per_it / wall, 1), **stats}
+        row = {
+            "iteration": done_it,
+            "env_steps": done_it * steps_per_it,
+            "wall_s": round(time.time() - t_start, 1),
+            "steps_per_s": round(n * steps_per_it / wall, 1),
+            **stats,
+        }
         log.write(row)
-        print(f"[train lower] it {done_it}/{cfg.ppo.iterations} reward {stats['mean_reward']:.4f} "
-              f"fall_rate {stats['fall_rate']:.3f} alpha {stats['alpha_mean']:.2f} ({row['steps_per_s']} steps/s)",
-              flush=True)
+        print(
+            f"[train lower] it {done_it}/{cfg.ppo.iterations} reward {stats['mean_reward']:.4f} "
+            f"fall_rate {stats['fall_rate']:.3f} alpha {stats['alpha_mean']:.2f} ({row['steps_per_s']} steps/s)",
+            flush=True,
+        )
         runner.save(os.path.join(out, f"model_{done_it}.pt"), infos={"curriculum_alpha": env.env.alpha.tolist()})
         _prune(out, keep=2)
         if done_it % cfg.ppo.save_interval == 0 or done_it >= cfg.ppo.iterations:
@@ -250,8 +278,12 @@ def _learn_chunk(runner, env, n: int) -> dict:
     finally:
         env.step = orig_step
     # fall_rate: share of the episodes that ended in this chunk which ended by falling
-    return {"mean_reward": r_sum / max(r_n, 1), "fall_rate": falls / max(ended, 1.0), "episodes": int(ended),
-            "alpha_mean": float(e.alpha.mean())}
+    return {
+        "mean_reward": r_sum / max(r_n, 1),
+        "fall_rate": falls / max(ended, 1.0),
+        "episodes": int(ended),
+        "alpha_mean": float(e.alpha.mean()),
+    }
 
 
 def _prune(out: str, keep: int) -> None:

@@ -23,7 +23,9 @@ class LowerBodyVecEnv(VecEnv):
         self._obs = self._wrap(*env.observe())
 
     def _wrap(self, obs: np.ndarray, critic: np.ndarray) -> TensorDict:
-        return TensorDict({"policy": torch.from_numpy(obs), "critic": torch.from_numpy(critic)}, batch_size=[self.num_envs])
+        return TensorDict(
+            {"policy": torch.from_numpy(obs), "critic": torch.from_numpy(critic)}, batch_size=[self.num_envs]
+        )
 
     def get_observations(self) -> TensorDict:
         return self._obs

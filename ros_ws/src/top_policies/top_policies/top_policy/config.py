@@ -37,8 +37,19 @@ class TopRewardWeights:
 
 
 LEGACY_TOP_REWARDS = TopRewardWeights(
-    gravity_projection=0.0, balance_penalty=0.0, support_constraint=0.0, small_dt=0.0, dt_chunk_smooth=0.0,
-    dt_norm=0.0, time=1.0, upright=1.0, base_ang_vel=-0.05, tracking=0.5, dt_smooth=-50.0, termination=-1000.0)
+    gravity_projection=0.0,
+    balance_penalty=0.0,
+    support_constraint=0.0,
+    small_dt=0.0,
+    dt_chunk_smooth=0.0,
+    dt_norm=0.0,
+    time=1.0,
+    upright=1.0,
+    base_ang_vel=-0.05,
+    tracking=0.5,
+    dt_smooth=-50.0,
+    termination=-1000.0,
+)
 
 
 @dataclass(frozen=True)
@@ -47,11 +58,14 @@ class TopEnvConfig:
     # the reference, so slowing cannot prevent the falls they cause: with them on, half the
     # episodes fall whatever dt is chosen and nothing rewards slowing (docs/top_recipes.md). The
     # physical randomisation stays on.
-    lower: LowerBodyEnvConfig = field(default_factory=lambda: LowerBodyEnvConfig(
-        randomization=DomainRandomization(push_interval=0.0, disturbance_interval=0.0), episode_length=15.0))
-    horizon: int = 10            # N, dt predictions per chunk
-    guide: str = "original"      # the initial guess: original | speed_limit:<V> (top_policy/guide.py)
-    k: float = 0.5               # chunk weights w_i = exp(-k i)
+    lower: LowerBodyEnvConfig = field(
+        default_factory=lambda: LowerBodyEnvConfig(
+            randomization=DomainRandomization(push_interval=0.0, disturbance_interval=0.0), episode_length=15.0
+        )
+    )
+    horizon: int = 10  # N, dt predictions per chunk
+    guide: str = "original"  # the initial guess: original | speed_limit:<V> (top_policy/guide.py)
+    k: float = 0.5  # chunk weights w_i = exp(-k i)
     weight_order: str = "oldest_first"
     rewards: TopRewardWeights = field(default_factory=TopRewardWeights)
 
@@ -60,7 +74,7 @@ class TopEnvConfig:
 class TopTrainConfig:
     env: TopEnvConfig = field(default_factory=TopEnvConfig)
     ppo: PPOConfig = field(default_factory=lambda: PPOConfig(iterations=600, init_std=0.3, hidden_dims=(256, 256, 128)))
-    supervised_coef: float = 0.1     # L_total = supervised_coef * L_sup + rl_coef * L_RL
+    supervised_coef: float = 0.1  # L_total = supervised_coef * L_sup + rl_coef * L_RL
     rl_coef: float = 0.5
     # L_sup over the chunk: "sum" (the joint NLL of its N entries) or "mean" (per predicted dt,
     # joint / N); what each did in training is in docs/top_recipes.md.
@@ -68,7 +82,7 @@ class TopTrainConfig:
     # Fall masking of L_sup and its gradient into the std: see top_policy/ppo.py's docstring.
     supervised_masking: str = "episode"
     supervised_std_grad: bool = False
-    supervised_replay: int = 30_000   # rows of standing-episode observations kept for L_sup
+    supervised_replay: int = 30_000  # rows of standing-episode observations kept for L_sup
     dataset: str = "cache/datasets/M_train"  # one bag folder, or several joined by commas
     encoder: str = "models/vae"
     lower_policy: str = "models/lower_body"

@@ -22,9 +22,9 @@ import yaml
 class FallRate:
     dt: float
     falls: int
-    episodes: int       # episodes that ended (falls and time outs)
+    episodes: int  # episodes that ended (falls and time outs)
     ticks: int
-    applied_dt: float   # mean dt the env applied (the constant, once the first chunk is blended in)
+    applied_dt: float  # mean dt the env applied (the constant, once the first chunk is blended in)
 
     @property
     def rate(self) -> float:
@@ -92,13 +92,19 @@ def main(argv=None) -> int:
     lower = replace(cfg.env.lower, use_latent=bool(meta["use_latent"]))  # z exactly when the policy takes it
     env_cfg = replace(cfg.env, lower=lower)
     motions = load_motions(args.dataset, cfg.encoder, lower.use_latent)
-    print(f"[diagnose] {args.dataset}, {lower.num_envs} envs, random_start {lower.random_start}, episode "
-          f"{lower.episode_length} s, randomisation {'on' if lower.randomization.enabled else 'off'}", flush=True)
+    print(
+        f"[diagnose] {args.dataset}, {lower.num_envs} envs, random_start {lower.random_start}, episode "
+        f"{lower.episode_length} s, randomisation {'on' if lower.randomization.enabled else 'off'}",
+        flush=True,
+    )
     for dt in [float(x) for x in args.dt.split(",")]:
         t0 = time.time()
         (r,) = constant_dt_fall_rates(env_cfg, motions, policy, [dt], args.ticks)
-        print(f"[diagnose] dt {r.dt:.3f}: {r.falls}/{r.episodes} episodes fell ({100 * r.rate:.0f} %) in {r.ticks} "
-              f"ticks ({time.time() - t0:.0f} s)", flush=True)
+        print(
+            f"[diagnose] dt {r.dt:.3f}: {r.falls}/{r.episodes} episodes fell ({100 * r.rate:.0f} %) in {r.ticks} "
+            f"ticks ({time.time() - t0:.0f} s)",
+            flush=True,
+        )
     return 0
 
 

@@ -44,7 +44,7 @@ class BatchChunkBlender:
     def __init__(self, n_envs: int, horizon: int, k: float, order: str):
         self.h = horizon
         self.k, self.order = k, order
-        self.chunks = np.zeros((n_envs, horizon, horizon))   # [env, age, entry]
+        self.chunks = np.zeros((n_envs, horizon, horizon))  # [env, age, entry]
         self.count = np.zeros(n_envs, dtype=np.int64)
         self._w = {n: chunk_weights(n, k, order) for n in range(1, horizon + 1)}
 
@@ -103,22 +103,33 @@ class TopEnv:
         s = lo.state
         q = s[:, lo._qpos0 + lo._qidx]
         dq = s[:, lo._qvel0 + lo._didx]
-        pg = projected_gravity_batch(s[:, lo._qpos0 + 3:lo._qpos0 + 7])
-        ang = s[:, lo._qvel0 + 3:lo._qvel0 + 6]
+        pg = projected_gravity_batch(s[:, lo._qpos0 + 3 : lo._qpos0 + 7])
+        ang = s[:, lo._qvel0 + 3 : lo._qvel0 + 6]
         # NOTE: s_t leaves out the lower body's last action: the time_optimizer node cannot observe it.
         proprio = lo.obs_builder.proprio(q, dq, pg, ang, np.zeros_like(lo.action))
-        goal = np.concatenate([np.tile(IDENTITY_6D, (self.num_envs, 1)), q_up - lo.robot.default_positions[lo._up],
-                               0.1 * dq_up], axis=1)
-        parts = [goal] + ([z] if self.latent_dim else []) + [proprio, dt_to_action(self.chunk), dt_to_action(lo.dt)[:, None]]
+        goal = np.concatenate(
+            [np.tile(IDENTITY_6D, (self.num_envs, 1)), q_up - lo.robot.default_positions[lo._up], 0.1 * dq_up], axis=1
+        )
+        parts = (
+            [goal]
+            + ([z] if self.latent_dim else [])
+            + [proprio, dt_to_action(self.chunk), dt_to_action(lo.dt)[:, None]]
+        )
         if self.guide is not None:  # the chunk this observation's action is a residual over
             self.guide_chunk = self.guide.chunk(lo.clip, lo.playhead)
             parts.append(dt_to_action(self.guide_chunk))
         obs = np.concatenate(parts, axis=1).astype(np.float32)
-        priv = np.concatenate([s[:, lo._qvel0:lo._qvel0 + 3], s[:, lo._qpos0 + 2:lo._qpos0 + 3],
-                               (lo.playhead / ((lo.motions.lengths[lo.clip] - 1) * 0.01))[:, None],
-                               np.abs(q_up - q[:, lo._up]).mean(axis=1, keepdims=True),
-                               np.linalg.norm(dq_up, axis=1, keepdims=True) * 0.1,
-                               lo.ticks[:, None] / lo.max_ticks], axis=1).astype(np.float32)
+        priv = np.concatenate(
+            [
+                s[:, lo._qvel0 : lo._qvel0 + 3],
+                s[:, lo._qpos0 + 2 : lo._qpos0 + 3],
+                (lo.playhead / ((lo.motions.lengths[lo.clip] - 1) * 0.01))[:, None],
+                np.abs(q_up - q[:, lo._up]).mean(axis=1, keepdims=True),
+                np.linalg.norm(dq_up, axis=1, keepdims=True) * 0.1,
+                lo.ticks[:, None] / lo.max_ticks,
+            ],
+            axis=1,
+        ).astype(np.float32)
         return obs, np.concatenate([obs, priv], axis=1)
 
     def step(self, action: np.ndarray):
@@ -133,10 +144,16 @@ class TopEnv:
         s = lo.state
         q_up, _, _ = lo._reference()
         x = R.TopRewardInputs(
-            dt=applied, projected_gravity=projected_gravity_batch(s[:, lo._qpos0 + 3:lo._qpos0 + 7]),
-            base_ang_vel=s[:, lo._qvel0 + 3:lo._qvel0 + 6], upper_q=s[:, lo._qpos0 + lo._qidx[lo._up]],
-            upper_target=q_up, chunk=self.chunk, last_chunk=self.last_chunk, fallen=info["fallen"],
-            feet_center=info["feet_pos"][:, :, :2].mean(axis=1), com=info["com"][:, :2],
+            dt=applied,
+            projected_gravity=projected_gravity_batch(s[:, lo._qpos0 + 3 : lo._qpos0 + 7]),
+            base_ang_vel=s[:, lo._qvel0 + 3 : lo._qvel0 + 6],
+            upper_q=s[:, lo._qpos0 + lo._qidx[lo._up]],
+            upper_target=q_up,
+            chunk=self.chunk,
+            last_chunk=self.last_chunk,
+            fallen=info["fallen"],
+            feet_center=info["feet_pos"][:, :, :2].mean(axis=1),
+            com=info["com"][:, :2],
         )
         reward, parts = R.compute(x, self.cfg.rewards)
         reward = np.nan_to_num(reward, nan=0.0) * lo.cfg.control_period

@@ -28,11 +28,19 @@ def export(runner, env, cfg, out_dir: str) -> dict:
         "latent_dim": env.latent_dim,
         "use_latent": cfg.env.lower.use_latent,
         "obs_dim": env.num_obs,
-        "observation": ["goal (6D orientation, upper target - default, 0.1 upper target velocity)", "latent z",
-                        "lower-body proprio (72)", "previous chunk as actions (N)", "previous dt as action (1)"]
-                       + (["speed-limit guide chunk as actions (N)"] if env.guide is not None else []),
-        "action": ("a in [-1, 1]^N -> dt = 0.01 + 0.045 (a + 1)" if env.guide is None
-                   else "a in [-1, 1]^N -> dt = clip(guide * 10^a, 0.01, 0.1)"),
+        "observation": [
+            "goal (6D orientation, upper target - default, 0.1 upper target velocity)",
+            "latent z",
+            "lower-body proprio (72)",
+            "previous chunk as actions (N)",
+            "previous dt as action (1)",
+        ]
+        + (["speed-limit guide chunk as actions (N)"] if env.guide is not None else []),
+        "action": (
+            "a in [-1, 1]^N -> dt = 0.01 + 0.045 (a + 1)"
+            if env.guide is None
+            else "a in [-1, 1]^N -> dt = clip(guide * 10^a, 0.01, 0.1)"
+        ),
         "guide": cfg.env.guide,
         "guide_lookahead": GUIDE_LOOKAHEAD,
         "lower_policy_id": sha256_file(lower_onnx)[:16] if os.path.exists(lower_onnx) else cfg.lower_policy,

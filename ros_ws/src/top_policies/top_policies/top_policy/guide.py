@@ -49,8 +49,9 @@ def residual_to_dt(a: np.ndarray, guide_chunk: np.ndarray) -> np.ndarray:
 class BatchSpeedLimitGuide:
     """Speed-limit chunks for a batch of playheads on a MotionLibrary's clips."""
 
-    def __init__(self, motions, max_speed: float, horizon: int, control_period: float,
-                 lookahead: float = GUIDE_LOOKAHEAD):
+    def __init__(
+        self, motions, max_speed: float, horizon: int, control_period: float, lookahead: float = GUIDE_LOOKAHEAD
+    ):
         self.horizon, self.control_period = horizon, control_period
         self.offsets, self.lengths = np.asarray(motions.offsets), np.asarray(motions.lengths)
         per_frame = speed_limit_dt(motions.velocities, max_speed)
@@ -59,7 +60,7 @@ class BatchSpeedLimitGuide:
         self.table = np.empty_like(per_frame)
         for o, n in zip(self.offsets, self.lengths, strict=True):
             idx = np.minimum(np.arange(n)[:, None] + np.arange(width + 1)[None, :], n - 1)
-            self.table[o:o + n] = per_frame[o:o + n][idx].max(axis=1)
+            self.table[o : o + n] = per_frame[o : o + n][idx].max(axis=1)
 
     def chunk(self, clips: np.ndarray, playhead: np.ndarray) -> np.ndarray:
         s = np.asarray(playhead, dtype=np.float64).copy()

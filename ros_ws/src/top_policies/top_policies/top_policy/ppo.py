@@ -57,8 +57,10 @@ class StandingEpisodeReplay:
         if capacity < 1 or max_episode_ticks < 1:
             from top_core.errors import ConfigError
 
-            raise ConfigError(f"StandingEpisodeReplay: capacity={capacity} and max_episode_ticks={max_episode_ticks} "
-                              "must both be >= 1")
+            raise ConfigError(
+                f"StandingEpisodeReplay: capacity={capacity} and max_episode_ticks={max_episode_ticks} "
+                "must both be >= 1"
+            )
         self.capacity, self.max_len = capacity, max_episode_ticks
         self._episode: torch.Tensor | None = None  # (num_envs, max_len, obs_dim)
         self._len: torch.Tensor | None = None
@@ -95,7 +97,7 @@ class StandingEpisodeReplay:
             self._len[i] = 0
 
     def _push(self, rows: torch.Tensor) -> None:
-        rows = rows[-self.capacity:]
+        rows = rows[-self.capacity :]
         k = len(rows)
         idx = (self._head + torch.arange(k)) % self.capacity
         self.buffer[idx] = rows
@@ -117,9 +119,16 @@ class SupervisedTimingTerm:
 
     use_mirror_loss = True  # rsl_rl's flag for "add coeff * compute_loss to the PPO loss"
 
-    def __init__(self, coeff: float, num_actions: int, reduction: str = "sum", std_grad: bool = True,
-                 replay: StandingEpisodeReplay | None = None, obs_groups: tuple[str, ...] = ("policy",),
-                 guess_action: float = INITIAL_GUESS_ACTION):
+    def __init__(
+        self,
+        coeff: float,
+        num_actions: int,
+        reduction: str = "sum",
+        std_grad: bool = True,
+        replay: StandingEpisodeReplay | None = None,
+        obs_groups: tuple[str, ...] = ("policy",),
+        guess_action: float = INITIAL_GUESS_ACTION,
+    ):
         if reduction not in SUPERVISED_REDUCTIONS:
             from top_core.errors import UnknownNameError
 
@@ -179,13 +188,13 @@ class SupervisedTimingTerm:
 class SupervisedSettings:
     """How TopPPO adds the supervised term (TopTrainConfig's supervised_* keys, resolved)."""
 
-    coef: float = 0.1                  # L_total = coef * L_sup + rl_coef * L_RL
+    coef: float = 0.1  # L_total = coef * L_sup + rl_coef * L_RL
     rl_coef: float = 0.5
     reduction: str = "sum"
     masking: str = "rollout"
     std_grad: bool = True
     replay_capacity: int = 30_000
-    max_episode_ticks: int = 751     # observations of one episode; the trainer sets episode_ticks + 1
+    max_episode_ticks: int = 751  # observations of one episode; the trainer sets episode_ticks + 1
     guess_action: float = INITIAL_GUESS_ACTION
 
 
@@ -202,10 +211,15 @@ class TopPPO(PPO):
             raise UnknownNameError("supervised_masking", cfg.masking, SUPERVISED_MASKINGS)
         super().__init__(actor, critic, storage, **kwargs)
         replay = StandingEpisodeReplay(cfg.replay_capacity, cfg.max_episode_ticks) if cfg.masking == "episode" else None
-        self.symmetry = SupervisedTimingTerm(cfg.coef / cfg.rl_coef, actor.output_dim
-                                             if hasattr(actor, "output_dim") else storage.actions.shape[-1],
-                                             cfg.reduction, cfg.std_grad, replay,
-                                             tuple(getattr(actor, "obs_groups", ("policy",))), cfg.guess_action)
+        self.symmetry = SupervisedTimingTerm(
+            cfg.coef / cfg.rl_coef,
+            actor.output_dim if hasattr(actor, "output_dim") else storage.actions.shape[-1],
+            cfg.reduction,
+            cfg.std_grad,
+            replay,
+            tuple(getattr(actor, "obs_groups", ("policy",))),
+            cfg.guess_action,
+        )
         self._fell: list[torch.Tensor] = []
 
     def process_env_step(self, obs, rewards, dones, extras) -> None:
@@ -225,11 +239,11 @@ class TopPPO(PPO):
         st = self.storage
         if not self._fell:
             return
-        fell = torch.stack(self._fell)            # (T, N) fall at step t
+        fell = torch.stack(self._fell)  # (T, N) fall at step t
         dones = st.dones.reshape(fell.shape).bool()
         mask = torch.ones_like(fell, dtype=torch.float32)
         ending_in_fall = torch.zeros(fell.shape[1], dtype=torch.bool)
-        for t in range(fell.shape[0] - 1, -1, -1):   # walk back: an episode's steps precede its end
+        for t in range(fell.shape[0] - 1, -1, -1):  # walk back: an episode's steps precede its end
             ending_in_fall = torch.where(dones[t], fell[t], ending_in_fall)
             mask[t] = torch.where(ending_in_fall, 0.0, 1.0)
         st.observations["sup_mask"][:] = mask.unsqueeze(-1)

@@ -30,16 +30,16 @@ from top_policies.top_policy.config import TopRewardWeights
 
 @dataclass
 class TopRewardInputs:
-    dt: np.ndarray                 # (B,) applied dt (s per source interval)
+    dt: np.ndarray  # (B,) applied dt (s per source interval)
     projected_gravity: np.ndarray  # (B, 3)
-    base_ang_vel: np.ndarray       # (B, 3)
-    upper_q: np.ndarray            # (B, 15) measured
-    upper_target: np.ndarray       # (B, 15) re-timed reference
-    chunk: np.ndarray              # (B, N) predicted this tick
-    last_chunk: np.ndarray         # (B, N) predicted last tick
-    fallen: np.ndarray             # (B,) bool
-    feet_center: np.ndarray | None = None   # (B, 2) mean of the two feet, world xy (m)
-    com: np.ndarray | None = None           # (B, 2) whole-body CoM, world xy (m)
+    base_ang_vel: np.ndarray  # (B, 3)
+    upper_q: np.ndarray  # (B, 15) measured
+    upper_target: np.ndarray  # (B, 15) re-timed reference
+    chunk: np.ndarray  # (B, N) predicted this tick
+    last_chunk: np.ndarray  # (B, N) predicted last tick
+    fallen: np.ndarray  # (B,) bool
+    feet_center: np.ndarray | None = None  # (B, 2) mean of the two feet, world xy (m)
+    com: np.ndarray | None = None  # (B, 2) whole-body CoM, world xy (m)
 
 
 BALANCE_CAP = 0.25
@@ -63,7 +63,7 @@ def support_constraint(x: TopRewardInputs) -> np.ndarray:
 
 
 def small_dt(x: TopRewardInputs) -> np.ndarray:
-    return np.sum(np.exp(-np.square(x.chunk) / (2.0 * SMALL_DT_SIGMA ** 2)), axis=1)
+    return np.sum(np.exp(-np.square(x.chunk) / (2.0 * SMALL_DT_SIGMA**2)), axis=1)
 
 
 def dt_chunk_smooth(x: TopRewardInputs) -> np.ndarray:

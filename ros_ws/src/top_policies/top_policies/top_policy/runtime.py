@@ -19,8 +19,12 @@ from top_policies.top_policy.guide import GUIDE_LOOKAHEAD, parse_guide, residual
 class TopPolicyRuntime:
     def __init__(self, model_dir: str, robot: RobotDescription, control_period: float, horizon: int | None = None):
         self.path = os.path.join(model_dir, POLICY_FILE)
-        expected = {"kind": "top_policy", "robot": robot.name, "upper_joint_names": list(robot.upper_joint_names),
-                    "control_period": control_period}
+        expected = {
+            "kind": "top_policy",
+            "robot": robot.name,
+            "upper_joint_names": list(robot.upper_joint_names),
+            "control_period": control_period,
+        }
         if horizon is not None:
             expected["horizon"] = horizon
         self.meta = load_policy_metadata(model_dir, expected, required=("horizon",))
@@ -34,8 +38,9 @@ class TopPolicyRuntime:
         if v is not None:
             from top_core.retiming.retimers import SpeedLimit
 
-            self.guide = SpeedLimit(v, self.horizon, control_period, float(self.meta.get("guide_lookahead",
-                                                                                     GUIDE_LOOKAHEAD)))
+            self.guide = SpeedLimit(
+                v, self.horizon, control_period, float(self.meta.get("guide_lookahead", GUIDE_LOOKAHEAD))
+            )
         self.sess = session(self.path)
         check_session_props(self.sess, self.meta, self.path, encoding="str")
         self._in = self.sess.get_inputs()[0].name
@@ -49,13 +54,21 @@ class TopPolicyRuntime:
 
     def observation(self, q, dq, quat, gyro, target_q, target_dq, target_ori6d, z, guide_chunk=None) -> np.ndarray:
         r = self.robot
-        proprio = self._proprio.proprio(np.asarray(q)[None], np.asarray(dq)[None],
-                                        projected_gravity_batch(np.asarray(quat, dtype=np.float64)[None]),
-                                        np.asarray(gyro)[None], self.no_action[None])[0]
-        goal = np.concatenate([target_ori6d, np.asarray(target_q) - r.default_positions[r.upper_indices],
-                               0.1 * np.asarray(target_dq)])
-        parts = [goal] + ([np.asarray(z, dtype=np.float64)] if self.latent_dim else []) + \
-                [proprio, dt_to_action(self.last_chunk), [dt_to_action(self.last_dt)]]
+        proprio = self._proprio.proprio(
+            np.asarray(q)[None],
+            np.asarray(dq)[None],
+            projected_gravity_batch(np.asarray(quat, dtype=np.float64)[None]),
+            np.asarray(gyro)[None],
+            self.no_action[None],
+        )[0]
+        goal = np.concatenate(
+            [target_ori6d, np.asarray(target_q) - r.default_positions[r.upper_indices], 0.1 * np.asarray(target_dq)]
+        )
+        parts = (
+            [goal]
+            + ([np.asarray(z, dtype=np.float64)] if self.latent_dim else [])
+            + [proprio, dt_to_action(self.last_chunk), [dt_to_action(self.last_dt)]]
+        )
         if self.guide is not None:
             parts.append(dt_to_action(guide_chunk))
         return np.concatenate(parts).astype(np.float32)[None]

@@ -33,11 +33,18 @@ def rsl_rl_config(cfg: TopTrainConfig) -> dict:
 
     c = lower_cfg(cfg)  # same PPO settings layout
     c["algorithm"]["class_name"] = "top_policies.top_policy.ppo:TopPPO"
-    c["algorithm"]["supervised"] = asdict(SupervisedSettings(
-        coef=cfg.supervised_coef, rl_coef=cfg.rl_coef, reduction=cfg.supervised_reduction,
-        masking=cfg.supervised_masking, std_grad=cfg.supervised_std_grad, replay_capacity=cfg.supervised_replay,
-        max_episode_ticks=cfg.env.lower.episode_ticks + 1,
-        guess_action=float(guess_action(cfg.env.guide))))
+    c["algorithm"]["supervised"] = asdict(
+        SupervisedSettings(
+            coef=cfg.supervised_coef,
+            rl_coef=cfg.rl_coef,
+            reduction=cfg.supervised_reduction,
+            masking=cfg.supervised_masking,
+            std_grad=cfg.supervised_std_grad,
+            replay_capacity=cfg.supervised_replay,
+            max_episode_ticks=cfg.env.lower.episode_ticks + 1,
+            guess_action=float(guess_action(cfg.env.guide)),
+        )
+    )
     return c
 
 
@@ -64,8 +71,12 @@ STIFF_STANCE = "stiff_stance"
 def stiff_stance_policy(cfg: TopTrainConfig):
     """The no-learning lower body as a "frozen policy": action 0 (the default leg pose) on the
     hold gains, every tick; metadata like an exported policy's."""
-    meta = {"use_latent": False, "history": cfg.env.lower.history, "action_scale": cfg.env.lower.action_scale,
-            "leg_gains": "hold"}
+    meta = {
+        "use_latent": False,
+        "history": cfg.env.lower.history,
+        "action_scale": cfg.env.lower.action_scale,
+        "leg_gains": "hold",
+    }
     return (lambda obs: np.zeros((len(obs), 12), dtype=np.float32)), meta
 
 
@@ -73,8 +84,12 @@ def with_lower_policy(cfg: TopTrainConfig, meta: dict) -> TopTrainConfig:
     """``cfg`` with the lower-body env's observation history, action scale and leg gains taken
     from the frozen lower-body policy's metadata (the TOP env must feed that policy what it was
     trained on, and drive its legs on the gains it was trained with)."""
-    lower = replace(cfg.env.lower, history=int(meta["history"]), action_scale=float(meta["action_scale"]),
-                    leg_gains=str(meta.get("leg_gains", "policy")))
+    lower = replace(
+        cfg.env.lower,
+        history=int(meta["history"]),
+        action_scale=float(meta["action_scale"]),
+        leg_gains=str(meta.get("leg_gains", "policy")),
+    )
     return replace(cfg, env=replace(cfg.env, lower=lower))
 
 
@@ -129,14 +144,22 @@ def train(cfg: TopTrainConfig, out: str, motions, lower_policy, resume: bool = F
         done_it += n
         runner.current_learning_iteration = done_it
         eps = max(e.episodes - ep0, 1)
-        row = {"iteration": done_it, "env_steps": done_it * steps_per_it, "wall_s": round(time.time() - t_start, 1),
-               "steps_per_s": round(n * steps_per_it / (time.time() - t0), 1),
-               "fall_rate": (e.fall_episodes - fall0) / eps,
-               "episodes": e.episodes - ep0, "dt_mean": float(np.mean(dts)),
-               "sup_mask_share": runner.alg.symmetry.last_mask_share}
+        row = {
+            "iteration": done_it,
+            "env_steps": done_it * steps_per_it,
+            "wall_s": round(time.time() - t_start, 1),
+            "steps_per_s": round(n * steps_per_it / (time.time() - t0), 1),
+            "fall_rate": (e.fall_episodes - fall0) / eps,
+            "episodes": e.episodes - ep0,
+            "dt_mean": float(np.mean(dts)),
+            "sup_mask_share": runner.alg.symmetry.last_mask_share,
+        }
         log.write(row)
-        print(f"[train top] it {done_it}/{cfg.ppo.iterations} fall_rate {row['fall_rate']:.3f} "
-              f"dt_mean {row['dt_mean']:.4f} ({row['steps_per_s']} steps/s)", flush=True)
+        print(
+            f"[train top] it {done_it}/{cfg.ppo.iterations} fall_rate {row['fall_rate']:.3f} "
+            f"dt_mean {row['dt_mean']:.4f} ({row['steps_per_s']} steps/s)",
+            flush=True,
+        )
         runner.save(os.path.join(out, f"model_{done_it}.pt"))
         _prune(out, keep=2)
         if done_it % cfg.ppo.save_interval == 0 or done_it >= cfg.ppo.iterations:
@@ -157,8 +180,11 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int)
     ap.add_argument("--num-envs", type=int)
     ap.add_argument("--dataset")
-    ap.add_argument("--lower", help=f"frozen lower-body policy folder, or {STIFF_STANCE!r} (no learning: the legs "
-                                    "held at the stance on the hold gains)")
+    ap.add_argument(
+        "--lower",
+        help=f"frozen lower-body policy folder, or {STIFF_STANCE!r} (no learning: the legs "
+        "held at the stance on the hold gains)",
+    )
     ap.add_argument("--horizon", type=int, help="dt chunk length (1: the w/o chunking ablation)")
     ap.add_argument("--no-latent", action="store_true", help="the w/o motion prior ablation")
     ap.add_argument("--resume", action="store_true")
@@ -190,8 +216,10 @@ def main(argv=None) -> int:
     if bool(meta["use_latent"]) != cfg.env.lower.use_latent:
         from top_core.errors import ModelMetadataError
 
-        raise ModelMetadataError(f"{cfg.lower_policy}: use_latent={meta['use_latent']} but this TOP run has "
-                                 f"use_latent={cfg.env.lower.use_latent} (pair no_prior with no_prior)")
+        raise ModelMetadataError(
+            f"{cfg.lower_policy}: use_latent={meta['use_latent']} but this TOP run has "
+            f"use_latent={cfg.env.lower.use_latent} (pair no_prior with no_prior)"
+        )
     cfg = with_lower_policy(cfg, meta)
     motions = load_motions(cfg.dataset, cfg.encoder, cfg.env.lower.use_latent)  # clips of M and their latents
     command = "top train top " + " ".join(shlex.quote(a) for a in (argv if argv is not None else sys.argv[1:]))

@@ -13,8 +13,14 @@ class TopVecEnv(LowerBodyVecEnv):
     """Same adapter as the lower body's; adds the supervised term's mask group and TOP's logs."""
 
     def _wrap(self, obs, critic) -> TensorDict:
-        return TensorDict({"policy": torch.from_numpy(obs), "critic": torch.from_numpy(critic),
-                           "sup_mask": torch.ones(self.num_envs, 1)}, batch_size=[self.num_envs])
+        return TensorDict(
+            {
+                "policy": torch.from_numpy(obs),
+                "critic": torch.from_numpy(critic),
+                "sup_mask": torch.ones(self.num_envs, 1),
+            },
+            batch_size=[self.num_envs],
+        )
 
     def step(self, actions: torch.Tensor):
         obs, critic, rew, done, info = self.env.step(actions.detach().cpu().numpy())

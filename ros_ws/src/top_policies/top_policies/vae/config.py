@@ -15,10 +15,10 @@ from top_core.retiming import FRAME_PERIOD
 
 @dataclass(frozen=True)
 class ModelConfig:
-    window_half: int = 30                           # W, control periods each side of the centre frame
+    window_half: int = 30  # W, control periods each side of the centre frame
     latent_dim: int = 64
     channels: tuple[int, ...] = (64, 128, 192, 192)  # the four conv layers of the encoder (mirrored in the decoder)
-    first_kernel: int = 5                           # stride-1 first/last conv; the others are kernel 4, stride 2
+    first_kernel: int = 5  # stride-1 first/last conv; the others are kernel 4, stride 2
 
     def __post_init__(self):
         check_range("model.window_half", self.window_half, 4, 500)  # 9 frames: three stride-2 layers
@@ -38,9 +38,9 @@ class LossConfig:
     w_rot: float = 1.0
     w_q: float = 1.0
     w_dq: float = 0.5
-    beta_max: float = 0.002     # KL weight at the top of each cycle
-    kl_cycles: int = 7          # cyclical annealing (Fu et al. 2019): number of cycles over training
-    kl_ratio: float = 0.5       # fraction of each cycle spent ramping beta from 0 to beta_max
+    beta_max: float = 0.002  # KL weight at the top of each cycle
+    kl_cycles: int = 7  # cyclical annealing (Fu et al. 2019): number of cycles over training
+    kl_ratio: float = 0.5  # fraction of each cycle spent ramping beta from 0 to beta_max
 
     def __post_init__(self):
         for name in ("w_rot", "w_q", "w_dq", "beta_max"):
@@ -58,20 +58,20 @@ class TrainConfig:
     # aborted run kept in models/vae/aborted_lr3e-3_train_log.csv) and learns slower in short probes,
     # so the shipped model uses a 1e-3 peak. The schedule is otherwise the paper's shape.
     lr: float = 1e-3
-    lr_min: float = 1e-5            # floor of CosineAnnealingWarmRestarts (one restart per KL cycle)
+    lr_min: float = 1e-5  # floor of CosineAnnealingWarmRestarts (one restart per KL cycle)
     # NOTE: Adam at 3e-3 from a random init moves every weight by ~lr per step, which scrambles the
     # conv features within ~20 steps: the decoder then learns the mean pose and the latent path dies
     # (recon stuck at the variance, KL -> 0). A linear warmup of the first steps avoids it, and a
     # shorter one after each warm restart keeps the restart from undoing the previous cycle.
-    warmup_steps: int = 200         # linear warmup from random init
-    restart_warmup: float = 0.1     # linear warmup over this fraction of every later cycle
+    warmup_steps: int = 200  # linear warmup from random init
+    restart_warmup: float = 0.1  # linear warmup over this fraction of every later cycle
     seed: int = 0
-    threads: int = 2                # torch intra-op threads (the target machine has 2 cores)
-    val_fraction: float = 0.1       # clips of the training set held out for validation
-    center_stride: int = 2          # an epoch visits every n-th source frame as a window centre (random phase)
-    max_minutes: float = 0.0        # wall-clock budget; stop after the epoch that crosses it (0: none)
+    threads: int = 2  # torch intra-op threads (the target machine has 2 cores)
+    val_fraction: float = 0.1  # clips of the training set held out for validation
+    center_stride: int = 2  # an epoch visits every n-th source frame as a window centre (random phase)
+    max_minutes: float = 0.0  # wall-clock budget; stop after the epoch that crosses it (0: none)
     max_batches_per_epoch: int = 0  # cap on steps per epoch (0: the whole set); for smoke tests
-    eval_stride: int = 0            # evaluation window centres every n source frames (0: every control period)
+    eval_stride: int = 0  # evaluation window centres every n source frames (0: every control period)
 
     def __post_init__(self):
         check_range("train.epochs", self.epochs, 1, 1_000_000)
@@ -92,12 +92,12 @@ class TrainConfig:
 class DataConfig:
     # Data sources: a rosbag2 motion bag, "generator:SET/SPLIT/N/SEED" to draw N clips straight from
     # top_motion's generator, or "synthetic:N/FRAMES/SEED[/SPEED]" sinusoids (tests, dry runs).
-    train: str = "cache/datasets/M_train"     # bag(s) of the training split (``top dataset generate``)
-    val: str = ""                             # validation clips; empty: hold out train.val_fraction of train
+    train: str = "cache/datasets/M_train"  # bag(s) of the training split (``top dataset generate``)
+    val: str = ""  # validation clips; empty: hold out train.val_fraction of train
     test: dict = field(default_factory=lambda: {"M": "bags/eval_M", "T": "bags/eval_T"})
-    source_period: float = FRAME_PERIOD       # s between source frames
-    control_period: float = 0.02              # s between window frames
-    max_clips: int = 0                        # use only the first N training clips (0: all)
+    source_period: float = FRAME_PERIOD  # s between source frames
+    control_period: float = 0.02  # s between window frames
+    max_clips: int = 0  # use only the first N training clips (0: all)
 
     def __post_init__(self):
         check_range("data.source_period", self.source_period, 1e-4, 1.0)

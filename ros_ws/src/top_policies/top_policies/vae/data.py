@@ -18,7 +18,7 @@ import numpy as np
 from top_core.errors import BagError, InvalidInputError
 from top_policies.vae.features import SOURCE_PERIOD, FrameLayout, build_frames
 
-STD_FLOOR = 1e-2   # rad or rad/s: a joint that barely moves in training is not blown up by normalisation
+STD_FLOOR = 1e-2  # rad or rad/s: a joint that barely moves in training is not blown up by normalisation
 
 
 @dataclass
@@ -26,8 +26,8 @@ class ClipArrays:
     """One clip in robot joint order."""
 
     source_id: str
-    q: np.ndarray     # (T, J) rad, ``joint_names`` order of the robot
-    dq: np.ndarray    # (T, J) rad/s
+    q: np.ndarray  # (T, J) rad, ``joint_names`` order of the robot
+    dq: np.ndarray  # (T, J) rad/s
     dt: float = SOURCE_PERIOD
 
     @property
@@ -53,11 +53,13 @@ def as_clip_arrays(obj: object, joint_names: Sequence[str], index: int = 0) -> C
     unknown = [n for n in names if n not in joint_names]
     missing = [n for n in joint_names if n not in names]
     if unknown or missing:
-        raise InvalidInputError(f"clip {sid!r}: unknown joints {unknown}, missing joints {missing}; "
-                                f"expected {list(joint_names)}")
+        raise InvalidInputError(
+            f"clip {sid!r}: unknown joints {unknown}, missing joints {missing}; expected {list(joint_names)}"
+        )
     if q.ndim != 2 or q.shape[1] != len(names) or dq.shape != q.shape or q.shape[0] < 1:
-        raise InvalidInputError(f"clip {sid!r}: positions {q.shape} / velocities {dq.shape} do not match "
-                                f"{len(names)} joint names")
+        raise InvalidInputError(
+            f"clip {sid!r}: positions {q.shape} / velocities {dq.shape} do not match {len(names)} joint names"
+        )
     if not (np.all(np.isfinite(q)) and np.all(np.isfinite(dq))):
         raise InvalidInputError(f"clip {sid!r}: positions or velocities contain NaN or inf")
     order = [names.index(n) for n in joint_names]
@@ -65,8 +67,9 @@ def as_clip_arrays(obj: object, joint_names: Sequence[str], index: int = 0) -> C
     return ClipArrays(sid, q[:, order], dq[:, order], dt)
 
 
-def load_source(source: ClipSource, joint_names: Sequence[str], source_period: float = SOURCE_PERIOD,
-                max_clips: int = 0) -> list[ClipArrays]:
+def load_source(
+    source: ClipSource, joint_names: Sequence[str], source_period: float = SOURCE_PERIOD, max_clips: int = 0
+) -> list[ClipArrays]:
     clips = [as_clip_arrays(c, joint_names, i) for i, c in enumerate(source())]
     if max_clips:
         clips = clips[:max_clips]
@@ -115,18 +118,28 @@ def generator_source(spec: str, cache_dir: str = "cache/vae") -> ClipSource:
                 names = tuple(str(x) for x in z["joint_names"])
                 ids = [str(x) for x in z["source_ids"]]
                 bounds = z["bounds"]
-                return [{"source_id": ids[i], "joint_names": names, "positions": z["positions"][a:b],
-                         "velocities": z["velocities"][a:b]} for i, (a, b) in enumerate(bounds)]
+                return [
+                    {
+                        "source_id": ids[i],
+                        "joint_names": names,
+                        "positions": z["positions"][a:b],
+                        "velocities": z["velocities"][a:b],
+                    }
+                    for i, (a, b) in enumerate(bounds)
+                ]
         from top_motion.generator import MotionGenerator  # late: training side only
 
         clips = list(MotionGenerator(set_name).clips(n, seed=seed, split=split))
         os.makedirs(cache_dir, exist_ok=True)
         ends = np.cumsum([c.frames for c in clips])
-        np.savez_compressed(path + ".tmp.npz", joint_names=np.array(clips[0].joint_names),
-                            source_ids=np.array([c.source_id for c in clips]),
-                            bounds=np.stack([ends - [c.frames for c in clips], ends], axis=1),
-                            positions=np.concatenate([c.positions for c in clips]),
-                            velocities=np.concatenate([c.velocities for c in clips]))
+        np.savez_compressed(
+            path + ".tmp.npz",
+            joint_names=np.array(clips[0].joint_names),
+            source_ids=np.array([c.source_id for c in clips]),
+            bounds=np.stack([ends - [c.frames for c in clips], ends], axis=1),
+            positions=np.concatenate([c.positions for c in clips]),
+            velocities=np.concatenate([c.velocities for c in clips]),
+        )
         os.replace(path + ".tmp.npz", path)
         return clips
 
@@ -146,23 +159,22 @@ def synthetic_source(spec: str) -> ClipSource:
         from top_core.robots import get_robot
 
         robot = get_robot()
-        return synthetic_clips(robot.upper_joint_names, robot.default_positions[robot.upper_indices], n, frames,
-                               seed, speed)
+        return synthetic_clips(
+            robot.upper_joint_names, robot.default_positions[robot.upper_indices], n, frames, seed, speed
+        )
 
     return load
 
 
 def source_available(spec: str) -> bool:
     """Whether :func:`source_for` can load ``spec`` (generated sources always can)."""
-    return all(part.startswith(("generator:", "synthetic:")) or os.path.exists(part)
-               for part in _parts(spec))
+    return all(part.startswith(("generator:", "synthetic:")) or os.path.exists(part) for part in _parts(spec))
 
 
 def _parts(spec: str) -> list[str]:
     parts = [p.strip() for p in spec.split(",")]
     if not spec.strip() or any(not p for p in parts):
-        raise InvalidInputError(f"data source {spec!r} has an empty entry; give one source or several "
-                                "joined by commas")
+        raise InvalidInputError(f"data source {spec!r} has an empty entry; give one source or several joined by commas")
     return parts
 
 
@@ -180,8 +192,15 @@ def source_for(spec: str) -> ClipSource:
     return bag_source(spec)
 
 
-def synthetic_clips(joint_names: Sequence[str], default_q: np.ndarray, n_clips: int = 8, frames: int = 300,
-                    seed: int = 0, speed: float = 1.0, dt: float = SOURCE_PERIOD) -> list[dict]:
+def synthetic_clips(
+    joint_names: Sequence[str],
+    default_q: np.ndarray,
+    n_clips: int = 8,
+    frames: int = 300,
+    seed: int = 0,
+    speed: float = 1.0,
+    dt: float = SOURCE_PERIOD,
+) -> list[dict]:
     """Sums of two sinusoids per joint around ``default_q``; velocities are exact derivatives.
 
     ``speed`` scales the frequencies (a stand-in for the faster test set T).
@@ -199,8 +218,15 @@ def synthetic_clips(joint_names: Sequence[str], default_q: np.ndarray, n_clips: 
             p = rng.uniform(0, 2 * np.pi, j)
             q += a * np.sin(w * t + p)
             dq += a * w * np.cos(w * t + p)
-        out.append({"source_id": f"synthetic/{seed}/{k:04d}", "joint_names": tuple(joint_names),
-                    "positions": q, "velocities": dq, "dt": dt})
+        out.append(
+            {
+                "source_id": f"synthetic/{seed}/{k:04d}",
+                "joint_names": tuple(joint_names),
+                "positions": q,
+                "velocities": dq,
+                "dt": dt,
+            }
+        )
     return out
 
 

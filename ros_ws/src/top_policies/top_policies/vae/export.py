@@ -63,8 +63,12 @@ class DecoderGraph(nn.Module):
 
 
 def _onnx_export(module: nn.Module, example: torch.Tensor, path: str, in_name: str, out_name: str) -> None:
-    kwargs = dict(input_names=[in_name], output_names=[out_name], opset_version=OPSET,
-                  dynamic_axes={in_name: {0: "batch"}, out_name: {0: "batch"}})
+    kwargs = dict(
+        input_names=[in_name],
+        output_names=[out_name],
+        opset_version=OPSET,
+        dynamic_axes={in_name: {0: "batch"}, out_name: {0: "batch"}},
+    )
     with warnings.catch_warnings():
         # The TorchScript exporter is deprecated in torch >= 2.9 but exact, fast and dependency-free here.
         warnings.simplefilter("ignore")
@@ -87,11 +91,20 @@ def build_metadata(vae: MotionVAE, cfg: VaeConfig, robot: RobotDescription, comm
         "control_period": cfg.data.control_period,
         "source_period": cfg.data.source_period,
         "latent_dim": vae.latent_dim,
-        "input": {"name": "window", "shape": ["batch", vae.frames, lay.dim], "layout": lay.describe(),
-                  "units": "root m, theta 6D (column-major first two columns), q rad, dq rad/s"},
+        "input": {
+            "name": "window",
+            "shape": ["batch", vae.frames, lay.dim],
+            "layout": lay.describe(),
+            "units": "root m, theta 6D (column-major first two columns), q rad, dq rad/s",
+        },
         "output": {"name": "z_mean", "shape": ["batch", vae.latent_dim]},
-        "decoder": {"file": DECODER_FILE, "input": "z", "output": "frames",
-                    "shape": ["batch", vae.frames, lay.out_dim], "layout": "theta 6D, q rad, dq rad/s"},
+        "decoder": {
+            "file": DECODER_FILE,
+            "input": "z",
+            "output": "frames",
+            "shape": ["batch", vae.frames, lay.out_dim],
+            "layout": "theta 6D, q rad, dq rad/s",
+        },
         "normalization": {
             "folded_into_graph": True,
             "root": "relative to the window centre frame, then (x - mean) / std",
@@ -116,8 +129,10 @@ def export_model(vae: MotionVAE, cfg: VaeConfig, robot: RobotDescription, model_
     window = torch.zeros(1, vae.frames, vae.layout.dim)
     window[..., vae.layout.orientation] = torch.tensor([1.0, 0, 0, 0, 1.0, 0])
     z = torch.zeros(1, vae.latent_dim)
-    for module, example, name, i, o in ((EncoderGraph(vae), window, ENCODER_FILE, "window", "z_mean"),
-                                        (DecoderGraph(vae), z, DECODER_FILE, "z", "frames")):
+    for module, example, name, i, o in (
+        (EncoderGraph(vae), window, ENCODER_FILE, "window", "z_mean"),
+        (DecoderGraph(vae), z, DECODER_FILE, "z", "frames"),
+    ):
         path = os.path.join(model_dir, name)
         with torch.no_grad():
             _onnx_export(module, example, path, i, o)

@@ -32,8 +32,8 @@ from top_core.errors import ConfigError, InvalidInputError
 from top_core.retiming import FRAME_PERIOD
 from top_core.rotations import IDENTITY_6D
 
-SOURCE_PERIOD = FRAME_PERIOD    # s between dataset frames (100 Hz)
-CONTROL_PERIOD = 0.02   # s between window frames (the 50 Hz control loop)
+SOURCE_PERIOD = FRAME_PERIOD  # s between dataset frames (100 Hz)
+CONTROL_PERIOD = 0.02  # s between window frames (the 50 Hz control loop)
 
 
 @dataclass(frozen=True)
@@ -83,8 +83,12 @@ class FrameLayout:
     def describe(self) -> list[str]:
         """Names of the input features, for metadata."""
         j = self.num_joints
-        return (["root_x", "root_y", "root_z"] + [f"theta6d_{i}" for i in range(6)]
-                + [f"q_{i}" for i in range(j)] + [f"dq_{i}" for i in range(j)])
+        return (
+            ["root_x", "root_y", "root_z"]
+            + [f"theta6d_{i}" for i in range(6)]
+            + [f"q_{i}" for i in range(j)]
+            + [f"dq_{i}" for i in range(j)]
+        )
 
 
 def window_stride(control_period: float = CONTROL_PERIOD, source_period: float = SOURCE_PERIOD) -> int:
@@ -94,13 +98,15 @@ def window_stride(control_period: float = CONTROL_PERIOD, source_period: float =
     ratio = control_period / source_period
     stride = int(round(ratio))
     if stride < 1 or abs(ratio - stride) > 1e-6:
-        raise ConfigError(f"control_period={control_period} s is not a whole number of source periods "
-                          f"({source_period} s)")
+        raise ConfigError(
+            f"control_period={control_period} s is not a whole number of source periods ({source_period} s)"
+        )
     return stride
 
 
-def build_frames(q: np.ndarray, dq: np.ndarray, root: np.ndarray | None = None,
-                 orientation_6d: np.ndarray | None = None) -> np.ndarray:
+def build_frames(
+    q: np.ndarray, dq: np.ndarray, root: np.ndarray | None = None, orientation_6d: np.ndarray | None = None
+) -> np.ndarray:
     """(T, J) positions and velocities (+ optional (T, 3)/(3,) root, (T, 6)/(6,) 6D) -> (T, 9 + 2J) frames.
 
     Missing root/orientation mean a standing robot: root 0 (only relative root matters) and

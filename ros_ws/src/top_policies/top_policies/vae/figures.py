@@ -48,9 +48,17 @@ def plot_curves(log_csv: str, png: str) -> None:
     plt.close(fig)
 
 
-def plot_latent_interpolation(encoder, decoder, window_a: np.ndarray, window_b: np.ndarray, joint_names: Sequence[str],
-                              joints: Sequence[str], png: str, labels: tuple[str, str] = ("M", "T"),
-                              title: str = "") -> dict:
+def plot_latent_interpolation(
+    encoder,
+    decoder,
+    window_a: np.ndarray,
+    window_b: np.ndarray,
+    joint_names: Sequence[str],
+    joints: Sequence[str],
+    png: str,
+    labels: tuple[str, str] = ("M", "T"),
+    title: str = "",
+) -> dict:
     """Encode two raw windows, decode the 50 % interpolation of their latents, plot q of ``joints``.
 
     ``encoder``/``decoder``: objects with ``encode(window)`` / ``decode(z)`` (the runtimes).
@@ -83,9 +91,12 @@ def plot_latent_interpolation(encoder, decoder, window_a: np.ndarray, window_b: 
     return {"z_a": za, "z_b": zb, "z_mid": zm, "mid": mid}
 
 
-def interpolation_figure(model_dir: str = "models/vae", sets: dict[str, str] | None = None,
-                         png: str = "docs/figures/vae_latent_interpolation.png",
-                         joints: Sequence[str] | None = None) -> dict:
+def interpolation_figure(
+    model_dir: str = "models/vae",
+    sets: dict[str, str] | None = None,
+    png: str = "docs/figures/vae_latent_interpolation.png",
+    joints: Sequence[str] | None = None,
+) -> dict:
     """The latent interpolation figure from the first clip of each of two sets (default: eval_M, eval_T).
 
     The window of each clip is centred on its fastest frame (largest joint speed), where the two
@@ -111,8 +122,17 @@ def interpolation_figure(model_dir: str = "models/vae", sets: dict[str, str] | N
         labels.append(label)
         ids.append(f"{clip.source_id} @ {centre * clip.dt:.2f} s")
     title = f"decode(0.5 z_{labels[0]} + 0.5 z_{labels[1]}): {ids[0]}  |  {ids[1]}"
-    return plot_latent_interpolation(enc, dec, wins[0].astype(np.float32), wins[1].astype(np.float32), names,
-                                     joints, png, (labels[0], labels[1]), title)
+    return plot_latent_interpolation(
+        enc,
+        dec,
+        wins[0].astype(np.float32),
+        wins[1].astype(np.float32),
+        names,
+        joints,
+        png,
+        (labels[0], labels[1]),
+        title,
+    )
 
 
 if __name__ == "__main__":

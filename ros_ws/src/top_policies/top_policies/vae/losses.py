@@ -36,8 +36,15 @@ class LossTerms:
     beta: float
 
     def items(self) -> dict[str, float]:
-        return {"total": self.total.item(), "recon": self.recon.item(), "rot": self.rot.item(),
-                "q": self.q.item(), "dq": self.dq.item(), "kl": self.kl.item(), "beta": self.beta}
+        return {
+            "total": self.total.item(),
+            "recon": self.recon.item(),
+            "rot": self.rot.item(),
+            "q": self.q.item(),
+            "dq": self.dq.item(),
+            "kl": self.kl.item(),
+            "beta": self.beta,
+        }
 
 
 def reconstruction_terms(pred: torch.Tensor, target: torch.Tensor, layout: FrameLayout) -> dict[str, torch.Tensor]:
@@ -65,8 +72,15 @@ def cyclical_beta(step: int, total_steps: int, beta_max: float = 0.002, cycles: 
     return float(beta_max * min(1.0, tau / ratio))
 
 
-def vae_loss(pred: torch.Tensor, target: torch.Tensor, mu: torch.Tensor, logvar: torch.Tensor,
-             layout: FrameLayout, cfg: LossConfig, beta: float) -> LossTerms:
+def vae_loss(
+    pred: torch.Tensor,
+    target: torch.Tensor,
+    mu: torch.Tensor,
+    logvar: torch.Tensor,
+    layout: FrameLayout,
+    cfg: LossConfig,
+    beta: float,
+) -> LossTerms:
     t = reconstruction_terms(pred, target, layout)
     recon = cfg.w_rot * t["rot"] + cfg.w_q * t["q"] + cfg.w_dq * t["dq"]
     kl = kl_divergence(mu, logvar)

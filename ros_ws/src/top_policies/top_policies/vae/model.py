@@ -105,23 +105,24 @@ class MotionVAE(nn.Module):
 
     def _out_stats(self) -> tuple[torch.Tensor, torch.Tensor]:
         lay = self.layout
-        keep = torch.cat([torch.arange(lay.orientation.start, lay.orientation.stop),
-                          torch.arange(lay.q.start, lay.dq.stop)])
+        keep = torch.cat(
+            [torch.arange(lay.orientation.start, lay.orientation.stop), torch.arange(lay.q.start, lay.dq.stop)]
+        )
         return self.mean[keep], self.std[keep]
 
     # ------------------------------------------------------------ units
     def preprocess(self, window: torch.Tensor) -> torch.Tensor:
         """Raw (B, T, D) -> normalised (B, T, D), root made relative to the centre frame."""
         r = self.layout.root
-        root = window[..., r] - window[:, self.window_half: self.window_half + 1, r]
-        x = torch.cat([root, window[..., r.stop:]], dim=-1)
+        root = window[..., r] - window[:, self.window_half : self.window_half + 1, r]
+        x = torch.cat([root, window[..., r.stop :]], dim=-1)
         return (x - self.mean) / self.std
 
     def targets(self, window: torch.Tensor) -> torch.Tensor:
         """Raw (B, T, D) window -> normalised (B, T, O) reconstruction target."""
         x = self.preprocess(window)
         lay = self.layout
-        return torch.cat([x[..., lay.orientation], x[..., lay.q.start: lay.dq.stop]], dim=-1)
+        return torch.cat([x[..., lay.orientation], x[..., lay.q.start : lay.dq.stop]], dim=-1)
 
     def postprocess(self, out: torch.Tensor) -> torch.Tensor:
         """Normalised (B, T, O) decoder output -> raw units, orientation orthonormalised."""
@@ -130,7 +131,7 @@ class MotionVAE(nn.Module):
         o = self.layout.out_orientation
         rot = sixd_to_matrix(raw[..., o])
         d6 = torch.cat([rot[..., :, 0], rot[..., :, 1]], dim=-1)
-        return torch.cat([d6, raw[..., o.stop:]], dim=-1)
+        return torch.cat([d6, raw[..., o.stop :]], dim=-1)
 
     # ------------------------------------------------------------ network
     def encode(self, x: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:

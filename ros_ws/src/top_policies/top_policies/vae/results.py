@@ -16,7 +16,8 @@ PROTOCOL = (
     "units of the training set's per-joint standard deviation. KL is the posterior's divergence from "
     "N(0, I), summed over the {latent} latent dimensions. The train/val columns of `train_log.csv` are "
     "the training-mode numbers (sampled z, mean over the epoch). The RMSE columns are the same q and dq "
-    "errors in physical units, over all joints and window frames.")
+    "errors in physical units, over all joints and window frames."
+)
 
 
 def _f(v, nd=5) -> str:
@@ -24,15 +25,19 @@ def _f(v, nd=5) -> str:
 
 
 def evaluation_table(evaluation: dict) -> list[str]:
-    rows = ["| set | clips | windows | recon | rot | q | dq | KL | q RMSE (rad) | dq RMSE (rad/s) |",
-            "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    rows = [
+        "| set | clips | windows | recon | rot | q | dq | KL | q RMSE (rad) | dq RMSE (rad/s) |",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|",
+    ]
     for name, e in evaluation.items():
         if "missing" in e:
             rows.append(f"| {name} | - | - | not evaluated: `{e['missing']}` does not exist | | | | | | |")
             continue
-        rows.append(f"| {name} | {e['clips']} | {e['windows']} | {_f(e['recon'])} | {_f(e['rot'], 6)} | "
-                    f"{_f(e['q'])} | {_f(e['dq'])} | {_f(e['kl'], 2)} | {_f(e.get('q_rmse', '-'), 4)} | "
-                    f"{_f(e.get('dq_rmse', '-'), 4)} |")
+        rows.append(
+            f"| {name} | {e['clips']} | {e['windows']} | {_f(e['recon'])} | {_f(e['rot'], 6)} | "
+            f"{_f(e['q'])} | {_f(e['dq'])} | {_f(e['kl'], 2)} | {_f(e.get('q_rmse', '-'), 4)} | "
+            f"{_f(e.get('dq_rmse', '-'), 4)} |"
+        )
     return rows
 
 
@@ -80,13 +85,20 @@ def write_results(path: str, cfg: VaeConfig, result) -> None:
         "",
         *evaluation_table(result.evaluation),
         "",
-        PROTOCOL.format(w_rot=cfg.loss.w_rot, w_q=cfg.loss.w_q, w_dq=cfg.loss.w_dq, latent=cfg.model.latent_dim,
-                        every=every, every_s=every * cfg.data.source_period),
+        PROTOCOL.format(
+            w_rot=cfg.loss.w_rot,
+            w_q=cfg.loss.w_q,
+            w_dq=cfg.loss.w_dq,
+            latent=cfg.model.latent_dim,
+            every=every,
+            every_s=every * cfg.data.source_period,
+        ),
         "",
         "## Export",
         "",
-        f"- ONNX parity (largest |torch - onnxruntime| of z over 256 windows): "
-        f"{result.parity:.2e}" if result.parity is not None else "- ONNX: not exported",
+        f"- ONNX parity (largest |torch - onnxruntime| of z over 256 windows): {result.parity:.2e}"
+        if result.parity is not None
+        else "- ONNX: not exported",
         "",
     ]
     with open(path, "w", encoding="utf-8") as f:

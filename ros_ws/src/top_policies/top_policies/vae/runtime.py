@@ -31,8 +31,18 @@ from top_policies.vae.features import CONTROL_PERIOD, FrameLayout
 
 FORMAT = "top_motion_prior/1"
 METADATA_FILE = "metadata.json"
-REQUIRED = ("format", "robot", "joint_names", "window_half", "window_frames", "control_period", "latent_dim",
-            "normalization", "training_command", "sha256")
+REQUIRED = (
+    "format",
+    "robot",
+    "joint_names",
+    "window_half",
+    "window_frames",
+    "control_period",
+    "latent_dim",
+    "normalization",
+    "training_command",
+    "sha256",
+)
 # metadata_props every model file carries (JSON-encoded, one per key)
 REQUIRED_PROPS = ("joint_names", "window_half", "latent_dim", "control_period")
 
@@ -50,12 +60,15 @@ def check_robot(meta: dict, robot: RobotDescription, control_period: float, wher
             first = next(i for i, (a, b) in enumerate(zip(names, want, strict=True)) if a != b)
             raise ModelMetadataError(
                 f"{where}: joint order differs from robot {robot.name!r} at index {first}: model has "
-                f"{names[first]!r}, robot has {want[first]!r}. Model order: {names}; robot order: {want}")
-        raise ModelMetadataError(f"{where}: joint names {names} do not match robot {robot.name!r} "
-                                 f"upper-body joints {want}")
+                f"{names[first]!r}, robot has {want[first]!r}. Model order: {names}; robot order: {want}"
+            )
+        raise ModelMetadataError(
+            f"{where}: joint names {names} do not match robot {robot.name!r} upper-body joints {want}"
+        )
     if not abs(float(meta["control_period"]) - control_period) <= 1e-9:
-        raise ModelMetadataError(f"{where}: control_period {meta['control_period']} s does not match the "
-                                 f"expected {control_period} s")
+        raise ModelMetadataError(
+            f"{where}: control_period {meta['control_period']} s does not match the expected {control_period} s"
+        )
 
 
 class _OnnxModel:
@@ -71,8 +84,9 @@ class _OnnxModel:
         self.robot = robot or get_robot()
         meta_path = os.path.join(model_dir, METADATA_FILE)
         self.path = os.path.join(model_dir, self.file_key)
-        self.meta = load_verified(self.path, meta_path=meta_path, hash_key=self.hash_key, required=REQUIRED,
-                                  format=FORMAT)
+        self.meta = load_verified(
+            self.path, meta_path=meta_path, hash_key=self.hash_key, required=REQUIRED, format=FORMAT
+        )
         cp = expected_control_period(self.robot) if control_period is None else float(control_period)
         check_robot(self.meta, self.robot, cp, meta_path)
         self.layout = FrameLayout(len(self.robot.upper_joint_names))
@@ -105,8 +119,10 @@ class EncoderRuntime(_OnnxModel):
         super().__init__(model_dir, robot, control_period)
         shape = self.session.get_inputs()[0].shape
         if list(shape[1:]) != [self.frames, self.layout.dim]:
-            raise ModelMetadataError(f"{self.path}: input shape {shape} does not match window_frames="
-                                     f"{self.frames} and frame size {self.layout.dim}")
+            raise ModelMetadataError(
+                f"{self.path}: input shape {shape} does not match window_frames="
+                f"{self.frames} and frame size {self.layout.dim}"
+            )
 
     def encode(self, window: np.ndarray) -> np.ndarray:
         """(2W+1, D) -> (latent,) or (N, 2W+1, D) -> (N, latent), float32."""
@@ -115,8 +131,10 @@ class EncoderRuntime(_OnnxModel):
         if single:
             x = x[None]
         if x.ndim != 3 or x.shape[1:] != (self.frames, self.layout.dim):
-            raise InvalidInputError(f"window has shape {np.shape(window)}, expected ({self.frames}, "
-                                    f"{self.layout.dim}) or (N, {self.frames}, {self.layout.dim})")
+            raise InvalidInputError(
+                f"window has shape {np.shape(window)}, expected ({self.frames}, "
+                f"{self.layout.dim}) or (N, {self.frames}, {self.layout.dim})"
+            )
         if not np.all(np.isfinite(x)):
             raise InvalidInputError("window contains NaN or infinite values")
         z = self.session.run([self.output_name], {self.input_name: x})[0]
@@ -136,6 +154,8 @@ class DecoderRuntime(_OnnxModel):
         if single:
             x = x[None]
         if x.ndim != 2 or x.shape[1] != self.latent_dim:
-            raise InvalidInputError(f"z has shape {np.shape(z)}, expected ({self.latent_dim},) or (N, {self.latent_dim})")
+            raise InvalidInputError(
+                f"z has shape {np.shape(z)}, expected ({self.latent_dim},) or (N, {self.latent_dim})"
+            )
         out = self.session.run([self.output_name], {self.input_name: x})[0]
         return out[0] if single else out

@@ -39,10 +39,20 @@ def _cached(source: ClipSource) -> ClipSource:
     return load
 
 
-def run_sensitivity(out_md: str = "docs/vae_sensitivity.md", *, base: VaeConfig | None = None, steps: int = 126,
-                    epochs: int = 7, work_dir: str = "runs/vae_sensitivity", train_source: ClipSource | None = None,
-                    test_sources: dict[str, ClipSource] | None = None, max_minutes: float = 10.0,
-                    eval_stride: int = 6, progress: bool = False, command: str = "") -> list[dict]:
+def run_sensitivity(
+    out_md: str = "docs/vae_sensitivity.md",
+    *,
+    base: VaeConfig | None = None,
+    steps: int = 126,
+    epochs: int = 7,
+    work_dir: str = "runs/vae_sensitivity",
+    train_source: ClipSource | None = None,
+    test_sources: dict[str, ClipSource] | None = None,
+    max_minutes: float = 10.0,
+    eval_stride: int = 6,
+    progress: bool = False,
+    command: str = "",
+) -> list[dict]:
     """Train the five (W, latent) variants for ``steps`` steps each; write the markdown table."""
     from top_policies.vae.train import train
 
@@ -61,16 +71,37 @@ def run_sensitivity(out_md: str = "docs/vae_sensitivity.md", *, base: VaeConfig 
     for w, lat in variants:
         d = to_dict(base)
         d["model"].update(window_half=w, latent_dim=lat)
-        d["train"].update(epochs=epochs, max_batches_per_epoch=per_epoch, max_minutes=max_minutes,
-                          eval_stride=eval_stride, warmup_steps=min(base.train.warmup_steps, max(1, steps // 8)))
+        d["train"].update(
+            epochs=epochs,
+            max_batches_per_epoch=per_epoch,
+            max_minutes=max_minutes,
+            eval_stride=eval_stride,
+            warmup_steps=min(base.train.warmup_steps, max(1, steps // 8)),
+        )
         d["data"]["test"] = {k: v for k, v in d["data"]["test"].items() if k in tests}
         cfg = from_dict(VaeConfig, d)
         t0 = time.monotonic()
-        r = train(cfg, os.path.join(work_dir, f"W{w}_z{lat}"), train_source=train_source, test_sources=tests,
-                  progress=progress, export=False, evaluate_tests=True)
-        rows.append({"W": w, "latent": lat, "parameters": r.parameters, "steps": r.steps,
-                     "minutes": (time.monotonic() - t0) / 60, "budget_stop": r.stopped_by_budget,
-                     "val_recon": r.last.get("val_recon", float("nan")), "eval": r.evaluation})
+        r = train(
+            cfg,
+            os.path.join(work_dir, f"W{w}_z{lat}"),
+            train_source=train_source,
+            test_sources=tests,
+            progress=progress,
+            export=False,
+            evaluate_tests=True,
+        )
+        rows.append(
+            {
+                "W": w,
+                "latent": lat,
+                "parameters": r.parameters,
+                "steps": r.steps,
+                "minutes": (time.monotonic() - t0) / 60,
+                "budget_stop": r.stopped_by_budget,
+                "val_recon": r.last.get("val_recon", float("nan")),
+                "eval": r.evaluation,
+            }
+        )
         print(f"[vae-sensitivity] W={w} latent={lat}: {r.steps} steps, {rows[-1]['minutes']:.1f} min", flush=True)
     write_markdown(out_md, rows, base, steps, command, list(tests), eval_stride)
     return rows
@@ -80,18 +111,29 @@ def _cell(e: dict, key: str, nd: int = 4) -> str:
     return "-" if e is None or key not in e else f"{e[key]:.{nd}f}"
 
 
-def write_markdown(path: str, rows: list[dict], base: VaeConfig, steps: int, command: str, tests: list[str],
-                   eval_stride: int = 6) -> None:
-    head = ("| W (frames each side) | window (s) | latent | parameters | steps | wall (min) | train recon | val recon | "
-            + " | ".join(f"{t} recon | {t} KL" for t in tests) + " |")
+def write_markdown(
+    path: str, rows: list[dict], base: VaeConfig, steps: int, command: str, tests: list[str], eval_stride: int = 6
+) -> None:
+    head = (
+        "| W (frames each side) | window (s) | latent | parameters | steps | wall (min) | train recon | val recon | "
+        + " | ".join(f"{t} recon | {t} KL" for t in tests)
+        + " |"
+    )
     sep = "|" + "---:|" * (8 + 2 * len(tests))
     cp = base.data.control_period
 
     def line(r: dict) -> str:
         ev = r["eval"]
-        cells = [str(r["W"]), f"{2 * r['W'] * cp:.1f}", str(r["latent"]), f"{r['parameters']:,}", str(r["steps"]),
-                 f"{r['minutes']:.1f}" + (" (cut)" if r["budget_stop"] else ""), _cell(ev.get("train"), "recon"),
-                 f"{r['val_recon']:.4f}"]
+        cells = [
+            str(r["W"]),
+            f"{2 * r['W'] * cp:.1f}",
+            str(r["latent"]),
+            f"{r['parameters']:,}",
+            str(r["steps"]),
+            f"{r['minutes']:.1f}" + (" (cut)" if r["budget_stop"] else ""),
+            _cell(ev.get("train"), "recon"),
+            f"{r['val_recon']:.4f}",
+        ]
         for t in tests:
             cells += [_cell(ev.get(t), "recon"), _cell(ev.get(t), "kl", 1)]
         return "| " + " | ".join(cells) + " |"
@@ -119,11 +161,15 @@ def write_markdown(path: str, rows: list[dict], base: VaeConfig, steps: int, com
         "",
         "## Window half-length W (latent 64)",
         "",
-        head, sep, *[line(r) for r in by_w],
+        head,
+        sep,
+        *[line(r) for r in by_w],
         "",
         f"## Latent size (W = {BASE_W})",
         "",
-        head, sep, *[line(r) for r in by_z],
+        head,
+        sep,
+        *[line(r) for r in by_z],
         "",
     ]
     os.makedirs(os.path.dirname(path) or ".", exist_ok=True)
@@ -150,9 +196,16 @@ def run_args(args: argparse.Namespace, command: str = "") -> int:
     if args.batch_size:
         d["train"]["batch_size"] = args.batch_size
     base = from_dict(VaeConfig, d)
-    run_sensitivity(args.out, base=base, steps=args.steps, epochs=args.epochs, work_dir=args.work,
-                    max_minutes=args.max_minutes, progress=sys.stderr.isatty(),
-                    command=command or shlex.join([os.path.basename(sys.argv[0])] + sys.argv[1:]))
+    run_sensitivity(
+        args.out,
+        base=base,
+        steps=args.steps,
+        epochs=args.epochs,
+        work_dir=args.work,
+        max_minutes=args.max_minutes,
+        progress=sys.stderr.isatty(),
+        command=command or shlex.join([os.path.basename(sys.argv[0])] + sys.argv[1:]),
+    )
     return 0
 
 
@@ -164,5 +217,8 @@ def main(argv: list[str] | None = None, command: str = "") -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main(command=shlex.join([os.path.basename(sys.executable), "-m", "top_policies.vae.sensitivity"]
-                                     + sys.argv[1:])))
+    sys.exit(
+        main(
+            command=shlex.join([os.path.basename(sys.executable), "-m", "top_policies.vae.sensitivity"] + sys.argv[1:])
+        )
+    )

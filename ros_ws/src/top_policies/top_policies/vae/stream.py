@@ -27,18 +27,18 @@ TIME_TOLERANCE = 1e-6  # s: source_time is rounded to 1e-9 s, sums of periods ar
 class StreamFrame:
     source_id: str
     frame_index: int
-    source_time: float      # s, on the source clock
+    source_time: float  # s, on the source clock
     last_frame: bool
-    features: np.ndarray    # (D,) raw frame in FrameLayout order
+    features: np.ndarray  # (D,) raw frame in FrameLayout order
     payload: object = None  # carried to the output untouched (the message)
-    received: float = 0.0   # monotonic s when it arrived (latency bookkeeping)
+    received: float = 0.0  # monotonic s when it arrived (latency bookkeeping)
 
 
 @dataclass
 class ReadyWindow:
     frame: StreamFrame
-    window: np.ndarray      # (2W+1, D)
-    future_padded: bool     # live mode: the future half is the frame itself repeated (future unknown)
+    window: np.ndarray  # (2W+1, D)
+    future_padded: bool  # live mode: the future half is the frame itself repeated (future unknown)
 
 
 class WindowAssembler:
@@ -51,13 +51,13 @@ class WindowAssembler:
         self.offsets = np.arange(-window_half, window_half + 1) * control_period
         self._reset()
         self.clips_started = 0
-        self.clips_cut = 0   # clips that ended without last_frame (flushed by the next clip)
+        self.clips_cut = 0  # clips that ended without last_frame (flushed by the next clip)
 
     def _reset(self) -> None:
         self.source_id: str | None = None
         self._frames: list[StreamFrame] = []
         self._times: list[float] = []
-        self._next = 0   # index in _frames of the next frame to emit
+        self._next = 0  # index in _frames of the next frame to emit
 
     @property
     def active(self) -> bool:
@@ -73,11 +73,16 @@ class WindowAssembler:
             return
         last = self._frames[-1]
         if f.frame_index <= last.frame_index:
-            raise InvalidInputError(f"frame_index {f.frame_index} of {f.source_id!r} does not follow "
-                                    f"{last.frame_index} (duplicate or out of order)", "out_of_order")
+            raise InvalidInputError(
+                f"frame_index {f.frame_index} of {f.source_id!r} does not follow "
+                f"{last.frame_index} (duplicate or out of order)",
+                "out_of_order",
+            )
         if not (f.source_time > last.source_time):
-            raise InvalidInputError(f"source_time {f.source_time} of {f.source_id!r} frame {f.frame_index} is not "
-                                    f"after {last.source_time}", "out_of_order")
+            raise InvalidInputError(
+                f"source_time {f.source_time} of {f.source_id!r} frame {f.frame_index} is not after {last.source_time}",
+                "out_of_order",
+            )
 
     def push(self, f: StreamFrame) -> list[ReadyWindow]:
         """Add a frame; return the windows that became ready, in frame order."""
@@ -96,8 +101,9 @@ class WindowAssembler:
             return out
         newest = f.source_time
         horizon = 0.0 if self.live_pad_future else self.window_half * self.control_period
-        while self._next < len(self._frames) and \
-                self._frames[self._next].source_time + horizon <= newest + TIME_TOLERANCE:
+        while (
+            self._next < len(self._frames) and self._frames[self._next].source_time + horizon <= newest + TIME_TOLERANCE
+        ):
             out.append(self._emit(self._next, padded=self.live_pad_future))
             self._next += 1
         self._prune()

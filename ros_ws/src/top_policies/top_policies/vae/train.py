@@ -55,8 +55,25 @@ from top_policies.vae.losses import cyclical_beta, vae_loss
 from top_policies.vae.model import MotionVAE, count_parameters
 
 DEFAULT_OUT = "models/vae"
-LOG_COLUMNS = ("epoch", "step", "lr", "beta", "train_loss", "train_recon", "train_rot", "train_q", "train_dq",
-               "train_kl", "val_recon", "val_rot", "val_q", "val_dq", "val_kl", "epoch_s", "wall_s")
+LOG_COLUMNS = (
+    "epoch",
+    "step",
+    "lr",
+    "beta",
+    "train_loss",
+    "train_recon",
+    "train_rot",
+    "train_q",
+    "train_dq",
+    "train_kl",
+    "val_recon",
+    "val_rot",
+    "val_q",
+    "val_dq",
+    "val_kl",
+    "epoch_s",
+    "wall_s",
+)
 # Keys that may differ between a checkpoint's config and a resumed run's.
 RESUMABLE_CHANGES = {("train", "epochs"), ("train", "max_minutes")}
 # the loss terms averaged over an epoch's windows
@@ -72,7 +89,7 @@ class TrainResult:
     parameters: int
     stopped_by_budget: bool
     last: dict
-    evaluation: dict = field(default_factory=dict)   # set name -> {recon, rot, q, dq, kl, clips, windows}
+    evaluation: dict = field(default_factory=dict)  # set name -> {recon, rot, q, dq, kl, clips, windows}
     parity: float | None = None
 
 
@@ -84,8 +101,8 @@ class RunData:
     train_clips: list[ClipArrays]
     val_clips: list[ClipArrays]
     train_set: WindowSet
-    val_set: WindowSet | None   # None without validation clips
-    eval_every: int             # source frames between the centres of evaluation windows
+    val_set: WindowSet | None  # None without validation clips
+    eval_every: int  # source frames between the centres of evaluation windows
 
 
 def _clips(cfg: VaeConfig, train_source: ClipSource | None, val_source: ClipSource | None):
@@ -105,8 +122,13 @@ def load_data(cfg: VaeConfig, train_source: ClipSource | None = None, val_source
     stride = window_stride(cfg.data.control_period, cfg.data.source_period)
     train_clips, val_clips = _clips(cfg, train_source, val_source)
     W = cfg.model.window_half
-    return RunData(train_clips, val_clips, WindowSet(train_clips, W, stride),
-                   WindowSet(val_clips, W, stride) if val_clips else None, cfg.train.eval_stride or stride)
+    return RunData(
+        train_clips,
+        val_clips,
+        WindowSet(train_clips, W, stride),
+        WindowSet(val_clips, W, stride) if val_clips else None,
+        cfg.train.eval_stride or stride,
+    )
 
 
 @torch.no_grad()
@@ -119,7 +141,7 @@ def evaluate(vae: MotionVAE, windows: WindowSet, cfg: VaeConfig, every: int, bat
     sums = {"recon": 0.0, "rot": 0.0, "q": 0.0, "dq": 0.0, "kl": 0.0}
     sse_q = sse_dq = 0.0
     for i in range(0, g.size, batch):
-        x = torch.from_numpy(windows.gather(g[i:i + batch], lo[i:i + batch], hi[i:i + batch]))
+        x = torch.from_numpy(windows.gather(g[i : i + batch], lo[i : i + batch], hi[i : i + batch]))
         out, mu, logvar = vae(x, sample=False)
         target = vae.targets(x)
         t = vae_loss(out, target, mu, logvar, lay, cfg.loss, 0.0).items()
@@ -130,8 +152,11 @@ def evaluate(vae: MotionVAE, windows: WindowSet, cfg: VaeConfig, every: int, bat
         sse_dq += float(((err[..., lay.out_dq] * vae.std[lay.dq]) ** 2).sum())
     n = max(g.size, 1)
     per_joint = n * vae.frames * lay.num_joints
-    return {k: v / n for k, v in sums.items()} | {"windows": int(g.size), "q_rmse": (sse_q / per_joint) ** 0.5,
-                                                  "dq_rmse": (sse_dq / per_joint) ** 0.5}
+    return {k: v / n for k, v in sums.items()} | {
+        "windows": int(g.size),
+        "q_rmse": (sse_q / per_joint) ** 0.5,
+        "dq_rmse": (sse_dq / per_joint) ** 0.5,
+    }
 
 
 # ------------------------------------------------------------------ files
@@ -184,8 +209,9 @@ def write_run_files(cfg: VaeConfig, out_dir: str, command: str, resume: bool) ->
 
 
 # ------------------------------------------------------------------ model, optimiser, schedule
-def apply_warmup(opt: torch.optim.Optimizer, step: int, warmup_steps: int, period: int = 0,
-                 restart_warmup: float = 0.0) -> None:
+def apply_warmup(
+    opt: torch.optim.Optimizer, step: int, warmup_steps: int, period: int = 0, restart_warmup: float = 0.0
+) -> None:
     """Scale the scheduler's lr linearly: over ``warmup_steps`` from the start, and over
     ``restart_warmup`` of each later restart ``period``. The scheduler sets the lr afresh from its
     closed form every step, so the scaling never accumulates."""
@@ -203,8 +229,8 @@ class Schedule:
     """The step budget of a run and its lr restarts."""
 
     steps_per_epoch: int
-    total_steps: int     # over cfg.train.epochs; the KL cycles and lr restarts span it
-    restart: int         # steps per lr restart: one per KL cycle
+    total_steps: int  # over cfg.train.epochs; the KL cycles and lr restarts span it
+    restart: int  # steps per lr restart: one per KL cycle
 
     @classmethod
     def for_run(cls, cfg: VaeConfig, train_set: WindowSet) -> Schedule:
@@ -223,10 +249,10 @@ class TrainState:
     vae: MotionVAE
     opt: torch.optim.Adam
     sched: torch.optim.lr_scheduler.CosineAnnealingWarmRestarts
-    epoch: int = 0          # epochs done
-    step: int = 0           # optimiser steps done
-    wall0: float = 0.0      # wall time (s) of the calls before this one (resumed runs)
-    beta: float = 0.0       # KL weight of the last step of this call
+    epoch: int = 0  # epochs done
+    step: int = 0  # optimiser steps done
+    wall0: float = 0.0  # wall time (s) of the calls before this one (resumed runs)
+    beta: float = 0.0  # KL weight of the last step of this call
 
     def warmup(self, cfg: VaeConfig, schedule: Schedule) -> None:
         """Apply the warmup scaling for the current step to the scheduled lr."""
@@ -239,8 +265,9 @@ def build_state(cfg: VaeConfig, n_joints: int, train_clips: list[ClipArrays], sc
     vae = MotionVAE(cfg.model, n_joints)
     vae.set_statistics(*frame_statistics(train_clips, vae.layout))
     opt = torch.optim.Adam(vae.parameters(), lr=cfg.train.lr)
-    sched = torch.optim.lr_scheduler.CosineAnnealingWarmRestarts(opt, T_0=schedule.restart, T_mult=1,
-                                                                 eta_min=cfg.train.lr_min)
+    sched = torch.optim.lr_scheduler.CosineAnnealingWarmRestarts(
+        opt, T_0=schedule.restart, T_mult=1, eta_min=cfg.train.lr_min
+    )
     state = TrainState(vae, opt, sched)
     state.warmup(cfg, schedule)
     return state
@@ -257,8 +284,10 @@ def read_checkpoint(path: str, cfg: VaeConfig) -> dict:
     saved = to_dict(from_dict(VaeConfig, ckpt["config"]))
     diff = [d for d in _config_diff(saved, to_dict(cfg)) if d not in RESUMABLE_CHANGES]
     if diff:
-        raise ConfigError(f"--resume: config differs from the checkpoint's in {['.'.join(d) for d in diff]}; "
-                          f"only {sorted('.'.join(d) for d in RESUMABLE_CHANGES)} may change")
+        raise ConfigError(
+            f"--resume: config differs from the checkpoint's in {['.'.join(d) for d in diff]}; "
+            f"only {sorted('.'.join(d) for d in RESUMABLE_CHANGES)} may change"
+        )
     return ckpt
 
 
@@ -272,15 +301,31 @@ def restore_checkpoint(state: TrainState, ckpt: dict) -> None:
 
 def save_checkpoint(state: TrainState, cfg: VaeConfig, out_dir: str, wall: float) -> None:
     """checkpoints/last.pt (atomically) and the config beside it, after epoch ``state.epoch``."""
-    _atomic_torch_save({"model": state.vae.state_dict(), "optimizer": state.opt.state_dict(),
-                        "scheduler": state.sched.state_dict(), "epoch": state.epoch, "step": state.step,
-                        "wall_s": wall, "config": to_dict(cfg)}, os.path.join(out_dir, "checkpoints", "last.pt"))
+    _atomic_torch_save(
+        {
+            "model": state.vae.state_dict(),
+            "optimizer": state.opt.state_dict(),
+            "scheduler": state.sched.state_dict(),
+            "epoch": state.epoch,
+            "step": state.step,
+            "wall_s": wall,
+            "config": to_dict(cfg),
+        },
+        os.path.join(out_dir, "checkpoints", "last.pt"),
+    )
     _save_yaml(cfg, os.path.join(out_dir, "checkpoints", "config.yaml"))
 
 
 # ------------------------------------------------------------------ one epoch
-def train_epoch(state: TrainState, cfg: VaeConfig, train_set: WindowSet, schedule: Schedule, epoch: int,
-                progress: bool = True, interactive: bool = False) -> dict:
+def train_epoch(
+    state: TrainState,
+    cfg: VaeConfig,
+    train_set: WindowSet,
+    schedule: Schedule,
+    epoch: int,
+    progress: bool = True,
+    interactive: bool = False,
+) -> dict:
     """One pass over windows centred every ``cfg.train.center_stride`` frames from a random phase,
     in a random order (both seeded from (seed, epoch)); returns the loss terms averaged over the
     windows seen. Advances ``state.step`` and ``state.beta``."""
@@ -294,22 +339,30 @@ def train_epoch(state: TrainState, cfg: VaeConfig, train_set: WindowSet, schedul
     order = rng.permutation(g.size)
     sums = dict.fromkeys(LOSS_TERMS, 0.0)
     n_seen = 0
-    bar = tqdm(total=schedule.steps_per_epoch, desc=f"epoch {epoch + 1}/{cfg.train.epochs}", disable=not progress,
-               mininterval=0.5 if interactive else 60.0, leave=interactive, dynamic_ncols=True)
+    bar = tqdm(
+        total=schedule.steps_per_epoch,
+        desc=f"epoch {epoch + 1}/{cfg.train.epochs}",
+        disable=not progress,
+        mininterval=0.5 if interactive else 60.0,
+        leave=interactive,
+        dynamic_ncols=True,
+    )
     for b in range(schedule.steps_per_epoch):
-        sel = order[b * cfg.train.batch_size:(b + 1) * cfg.train.batch_size]
+        sel = order[b * cfg.train.batch_size : (b + 1) * cfg.train.batch_size]
         if sel.size == 0:
             break
         x = torch.from_numpy(train_set.gather(g[sel], lo[sel], hi[sel]))
-        state.beta = cyclical_beta(state.step, schedule.total_steps, cfg.loss.beta_max, cfg.loss.kl_cycles,
-                                   cfg.loss.kl_ratio)
+        state.beta = cyclical_beta(
+            state.step, schedule.total_steps, cfg.loss.beta_max, cfg.loss.kl_cycles, cfg.loss.kl_ratio
+        )
         out, mu, logvar = vae(x)
         terms = vae_loss(out, vae.targets(x), mu, logvar, vae.layout, cfg.loss, state.beta)
         if not torch.isfinite(terms.total):
             raise FloatingPointError(
                 f"loss is {float(terms.total)} at epoch {epoch + 1} step {state.step} (recon {float(terms.recon)}, "
                 f"kl {float(terms.kl)}): the learning rate {sched.get_last_lr()[0]:.2g} is probably too high, "
-                f"or the data has a joint with zero variance")
+                f"or the data has a joint with zero variance"
+            )
         opt.zero_grad(set_to_none=True)
         terms.total.backward()
         opt.step()
@@ -321,20 +374,32 @@ def train_epoch(state: TrainState, cfg: VaeConfig, train_set: WindowSet, schedul
             sums[k] += items[k] * x.shape[0]
         n_seen += x.shape[0]
         bar.update(1)
-        bar.set_postfix(recon=f"{items['recon']:.4f}", kl=f"{items['kl']:.1f}", beta=f"{state.beta:.4f}",
-                        refresh=False)
+        bar.set_postfix(recon=f"{items['recon']:.4f}", kl=f"{items['kl']:.1f}", beta=f"{state.beta:.4f}", refresh=False)
     bar.close()
     return {k: v / max(n_seen, 1) for k, v in sums.items()}
 
 
 def epoch_row(state: TrainState, train_means: dict, val: dict, epoch_s: float, wall: float) -> dict:
     """The train_log.csv row (unformatted) of the epoch that ``state`` has just finished."""
-    return {"epoch": state.epoch, "step": state.step, "lr": state.sched.get_last_lr()[0], "beta": state.beta,
-            "train_loss": train_means["total"], "train_recon": train_means["recon"],
-            "train_rot": train_means["rot"], "train_q": train_means["q"], "train_dq": train_means["dq"],
-            "train_kl": train_means["kl"], "val_recon": val["recon"], "val_rot": val["rot"],
-            "val_q": val["q"], "val_dq": val["dq"], "val_kl": val["kl"],
-            "epoch_s": round(epoch_s, 2), "wall_s": round(wall, 1)}
+    return {
+        "epoch": state.epoch,
+        "step": state.step,
+        "lr": state.sched.get_last_lr()[0],
+        "beta": state.beta,
+        "train_loss": train_means["total"],
+        "train_recon": train_means["recon"],
+        "train_rot": train_means["rot"],
+        "train_q": train_means["q"],
+        "train_dq": train_means["dq"],
+        "train_kl": train_means["kl"],
+        "val_recon": val["recon"],
+        "val_rot": val["rot"],
+        "val_q": val["q"],
+        "val_dq": val["dq"],
+        "val_kl": val["kl"],
+        "epoch_s": round(epoch_s, 2),
+        "wall_s": round(wall, 1),
+    }
 
 
 def record_epoch(log_path: str, rows: list[dict], last: dict, writer) -> None:
@@ -347,10 +412,20 @@ def record_epoch(log_path: str, rows: list[dict], last: dict, writer) -> None:
 
 
 # ------------------------------------------------------------------ the run
-def train(cfg: VaeConfig, out_dir: str = DEFAULT_OUT, *, resume: bool = False,
-          train_source: ClipSource | None = None, val_source: ClipSource | None = None,
-          test_sources: dict[str, ClipSource] | None = None, command: str = "", progress: bool = True,
-          export: bool = True, evaluate_tests: bool = True, stop_after: int = 0) -> TrainResult:
+def train(
+    cfg: VaeConfig,
+    out_dir: str = DEFAULT_OUT,
+    *,
+    resume: bool = False,
+    train_source: ClipSource | None = None,
+    val_source: ClipSource | None = None,
+    test_sources: dict[str, ClipSource] | None = None,
+    command: str = "",
+    progress: bool = True,
+    export: bool = True,
+    evaluate_tests: bool = True,
+    stop_after: int = 0,
+) -> TrainResult:
     """Train (or resume) a VAE into ``out_dir``. Sources default to the paths in ``cfg.data``.
 
     ``stop_after``: run at most this many epochs in this call (0: up to ``cfg.train.epochs``); the
@@ -381,10 +456,13 @@ def train(cfg: VaeConfig, out_dir: str = DEFAULT_OUT, *, resume: bool = False,
     tb_dir = os.path.join(out_dir, "tb")
     writer = SummaryWriter(tb_dir)
     interactive = sys.stderr.isatty()
-    print(f"[vae] {len(data.train_clips)} train clips ({data.train_set.frames.shape[0]} frames), "
-          f"{len(data.val_clips)} val clips; window 2x{cfg.model.window_half}+1 frames every {data.train_set.stride} "
-          f"source frames; {n_params} parameters; {cfg.train.epochs} epochs x {schedule.steps_per_epoch} steps of "
-          f"{cfg.train.batch_size}" + (f"; resuming after epoch {epoch0}" if ckpt is not None else ""), flush=True)
+    print(
+        f"[vae] {len(data.train_clips)} train clips ({data.train_set.frames.shape[0]} frames), "
+        f"{len(data.val_clips)} val clips; window 2x{cfg.model.window_half}+1 frames every {data.train_set.stride} "
+        f"source frames; {n_params} parameters; {cfg.train.epochs} epochs x {schedule.steps_per_epoch} steps of "
+        f"{cfg.train.batch_size}" + (f"; resuming after epoch {epoch0}" if ckpt is not None else ""),
+        flush=True,
+    )
     print(f"[vae] TensorBoard: tensorboard --logdir {tb_dir}", flush=True)
 
     stopped_by_budget = False
@@ -393,34 +471,56 @@ def train(cfg: VaeConfig, out_dir: str = DEFAULT_OUT, *, resume: bool = False,
     for epoch in range(epoch0, last_epoch):
         t_epoch = time.monotonic()
         train_means = train_epoch(state, cfg, data.train_set, schedule, epoch, progress, interactive)
-        val = evaluate(state.vae, data.val_set, cfg, data.eval_every) if data.val_set is not None else \
-            dict.fromkeys(LOSS_TERMS, float("nan"))
+        val = (
+            evaluate(state.vae, data.val_set, cfg, data.eval_every)
+            if data.val_set is not None
+            else dict.fromkeys(LOSS_TERMS, float("nan"))
+        )
         state.epoch = epoch + 1
         wall = state.wall0 + time.monotonic() - t_start
         last = epoch_row(state, train_means, val, time.monotonic() - t_epoch, wall)
         record_epoch(log_path, rows, last, writer)
         save_checkpoint(state, cfg, out_dir, wall)
-        print(f"[vae] epoch {epoch + 1}/{cfg.train.epochs}: train recon {last['train_recon']:.5f} kl "
-              f"{last['train_kl']:.2f} | val recon {last['val_recon']:.5f} kl {last['val_kl']:.2f} | "
-              f"beta {state.beta:.4f} lr {last['lr']:.2e} | {last['epoch_s']:.0f} s (total {wall / 60:.1f} min)",
-              flush=True)
+        print(
+            f"[vae] epoch {epoch + 1}/{cfg.train.epochs}: train recon {last['train_recon']:.5f} kl "
+            f"{last['train_kl']:.2f} | val recon {last['val_recon']:.5f} kl {last['val_kl']:.2f} | "
+            f"beta {state.beta:.4f} lr {last['lr']:.2e} | {last['epoch_s']:.0f} s (total {wall / 60:.1f} min)",
+            flush=True,
+        )
         if cfg.train.max_minutes and wall >= 60.0 * cfg.train.max_minutes:
             stopped_by_budget = epoch + 1 < cfg.train.epochs
             if stopped_by_budget:
-                print(f"[vae] wall-clock budget of {cfg.train.max_minutes} min reached after epoch {epoch + 1}",
-                      flush=True)
+                print(
+                    f"[vae] wall-clock budget of {cfg.train.max_minutes} min reached after epoch {epoch + 1}",
+                    flush=True,
+                )
             break
     writer.close()
-    result = TrainResult(out_dir, int(last.get("epoch", epoch0)), state.step, state.wall0 + time.monotonic() - t_start,
-                         n_params, stopped_by_budget, {k: float(v) for k, v in last.items()})
+    result = TrainResult(
+        out_dir,
+        int(last.get("epoch", epoch0)),
+        state.step,
+        state.wall0 + time.monotonic() - t_start,
+        n_params,
+        stopped_by_budget,
+        {k: float(v) for k, v in last.items()},
+    )
     publish(state.vae, cfg, out_dir, command, result, data, test_sources, export, evaluate_tests)
     return result
 
 
 # ------------------------------------------------------------------ export and results
-def publish(vae: MotionVAE, cfg: VaeConfig, out_dir: str, command: str, result: TrainResult, data: RunData,
-            test_sources: dict[str, ClipSource] | None = None, export: bool = True,
-            evaluate_tests: bool = True) -> None:
+def publish(
+    vae: MotionVAE,
+    cfg: VaeConfig,
+    out_dir: str,
+    command: str,
+    result: TrainResult,
+    data: RunData,
+    test_sources: dict[str, ClipSource] | None = None,
+    export: bool = True,
+    evaluate_tests: bool = True,
+) -> None:
     """With ``export``: vae.pt, the ONNX pair with its metadata and the parity check
     (``result.parity``); with ``evaluate_tests``: ``result.evaluation`` on the training windows and
     the test sets; with ``export`` again: curves.png, results.md and result.json."""
@@ -477,8 +577,16 @@ def _parity_probe(windows: WindowSet) -> np.ndarray:
 def _finish(vae, cfg, robot, out_dir, command, result: TrainResult, windows: WindowSet) -> None:
     from top_policies.vae.export import export_model, parity_error
 
-    torch.save({"model": vae.state_dict(), "config": to_dict(cfg), "epochs": result.epochs_done,
-                "steps": result.steps, "parameters": result.parameters}, os.path.join(out_dir, "vae.pt"))
+    torch.save(
+        {
+            "model": vae.state_dict(),
+            "config": to_dict(cfg),
+            "epochs": result.epochs_done,
+            "steps": result.steps,
+            "parameters": result.parameters,
+        },
+        os.path.join(out_dir, "vae.pt"),
+    )
     export_model(vae, cfg, robot, out_dir, command)
     result.parity = parity_error(vae, out_dir, _parity_probe(windows))
 
@@ -492,8 +600,7 @@ def _evaluate_sets(vae, cfg: VaeConfig, train_set: WindowSet, test_sources, ever
         if src is None and not source_available(spec):
             out[name] = {"missing": spec}
             continue
-        clips: list[ClipArrays] = load_source(src or source_for(spec), robot.upper_joint_names,
-                                              cfg.data.source_period)
+        clips: list[ClipArrays] = load_source(src or source_for(spec), robot.upper_joint_names, cfg.data.source_period)
         ws = WindowSet(clips, cfg.model.window_half, stride)
         out[name] = evaluate(vae, ws, cfg, every) | {"clips": len(clips)}
     return out
@@ -509,8 +616,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--window", type=int, help="override model.window_half (W, control periods each side)")
     p.add_argument("--latent", type=int, help="override model.latent_dim")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
-    p.add_argument("--evaluate-only", action="store_true",
-                   help="re-evaluate the finished model in --out on its config's data sets; rewrite results.md")
+    p.add_argument(
+        "--evaluate-only",
+        action="store_true",
+        help="re-evaluate the finished model in --out on its config's data sets; rewrite results.md",
+    )
 
 
 def resolve_config(args: argparse.Namespace) -> VaeConfig:
@@ -523,8 +633,12 @@ def resolve_config(args: argparse.Namespace) -> VaeConfig:
     else:
         cfg = VaeConfig()
     d = to_dict(cfg)
-    for flag, (section, key) in {"epochs": ("train", "epochs"), "seed": ("train", "seed"),
-                                 "window": ("model", "window_half"), "latent": ("model", "latent_dim")}.items():
+    for flag, (section, key) in {
+        "epochs": ("train", "epochs"),
+        "seed": ("train", "seed"),
+        "window": ("model", "window_half"),
+        "latent": ("model", "latent_dim"),
+    }.items():
         v = getattr(args, flag)
         if v is not None:
             d[section][key] = v
@@ -538,8 +652,11 @@ def run_args(args: argparse.Namespace, command: str) -> int:
         return 0
     cfg = resolve_config(args)
     r = train(cfg, args.out, resume=args.resume, command=command, progress=not args.no_progress)
-    print(f"[vae] done: {r.epochs_done} epochs, {r.steps} steps, {r.wall_s / 60:.1f} min; "
-          f"parity {r.parity:.2e}; results in {os.path.join(args.out, 'results.md')}", flush=True)
+    print(
+        f"[vae] done: {r.epochs_done} epochs, {r.steps} steps, {r.wall_s / 60:.1f} min; "
+        f"parity {r.parity:.2e}; results in {os.path.join(args.out, 'results.md')}",
+        flush=True,
+    )
     return 0
 
 
@@ -569,7 +686,9 @@ def main(argv: list[str] | None = None, command: str = "") -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main(command=shlex.join([os.path.basename(sys.executable), "-m", "top_policies.vae.train"] + sys.argv[1:])))
+    sys.exit(
+        main(command=shlex.join([os.path.basename(sys.executable), "-m", "top_policies.vae.train"] + sys.argv[1:]))
+    )
 
 
 __all__ = ["TrainResult", "evaluate", "evaluate_only", "main", "register", "train"]
