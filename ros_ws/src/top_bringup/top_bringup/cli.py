@@ -39,11 +39,13 @@ def cmd_launch(args) -> int:
 
 
 def _maybe_viz(graph, args):
-    """The graph with the viz node when --viz was given."""
+    """The graph with the viz node when --viz was given, and the sim's viewer on with --viewer."""
+    from top_bringup.graph import with_viewer, with_viz
+
+    if args.viewer:
+        graph = with_viewer(graph)
     if not args.viz:
         return graph
-    from top_bringup.graph import with_viz
-
     return with_viz(graph, args.viz_port)
 
 
@@ -55,6 +57,11 @@ def _add_viz_arguments(s) -> None:
         "hands, plots of dt, lag, ZML distance and tilt)",
     )
     s.add_argument("--viz-port", type=int, default=8765, help="port of the --viz Foxglove server")
+    s.add_argument(
+        "--viewer",
+        action="store_true",
+        help="open MuJoCo's viewer on the simulation (a desktop or xvfb-run display; the physics never waits for it)",
+    )
 
 
 def cmd_demo(args) -> int:

@@ -133,6 +133,24 @@ def load_graph(path_or_name: str, overrides: dict[str, dict] | None = None, cont
 VIZ_NODE = "viz"
 
 
+def with_viewer(spec: GraphSpec) -> GraphSpec:
+    """``spec`` with MuJoCo's viewer opened by its simulator (sim_bridge ``viewer: true``)."""
+    sims = [n for n in spec.nodes if n.executable == "sim_bridge"]
+    if not sims:
+        raise ConfigError(f"graph {spec.name!r} has no sim_bridge node: --viewer shows the simulator")
+    nodes = tuple(
+        NodeSpec(**{**n.__dict__, "parameters": {**n.parameters, "viewer": True}}) if n in sims else n
+        for n in spec.nodes
+    )
+    return GraphSpec(
+        name=spec.name,
+        nodes=nodes,
+        ready_timeout=spec.ready_timeout,
+        grace_period=spec.grace_period,
+        controller=spec.controller,
+    )
+
+
 def with_viz(spec: GraphSpec, port: int) -> GraphSpec:
     """``spec`` plus the viz node (a Foxglove server on 127.0.0.1:``port``, top_bringup.viz_node),
     optional: a viewer never stops the graph once it is up."""

@@ -70,6 +70,8 @@ class SimBridgeParams:
     push_interval: float = param(0.0, "random pushes every this many seconds (0: off)", 0.0, 1e3)
     push_velocity: float = param(0.0, "random push magnitude (m/s)", 0.0, 5.0)
     seed: int = param(0, "randomisation seed", 0, 2**31 - 1)
+    viewer: bool = param(False, "open MuJoCo's viewer on the simulation (needs a display; never slows the physics)")
+    viewer_rate: float = param(30.0, "most viewer updates per wall second", 1.0, 240.0)
     video_path: str = param("", "write an MP4 of the run here (empty: no rendering)")
     video_fps: float = param(10.0, "rendered frames per sim second", 1.0, 60.0)
 
@@ -124,6 +126,11 @@ class SimBridge(TopNode):
         self.create_service(Reset, "/sim/reset", self.on_reset)
         self.create_service(Push, "/sim/push", self.on_push)
 
+        self.viewer = None
+        if p.viewer:
+            from top_sim_bridge.viewer import LiveViewer
+
+            self.viewer = LiveViewer(self.sim.model, self.sim.data, p.viewer_rate)
         self.renderer = None
         if p.video_path:
             from top_sim_bridge.render import VideoRecorder
@@ -233,6 +240,8 @@ class SimBridge(TopNode):
         self._ticks += 1
         if self.renderer is not None:
             self.renderer.maybe_capture()
+        if self.viewer is not None:
+            self.viewer.maybe_sync(time.monotonic())
         self.answered = set()
         self.publish_state()
         if self.params.duration > 0 and self.sim.time >= self.params.duration - 1e-9:
@@ -241,6 +250,9 @@ class SimBridge(TopNode):
     def destroy_node(self) -> None:
         # Stopped from outside (Ctrl-C, the launcher): the video still gets written.
         self._close_video()
+        if self.viewer is not None:
+            self.viewer.close()
+            self.viewer = None
         super().destroy_node()
 
     def _close_video(self) -> None:
