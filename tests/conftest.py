@@ -23,6 +23,17 @@ def root() -> str:
     return ROOT
 
 
+@pytest.fixture
+def ctx():
+    """An rclpy context of its own on this run's domain, for in-process node tests."""
+    import rclpy
+
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=int(os.environ["ROS_DOMAIN_ID"]))
+    yield context
+    rclpy.try_shutdown(context=context)
+
+
 def _robot():
     from top_core.robots import get_robot
 

@@ -1,23 +1,11 @@
 """The viz node in process: a busy port is a start-up refusal that names the port."""
 
-import os
 import socket
 
 import pytest
-import rclpy
 from rclpy.parameter import Parameter
 
 from top_core.errors import ConfigError
-
-DOMAIN = int(os.environ.setdefault("ROS_DOMAIN_ID", str(100 + os.getpid() % 100)))
-
-
-@pytest.fixture
-def ctx():
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=DOMAIN)
-    yield context
-    rclpy.try_shutdown(context=context)
 
 
 def test_a_busy_port_is_refused_naming_it(ctx):

@@ -28,7 +28,6 @@ from top_ros import qos
 from top_ros.conversions import ns_to_stamp
 
 ROBOT = get_robot()
-DOMAIN = int(os.environ.setdefault("ROS_DOMAIN_ID", str(100 + os.getpid() % 100)))
 JAZZY = get_typestore(Stores.ROS2_JAZZY)  # what any ROS 2 tool reads the bag with
 BASE_POS = np.array([0.2, 0.1, 0.77])
 BASE_QUAT = np.array([np.cos(0.25), 0.0, 0.0, np.sin(0.25)])
@@ -174,12 +173,6 @@ def test_tf_writer_rejects_a_state_it_cannot_place(tmp_path, frames):
 
 
 # ----------------------------------------------------------------- the recorder node
-@pytest.fixture
-def ctx():
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=DOMAIN)
-    yield context
-    rclpy.try_shutdown(context=context)
 
 
 def _recorder(ctx, out, topics, **params):

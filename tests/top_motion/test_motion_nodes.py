@@ -27,17 +27,6 @@ from top_motion.bag import MotionBag, load_clips, write_clips
 from top_msgs.msg import MotionFrame, NodeStatus
 from top_ros import qos
 
-# conftest.py picks one domain per test run; this file keeps to it (and says so to rclpy).
-DOMAIN = int(os.environ.setdefault("ROS_DOMAIN_ID", str(100 + os.getpid() % 100)))
-
-
-@pytest.fixture
-def ctx():
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=DOMAIN)
-    yield context
-    rclpy.try_shutdown(context=context)
-
 
 def spin_until(executor, cond, timeout=20.0, check=None) -> bool:
     deadline = time.monotonic() + timeout
@@ -146,7 +135,7 @@ def test_player_executable_exits_with_a_clear_error(tmp_path):
         capture_output=True,
         text=True,
         timeout=60,
-        env={**os.environ, "ROS_DOMAIN_ID": str(DOMAIN)},
+        env=dict(os.environ),  # conftest.py set this run's ROS_DOMAIN_ID
     )
     assert r.returncode == 2
     assert "does not exist" in r.stderr and "nope" in r.stderr
@@ -273,7 +262,7 @@ def test_recorder_process_closes_its_bag_on_ctrl_c(ctx, tmp_path):
         stderr=subprocess.STDOUT,
         text=True,
         start_new_session=True,
-        env={**os.environ, "ROS_DOMAIN_ID": str(DOMAIN)},
+        env=dict(os.environ),  # conftest.py set this run's ROS_DOMAIN_ID
     )
     try:
         src = rclpy.create_node("test_source", context=ctx)
@@ -352,7 +341,7 @@ def test_an_out_of_range_or_mistyped_parameter_is_one_clear_line(tmp_path):
             capture_output=True,
             text=True,
             timeout=60,
-            env={**os.environ, "ROS_DOMAIN_ID": str(DOMAIN)},
+            env=dict(os.environ),  # conftest.py set this run's ROS_DOMAIN_ID
         )
         lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
         assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr

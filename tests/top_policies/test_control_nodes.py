@@ -23,14 +23,6 @@ from top_ros.conversions import seconds_to_stamp
 ROBOT = get_robot()
 
 
-@pytest.fixture
-def ctx():
-    c = rclpy.Context()
-    rclpy.init(context=c)
-    yield c
-    rclpy.shutdown(context=c)
-
-
 class Harness:
     def __init__(self, ctx, *nodes):
         self.ctx = ctx

@@ -4,7 +4,6 @@ status. Every wait is on a condition (matching, messages, states), never a fixed
 
 import contextlib
 import json
-import os
 import socket
 import time
 
@@ -21,16 +20,7 @@ from top_teleop.sample_motion import fast_wave
 from top_teleop.skeleton import OperatorSkeleton
 from top_teleop.udp_bridge import send_pose
 
-DOMAIN = int(os.environ.setdefault("ROS_DOMAIN_ID", str(100 + os.getpid() % 100)))
 UPPER = list(get_robot().upper_joint_names)
-
-
-@pytest.fixture
-def ctx():
-    context = rclpy.Context()
-    rclpy.init(context=context, domain_id=DOMAIN)
-    yield context
-    rclpy.try_shutdown(context=context)
 
 
 def spin_until(ex, cond, timeout=30.0) -> bool:
