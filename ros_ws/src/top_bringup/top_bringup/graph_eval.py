@@ -297,6 +297,14 @@ def _episode(spec, clip, col: _Collector, n_frames: int, complete_at, fell_at) -
             bool(st.zmp_inside) if st is not None else False,
             tg.applied_dt,
         )
+        # the episode ends where the fast evaluator's does: at the fall, or SETTLE_TICKS ticks past
+        # the last frame (the collector keeps hearing ticks until the graph is stopped, a number
+        # that depends on the machine's timing, not on the run)
+        if fell_at is not None and nxt * 1e-9 >= fell_at - 1e-9:
+            rec.fell(fell_at)
+            break
+        if tg.motion_complete and rec.motion_complete(nxt * 1e-9):
+            break
     log = rec.log
     log.fell_at = fell_at
     log.complete_at = complete_at

@@ -1,0 +1,52 @@
+"""graph_eval rebuilds an episode from the recorded topics and ends it where the fast evaluator
+does (at the fall, or SETTLE_TICKS ticks past the last frame), however many ticks the
+collector heard before the graph was stopped."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import JointState
+
+from top_bringup.graph_eval import _episode
+from top_core.robots import get_robot
+from top_msgs.msg import JointCommand, MotionTarget, StabilityState
+from top_policies.evaluation.recorder import SETTLE_TICKS
+from top_ros.conversions import ns_to_stamp
+
+P = 20_000_000  # ns per control tick
+
+
+def collector(ticks: int, complete_from: int) -> SimpleNamespace:
+    robot = get_robot()
+    up = robot.default_positions[robot.upper_indices].tolist()
+    legs = robot.default_positions[robot.leg_indices].tolist()
+    col = SimpleNamespace(js={}, target={}, legs={}, gt={}, stab={})
+    for i in range(ticks + 1):
+        ns = i * P
+        col.js[ns] = JointState(name=list(robot.joint_names), position=robot.default_positions.tolist())
+        gt = Odometry()
+        gt.header.stamp = ns_to_stamp(ns)
+        gt.pose.pose.position.z, gt.pose.pose.orientation.w = 0.79, 1.0
+        col.gt[ns] = gt
+        col.stab[ns] = StabilityState(zmp_valid=True, zmp_inside=True, zml_distance=0.05)
+        col.target[ns] = MotionTarget(
+            joint_names=list(robot.upper_joint_names), position=up, applied_dt=0.01, motion_complete=i >= complete_from
+        )
+        col.legs[ns] = JointCommand(joint_names=list(robot.leg_joint_names), position=legs)
+    return col
+
+
+def test_a_completed_episode_ends_settle_ticks_past_the_last_frame_however_long_the_collector_listened():
+    spec = SimpleNamespace()
+    clip = SimpleNamespace(source_id="synthetic/0")
+    short = _episode(spec, clip, collector(10 + SETTLE_TICKS + 3, 10), 100, 10 * P * 1e-9 + 0.02, None)
+    long = _episode(spec, clip, collector(10 + SETTLE_TICKS + 40, 10), 100, 10 * P * 1e-9 + 0.02, None)
+    assert len(short.t) == len(long.t) == 10 + SETTLE_TICKS
+    assert short.completed and long.completed and short.t == long.t
+
+
+def test_a_fall_ends_the_episode_at_the_fall():
+    log = _episode(SimpleNamespace(), SimpleNamespace(source_id="s"), collector(80, 1000), 100, None, 0.5)
+    assert not log.completed and log.fell_at == 0.5 and log.t[-1] == 0.5 and len(log.t) == 25
