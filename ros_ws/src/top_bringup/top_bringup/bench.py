@@ -327,11 +327,11 @@ def bench_retargeting(seconds: float = 4.0, repeats: int = 3) -> dict:
 
     rec = fast_wave(duration=seconds + 1.0)
     kin = UpperBodyKinematics()
+    poses = [rec.pose_at(1.0 + i / 100.0) for i in range(int(seconds * 100))]
     wall, cpu = [], []
     for _ in range(repeats):
         rt = Retargeter(kinematics=kin)
         rt.calibrate([rec.pose_at(0.0)] * 10)
-        poses = [rec.pose_at(1.0 + i / 100.0) for i in range(int(seconds * 100))]
         t0, c0 = time.perf_counter(), time.thread_time()
         for p in poses:
             rt.step(p, 0.01)

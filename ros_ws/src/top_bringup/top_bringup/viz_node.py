@@ -132,15 +132,12 @@ class Viz(TopNode):
     def _take(self, states: list[RobotState]) -> None:
         for s in states:
             self._state, self._state_sent = s, False
-            self.ch_plots["/plots/base"].log(
-                fx.plot_row(
-                    "/plots/base",
-                    s.stamp_ns,
-                    tilt=tilt_angle(s.base.orientation),
-                    height=s.base.position[2],
-                    source=s.base.source,
-                ),
-                log_time=s.stamp_ns,
+            self._plot(
+                "/plots/base",
+                s.stamp_ns,
+                tilt=tilt_angle(s.base.orientation),
+                height=s.base.position[2],
+                source=s.base.source,
             )
 
     def on_joint_state(self, msg: JointState) -> None:
@@ -186,47 +183,42 @@ class Viz(TopNode):
     def on_target(self, msg: MotionTarget) -> None:
         ns = self._reference("/top/target", "target", msg)
         if ns is not None:
-            self.ch_plots["/plots/target"].log(
-                fx.plot_row(
-                    "/plots/target",
-                    ns,
-                    applied_dt=msg.applied_dt,
-                    slow_factor=msg.slow_factor,
-                    lag=msg.lag,
-                    playhead=msg.playhead,
-                    holding=msg.holding,
-                ),
-                log_time=ns,
+            self._plot(
+                "/plots/target",
+                ns,
+                applied_dt=msg.applied_dt,
+                slow_factor=msg.slow_factor,
+                lag=msg.lag,
+                playhead=msg.playhead,
+                holding=msg.holding,
             )
+
+    def _plot(self, channel: str, ns: int, **values) -> None:
+        """One row of a plot channel, logged at the message's stamp."""
+        self.ch_plots[channel].log(fx.plot_row(channel, ns, **values), log_time=ns)
 
     def on_reference(self, msg: MotionFrame) -> None:
         self._reference("/reference/motion", "source", msg)
 
     def on_stability(self, msg: StabilityState) -> None:
         ns = self._stamp(msg.header)
-        self.ch_plots["/plots/stability"].log(
-            fx.plot_row(
-                "/plots/stability",
-                ns,
-                zml_distance=msg.zml_distance if msg.zmp_valid else float("nan"),
-                com_margin=msg.com_margin,
-                zmp_inside=msg.zmp_inside,
-            ),
-            log_time=ns,
+        self._plot(
+            "/plots/stability",
+            ns,
+            zml_distance=msg.zml_distance if msg.zmp_valid else float("nan"),
+            com_margin=msg.com_margin,
+            zmp_inside=msg.zmp_inside,
         )
         self.accept()
 
     def on_status(self, msg: SimStatus) -> None:
         ns = self._stamp(msg.header)
-        self.ch_plots["/plots/sim"].log(
-            fx.plot_row(
-                "/plots/sim",
-                ns,
-                fallen=msg.fallen,
-                deadline_misses=msg.deadline_misses,
-                watchdog_state=msg.watchdog_state,
-            ),
-            log_time=ns,
+        self._plot(
+            "/plots/sim",
+            ns,
+            fallen=msg.fallen,
+            deadline_misses=msg.deadline_misses,
+            watchdog_state=msg.watchdog_state,
         )
         self.accept()
 

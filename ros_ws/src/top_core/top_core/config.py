@@ -141,6 +141,13 @@ def overlay(base: dict, overrides: dict) -> dict:
     return out
 
 
+def comma_entries(text: str) -> list[str] | None:
+    """The stripped entries of a comma-joined list (``"a, b"`` -> ``["a", "b"]``); None when an
+    entry is empty (a blank text, a doubled or trailing comma), for the caller to name."""
+    entries = [e.strip() for e in text.split(",")]
+    return None if any(not e for e in entries) else entries
+
+
 def check_range(where: str, value: float, lo: float, hi: float) -> None:
     """Raise ConfigError unless lo <= value <= hi. NaN fails."""
     if not (lo <= value <= hi):

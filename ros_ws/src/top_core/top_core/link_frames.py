@@ -180,9 +180,7 @@ class LinkFrames:
         quat = unit_quat("base orientation", orientation)
         d = self._scratch
         self._kinematics(d, q, np.zeros(3), quat)
-        # NOTE: the feet's contact geoms are spheres in the Menagerie G1: size[0] is their radius
-        lowest = min(d.geom_xpos[g][2] - self.rm.model.geom_size[g][0] for g in self.rm.foot_geoms)
-        return BasePose(np.array([0.0, 0.0, -lowest]), quat, source)
+        return BasePose(np.array([0.0, 0.0, -self.rm.lowest_foot_point(d)]), quat, source)
 
 
 class BaseSync:

@@ -181,6 +181,10 @@ class RobotModel:
         qpos[3:7] = (1.0, 0.0, 0.0, 0.0)
         data.qpos[:] = qpos
         mujoco.mj_kinematics(self.model, data)
-        lowest = min(data.geom_xpos[g][2] - self.model.geom_size[g][0] for g in self.foot_geoms)
-        qpos[2] = 1.0 - lowest
+        qpos[2] = 1.0 - self.lowest_foot_point(data)
         return qpos
+
+    def lowest_foot_point(self, data: mujoco.MjData) -> float:
+        """World height (m) of the feet's lowest point in ``data``'s current kinematics (the feet's
+        contact geoms are spheres in the Menagerie G1: ``geom_size[0]`` is their radius)."""
+        return float(min(data.geom_xpos[g][2] - self.model.geom_size[g][0] for g in self.foot_geoms))

@@ -66,8 +66,10 @@ def rsl_rl_config(cfg: LowerBodyTrainConfig) -> dict:
 
 def dataset_paths(dataset: str) -> list[str]:
     """``dataset`` is one bag folder or several joined by commas (e.g. the M and T training splits)."""
-    paths = [p.strip() for p in dataset.split(",")]
-    if not paths or any(not p for p in paths):
+    from top_core.config import comma_entries
+
+    paths = comma_entries(dataset)
+    if paths is None:
         from top_core.errors import ConfigError
 
         raise ConfigError(

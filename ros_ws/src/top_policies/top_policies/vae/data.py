@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from top_core.config import comma_entries
 from top_core.errors import BagError, InvalidInputError
 from top_policies.vae.features import SOURCE_PERIOD, FrameLayout, build_frames
 
@@ -172,8 +173,8 @@ def source_available(spec: str) -> bool:
 
 
 def _parts(spec: str) -> list[str]:
-    parts = [p.strip() for p in spec.split(",")]
-    if not spec.strip() or any(not p for p in parts):
+    parts = comma_entries(spec)
+    if parts is None:
         raise InvalidInputError(f"data source {spec!r} has an empty entry; give one source or several joined by commas")
     return parts
 
