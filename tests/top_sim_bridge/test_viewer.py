@@ -5,8 +5,6 @@ start) the window opens on the robot and follows the simulation."""
 from __future__ import annotations
 
 import os
-import shutil
-import subprocess
 import time
 
 import pytest
@@ -14,6 +12,8 @@ import pytest
 from top_bringup.cli import _maybe_viz, build_parser
 from top_bringup.docs import check_parameters
 from top_bringup.graph import load_graph, with_viewer
+from top_bringup.viewer_shot import crop_to_window, robot_pixels
+from top_bringup.xdisplay import screenshot, virtual_display, xvfb_problem
 from top_core.errors import ConfigError
 from top_sim_bridge.viewer import LiveViewer, display_problem
 
@@ -47,31 +47,69 @@ def x_display():
     if os.environ.get("DISPLAY"):
         yield os.environ["DISPLAY"]
         return
-    xvfb = shutil.which("Xvfb")
-    if xvfb is None:
-        pytest.skip("no X server: DISPLAY is not set and there is no Xvfb binary to start one")
-    proc = subprocess.Popen([xvfb, ":97", "-screen", "0", "1280x720x24", "-nolisten", "tcp"])
-    time.sleep(0.5)
-    try:
-        yield ":97"
-    finally:
-        proc.terminate()
-        proc.wait(timeout=5)
+    if xvfb_problem():
+        pytest.skip(f"no X server: DISPLAY is not set and {xvfb_problem()}")
+    with virtual_display() as display:
+        yield display
 
 
-def test_the_window_opens_and_follows_the_simulation(x_display, monkeypatch):
+def _until(predicate, timeout=20.0):
+    """predicate()'s first value that is not None or False, polled until ``timeout`` s (the window
+    draws in its own thread)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        value = predicate()
+        if value is not None and value is not False:
+            return value
+        time.sleep(0.05)
+    raise AssertionError(f"not true within {timeout} s")
+
+
+def test_the_window_opens_shows_the_robot_and_follows_the_simulation(x_display, monkeypatch):
+    import mujoco
+    import numpy as np
+
     from top_sim_bridge.config import SimConfig
     from top_sim_bridge.simulator import Simulator
 
     monkeypatch.setenv("DISPLAY", x_display)
     sim = Simulator(SimConfig(controller="hold"))
-    viewer = LiveViewer(sim.model, sim.data, rate=30.0)
+    viewer = LiveViewer(sim.model, sim.data, rate=30.0, track_body=sim.robot.base_body)
     try:
         assert viewer.running
-        first = viewer.maybe_sync(0.0)
-        assert first and not viewer.maybe_sync(0.01)  # at most 30 syncs per wall second
+        assert viewer.maybe_sync(0.0) and not viewer.maybe_sync(0.01)  # at most 30 syncs per wall second
         for _ in range(50):
             sim.step_control_period()
         assert viewer.maybe_sync(1.0) and viewer.syncs == 2 and viewer.running
+
+        def shot_with_robot():
+            viewer.maybe_sync(time.monotonic())  # the tracking camera settles within the first syncs
+            img = np.asarray(screenshot(x_display))
+            return img if robot_pixels(img) > 3000 else None
+
+        before = _until(shot_with_robot)
+        # the robot raising its arms changes what the window shows
+        q = sim.data.qpos
+        for side in ("left", "right"):
+            q[sim.model.joint(f"{side}_shoulder_pitch_joint").qposadr[0]] = -2.5
+        mujoco.mj_forward(sim.model, sim.data)
+        viewer.maybe_sync(time.monotonic() + 1.0)
+
+        def moved():
+            diff = np.abs(np.asarray(screenshot(x_display), dtype=float) - before).max(axis=2)
+            return bool((diff > 40).sum() > 500)
+
+        assert _until(moved)
     finally:
-        viewer.close()
+        assert viewer.close(), "the viewer's render thread outlived close()"
+
+
+def test_robot_pixels_and_window_crop_on_a_synthetic_screen():
+    import numpy as np
+
+    screen = np.zeros((60, 80, 3), dtype=np.uint8)
+    screen[10:40, 5:50] = (30, 60, 110)  # the viewer's blue floor
+    assert robot_pixels(screen) == 0
+    screen[20:30, 20:30] = (170, 170, 175)  # a silver shell
+    assert robot_pixels(screen) == 100
+    assert crop_to_window(screen).shape == (30, 45, 3)

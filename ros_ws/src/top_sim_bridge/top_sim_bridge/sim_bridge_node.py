@@ -130,7 +130,7 @@ class SimBridge(TopNode):
         if p.viewer:
             from top_sim_bridge.viewer import LiveViewer
 
-            self.viewer = LiveViewer(self.sim.model, self.sim.data, p.viewer_rate)
+            self.viewer = LiveViewer(self.sim.model, self.sim.data, p.viewer_rate, self.sim.robot.base_body)
         self.renderer = None
         if p.video_path:
             from top_sim_bridge.render import VideoRecorder
@@ -251,7 +251,11 @@ class SimBridge(TopNode):
         # Stopped from outside (Ctrl-C, the launcher): the video still gets written.
         self._close_video()
         if self.viewer is not None:
-            self.viewer.close()
+            closed = self.viewer.close()
+            self.get_logger().info(
+                f"viewer: {self.viewer.syncs} updates over {self._ticks} ticks"
+                + ("" if closed else "; its window thread did not end within 5 s")
+            )
             self.viewer = None
         super().destroy_node()
 
