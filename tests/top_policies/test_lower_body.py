@@ -13,9 +13,11 @@ from top_core.robots import get_robot
 from top_policies.lower_body import rewards as R
 from top_policies.lower_body.config import (
     LEGACY_LOWER_REWARDS,
+    DomainRandomization,
     LowerBodyEnvConfig,
     LowerBodyTrainConfig,
     PPOConfig,
+    RandomizationCurriculum,
     RewardWeights,
 )
 from top_policies.lower_body.env import LowerBodyEnv, MotionLibrary
@@ -234,3 +236,55 @@ def test_hold_gains_reach_the_env_the_export_and_the_runtime(tmp_path):
     assert env.model.actuator_gainprm[up, 0] == pytest.approx(ROBOT.kp[up])  # the upper body keeps its gains
     with pytest.raises(Exception, match="leg_gains"):
         ROBOT.gains("soft")
+
+
+def test_randomization_levels_interpolate_from_the_nominal_model():
+    dr = DomainRandomization()
+    assert dr.scaled(1.0) is dr
+    zero = dr.scaled(0.0)
+    assert zero.friction == (1.0, 1.0) and zero.kp_scale == (1.0, 1.0) and zero.motor_strength == (1.0, 1.0)
+    assert zero.payload_mass == (0.0, 0.0) and zero.base_mass_delta == (0.0, 0.0)
+    assert zero.push_velocity == 0.0 and zero.obs_noise_q == 0.0 and zero.action_delay == (0.0, 0.0)
+    assert zero.push_interval == dr.push_interval and zero.enabled  # intervals are not ranges
+    half = dr.scaled(0.5)
+    assert half.friction == pytest.approx((0.675, 1.125)) and half.payload_mass == pytest.approx((0.0, 1.75))
+    assert half.disturbance_torque == pytest.approx(dr.disturbance_torque / 2)
+    for bad in (-0.1, 1.5, float("nan")):
+        with pytest.raises(ValueError, match="randomisation level"):
+            dr.scaled(bad)
+
+
+def test_randomization_curriculum_widens_on_standing_and_narrows_on_falls():
+    rc = RandomizationCurriculum(enabled=True, initial=0.2, step=0.1, window=4, raise_below=0.3, lower_above=0.6)
+    env = LowerBodyEnv(LowerBodyEnvConfig(num_envs=2, use_latent=False, randomization_curriculum=rc), library())
+    assert env.dr_level == 0.2 and env.dr.payload_mass == pytest.approx((0.0, 0.7))
+    env._update_randomization_curriculum(np.array([False, False, False]))
+    assert env.dr_level == 0.2  # three of a window of four: no decision yet
+    env._update_randomization_curriculum(np.array([True]))  # 1 fall in 4: wider
+    assert env.dr_level == pytest.approx(0.3) and env.dr.payload_mass == pytest.approx((0.0, 1.05))
+    env._update_randomization_curriculum(np.array([True, True, False, False]))  # 50 %: stays
+    assert env.dr_level == pytest.approx(0.3)
+    env._update_randomization_curriculum(np.array([True, True, True, False]))  # 75 %: narrower
+    assert env.dr_level == pytest.approx(0.2)
+    # the episodes that start now draw from the narrowed ranges
+    env.reset(np.arange(2))
+    hand = [env.models[k].body_mass[env.robot_model.model.body(env.robot.hand_bodies[0]).id] for k in range(2)]
+    nominal = env._nominal["body_mass"][env.robot_model.model.body(env.robot.hand_bodies[0]).id]
+    assert all(m <= nominal * (1 + 0.2 * 0.2) + 0.2 * (0.9 + 3.5) + 1e-9 for m in hand)
+
+
+def test_randomization_level_travels_with_the_checkpoint(tmp_path):
+    import torch
+
+    from top_policies.lower_body.train import latest_checkpoint, train
+
+    rc = RandomizationCurriculum(enabled=True, initial=0.4)
+    cfg = LowerBodyTrainConfig(
+        env=LowerBodyEnvConfig(num_envs=4, use_latent=False, randomization_curriculum=rc),
+        ppo=PPOConfig(iterations=1, num_steps_per_env=8, save_interval=1),
+    )
+    train(cfg, str(tmp_path), library())
+    ckpt = torch.load(latest_checkpoint(str(tmp_path)), weights_only=False)
+    assert ckpt["infos"]["randomization_level"] == pytest.approx(0.4)
+    with open(tmp_path / "train_log.csv") as f:
+        assert "dr_level" in f.readline()

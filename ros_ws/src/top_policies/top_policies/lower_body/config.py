@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields, replace
 
 from top_core.retiming import DT_MAX, DT_MIN
 
@@ -108,6 +108,52 @@ class DomainRandomization:
     obs_noise_gravity: float = 0.05
     obs_noise_ang_vel: float = 0.1  # rad/s
 
+    def scaled(self, level: float) -> DomainRandomization:
+        """These ranges shrunk towards the nominal model: level 1 is this table, level 0 the
+        nominal robot (every range collapses to its nominal value: 1 for scales, 0 for deltas,
+        delays, noise and disturbance magnitudes). The intervals between pushes and disturbances
+        are not ranges and stay."""
+        if not 0.0 <= level <= 1.0:  # NaN fails both
+            raise ValueError(f"randomisation level {level!r}: expected a number in [0, 1]")
+        if level == 1.0:
+            return self
+        changes = {}
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if f.name in _NOT_RANGES:
+                continue
+            nominal = _NOMINAL_SCALE if f.name in _SCALE_RANGES else 0.0
+            if isinstance(value, tuple):
+                changes[f.name] = tuple(nominal + level * (v - nominal) for v in value)
+            else:
+                changes[f.name] = level * value
+        return replace(self, **changes)
+
+
+# how DomainRandomization.scaled reads each field: the factors whose nominal value is 1, and the
+# fields that are not ranges at all (everything else is a delta or a magnitude, nominal 0)
+_NOMINAL_SCALE = 1.0
+_SCALE_RANGES = frozenset(
+    {"friction", "link_mass_scale", "link_inertia_scale", "kp_scale", "kd_scale", "motor_strength"}
+)
+_NOT_RANGES = frozenset({"enabled", "push_interval", "disturbance_interval", "disturbance_duration"})
+
+
+@dataclass(frozen=True)
+class RandomizationCurriculum:
+    """A level in [0, 1] that scales the randomisation ranges (DomainRandomization.scaled): it
+    starts at ``initial`` and moves by ``step`` each time ``window`` more episodes have ended,
+    up when their fall rate is below ``raise_below``, down when it is above ``lower_above``.
+    A policy that starts as a stance which stands only on the nominal model (the stiff hold
+    gains) trains under ranges it can survive, and the ranges grow as it learns."""
+
+    enabled: bool = False
+    initial: float = 0.0
+    step: float = 0.05
+    window: int = 256  # ended episodes per decision
+    raise_below: float = 0.2
+    lower_above: float = 0.5
+
 
 @dataclass(frozen=True)
 class Curriculum:
@@ -139,6 +185,7 @@ class LowerBodyEnvConfig:
     rewards: RewardWeights = field(default_factory=RewardWeights)
     randomization: DomainRandomization = field(default_factory=DomainRandomization)
     curriculum: Curriculum = field(default_factory=Curriculum)
+    randomization_curriculum: RandomizationCurriculum = field(default_factory=RandomizationCurriculum)
 
     @property
     def episode_ticks(self) -> int:

@@ -151,6 +151,9 @@ class LowerBodyEnv:
         self.disturb = np.zeros((n, 3))
         self.strength = np.ones(n)
         self.alpha = np.full(motions.num_clips, cfg.curriculum.initial if cfg.curriculum.enabled else 1.0)
+        rc = cfg.randomization_curriculum
+        self._dr_outcomes: list[bool] = []  # falls of the episodes ended since the last decision
+        self.set_randomization_level(rc.initial if rc.enabled else 1.0)
         self.episode_sums: dict[str, np.ndarray] = {}
         self._sensordata = None
         self.reset(np.arange(n))
@@ -180,7 +183,7 @@ class LowerBodyEnv:
         ids = np.asarray(ids, dtype=np.int64)
         if ids.size == 0:
             return
-        cfg, rng, robot, dr = self.cfg, self.rng, self.robot, self.cfg.randomization
+        cfg, rng, robot, dr = self.cfg, self.rng, self.robot, self.dr
         self.clip[ids] = rng.integers(0, self.motions.num_clips, ids.size)
         lo, hi = cfg.dt_range
         self.dt[ids] = rng.uniform(lo, hi, ids.size)
@@ -224,7 +227,7 @@ class LowerBodyEnv:
         self.disturb_until[ids] = 0.0
 
     def _randomize(self, k: int) -> None:
-        m, nom, rng, dr = self.models[k], self._nominal, self.rng, self.cfg.randomization
+        m, nom, rng, dr = self.models[k], self._nominal, self.rng, self.dr
         u = rng.uniform
         m.geom_friction[:] = nom["geom_friction"]
         m.geom_friction[:, 0] *= u(*dr.friction)
@@ -261,7 +264,7 @@ class LowerBodyEnv:
         dq = s[:, self._qvel0 + self._didx]
         quat = s[:, self._qpos0 + 3 : self._qpos0 + 7]
         ang = s[:, self._qvel0 + 3 : self._qvel0 + 6]  # base frame for a free joint
-        dr = self.cfg.randomization
+        dr = self.dr
         pg = projected_gravity_batch(quat)
         if noise and dr.enabled:
             r = self.rng
@@ -301,7 +304,7 @@ class LowerBodyEnv:
         self.prev_leg_target = leg_t
         # disturbances: base pushes (velocity impulses) and base torques
         t = self.ticks * cfg.control_period
-        dr = cfg.randomization
+        dr = self.dr
         push = t >= self.next_push
         if push.any():
             self.state[push, self._qvel0 : self._qvel0 + 2] += self.rng.uniform(
@@ -377,6 +380,7 @@ class LowerBodyEnv:
         if done.any():
             ids = np.flatnonzero(done)
             self._update_curriculum(ids, fallen[ids])
+            self._update_randomization_curriculum(fallen[ids])
             info["episode"] = {k: float(v[ids].mean() / cfg.episode_length) for k, v in self.episode_sums.items()}
             for v in self.episode_sums.values():
                 v[ids] = 0.0
@@ -390,3 +394,22 @@ class LowerBodyEnv:
             return
         for clip, f in zip(self.clip[ids], fell, strict=True):
             self.alpha[clip] = float(np.clip(self.alpha[clip] + (-c.step_down if f else c.step_up), 0.0, 1.0))
+
+    def set_randomization_level(self, level: float) -> None:
+        """Randomise the episodes that start from now on with the ranges scaled to ``level``."""
+        self.dr = self.cfg.randomization.scaled(level)
+        self.dr_level = float(level)
+
+    def _update_randomization_curriculum(self, fell: np.ndarray) -> None:
+        rc = self.cfg.randomization_curriculum
+        if not rc.enabled:
+            return
+        self._dr_outcomes.extend(bool(f) for f in fell)
+        if len(self._dr_outcomes) < rc.window:
+            return
+        rate = float(np.mean(self._dr_outcomes))
+        self._dr_outcomes.clear()
+        if rate < rc.raise_below:
+            self.set_randomization_level(min(1.0, self.dr_level + rc.step))
+        elif rate > rc.lower_above:
+            self.set_randomization_level(max(0.0, self.dr_level - rc.step))

@@ -212,6 +212,8 @@ def train(cfg: LowerBodyTrainConfig, out: str, motions, resume: bool = False, co
                 f"the curriculum restarts at alpha {cfg.env.curriculum.initial}",
                 flush=True,
             )
+        if cfg.env.randomization_curriculum.enabled and "randomization_level" in infos:
+            env.env.set_randomization_level(float(infos["randomization_level"]))  # resumes where it was
         print(f"[train lower] resumed from {ckpt} (iteration {runner.current_learning_iteration})", flush=True)
     from top_policies.lower_body.export import export
 
@@ -241,17 +243,20 @@ def train(cfg: LowerBodyTrainConfig, out: str, motions, resume: bool = False, co
             **stats,
         }
         log.write(row)
+        level = f" randomisation {stats['dr_level']:.2f}" if "dr_level" in stats else ""
         print(
             f"[train lower] it {done_it}/{cfg.ppo.iterations} reward {stats['mean_reward']:.4f} "
-            f"fall_rate {stats['fall_rate']:.3f} alpha {stats['alpha_mean']:.2f} ({row['steps_per_s']} steps/s)",
+            f"fall_rate {stats['fall_rate']:.3f} alpha {stats['alpha_mean']:.2f}{level} ({row['steps_per_s']} steps/s)",
             flush=True,
         )
-        runner.save(os.path.join(out, f"model_{done_it}.pt"), infos={"curriculum_alpha": env.env.alpha.tolist()})
+        infos = {"curriculum_alpha": env.env.alpha.tolist(), "randomization_level": env.env.dr_level}
+        runner.save(os.path.join(out, f"model_{done_it}.pt"), infos=infos)
         _prune(out, keep=2)
         if done_it % cfg.ppo.save_interval == 0 or done_it >= cfg.ppo.iterations:
             # every checkpoint step is usable: ONNX + metadata + curves follow the newest checkpoint
             meta = export(runner, env.env, cfg, out)
-            _plot(os.path.join(out, "train_log.csv"), os.path.join(out, "curves.png"))
+            keys = ("mean_reward", "fall_rate", "alpha_mean") + (("dr_level",) if "dr_level" in stats else ())
+            _plot(os.path.join(out, "train_log.csv"), os.path.join(out, "curves.png"), keys)
     if not meta:  # nothing left to train: the newest export stands
         from top_policies.model_metadata import load_policy_metadata
 
@@ -280,12 +285,15 @@ def _learn_chunk(runner, env, n: int) -> dict:
     finally:
         env.step = orig_step
     # fall_rate: share of the episodes that ended in this chunk which ended by falling
-    return {
+    stats = {
         "mean_reward": r_sum / max(r_n, 1),
         "fall_rate": falls / max(ended, 1.0),
         "episodes": int(ended),
         "alpha_mean": float(e.alpha.mean()),
     }
+    if e.cfg.randomization_curriculum.enabled:
+        stats["dr_level"] = e.dr_level  # the randomisation ranges' scale at the chunk's end
+    return stats
 
 
 def _prune(out: str, keep: int) -> None:
