@@ -50,3 +50,28 @@ def test_a_completed_episode_ends_settle_ticks_past_the_last_frame_however_long_
 def test_a_fall_ends_the_episode_at_the_fall():
     log = _episode(SimpleNamespace(), SimpleNamespace(source_id="s"), collector(80, 1000), 100, None, 0.5)
     assert not log.completed and log.fell_at == 0.5 and log.t[-1] == 0.5 and len(log.t) == 25
+
+
+def test_a_sample_lost_mid_episode_is_an_error_never_a_shorter_episode():
+    import pytest
+
+    clip = SimpleNamespace(source_id="synthetic/lost")
+    for topic, lose in (("/joint_states", "js"), ("/sim/ground_truth", "gt"), ("/joint_command", "legs")):
+        col = collector(40, 10)
+        del getattr(col, lose)[12 * P]
+        with pytest.raises(RuntimeError, match=f"lost {topic}.*later ticks arrived"):
+            _episode(SimpleNamespace(), clip, col, 100, 10 * P * 1e-9 + 0.02, None)
+    col = collector(40, 10)
+    del col.target[12 * P]
+    with pytest.raises(RuntimeError, match="lost /top/target at sim time 0.24"):
+        _episode(SimpleNamespace(), clip, col, 100, 10 * P * 1e-9 + 0.02, None)
+
+
+def test_a_tick_the_sim_never_answered_ends_the_episode_there():
+    col = collector(20, 1000)  # no completion: the graph stopped while the motion ran
+    for ns in (20 * P, 21 * P):
+        col.js.pop(ns, None)
+        col.gt.pop(ns, None)
+    col.target[20 * P] = col.target[19 * P]
+    log = _episode(SimpleNamespace(), SimpleNamespace(source_id="s"), col, 100, None, None)
+    assert len(log.t) == 19 and not log.completed

@@ -69,7 +69,7 @@ def cmd_demo(args) -> int:
 
     if args.sim_only:
         return _demo_sim_only(args)
-    demo.run(args.out, video=args.video)
+    demo.run(args.out, video=args.video, seconds=args.seconds)
     return 0
 
 
@@ -249,6 +249,9 @@ def _register_optional(sub) -> None:
     from top_bringup.report import register as register_report
 
     register_report(sub)
+    from top_bringup.stress import register as register_stress
+
+    register_stress(sub)
     try:
         from top_policies.vae.train import register as register_vae
     except ImportError as e:  # torch missing: the runtime set alone still runs the graph
@@ -284,6 +287,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--video",
         action="store_true",
         help="also write an offscreen video per run (software rendering in a child process: about 5 more minutes)",
+    )
+    s.add_argument(
+        "--seconds", type=float, help="play only the clip's first SECONDS of source motion (default: all of it)"
     )
     s.add_argument("--sim-only", action="store_true", help="only the simulator on its hold controller")
     s.add_argument("--duration", type=float, default=10.0, help="sim seconds (--sim-only)")

@@ -29,7 +29,20 @@ def _models(root: str) -> tuple[list[str], str, str]:
     return ["fixed:0.05", "fixed:0.01"], lower, "TOP is not trained yet: comparing fixed dt 0.05 with 0.01"
 
 
-def run(out_root: str = "runs/demo", clip_index: int = 0, video: bool = False) -> dict:
+def first_seconds(clip, seconds: float | None):
+    """``clip`` cut to its first ``seconds`` of source motion (the whole clip for None)."""
+    if seconds is None:
+        return clip
+    from dataclasses import replace
+
+    from top_core.config import check_range
+
+    check_range("demo seconds", seconds, 0.02, float("inf"))
+    n = min(clip.frames, int(round(seconds / clip.dt)) + 1)
+    return replace(clip, positions=clip.positions[:n], velocities=clip.velocities[:n])
+
+
+def run(out_root: str = "runs/demo", clip_index: int = 0, video: bool = False, seconds: float | None = None) -> dict:
     from top_bringup.graph_eval import run_clip_graph
     from top_motion.bag import load_clips
     from top_policies.evaluation.metrics import COLUMNS, episode_metrics
@@ -40,7 +53,7 @@ def run(out_root: str = "runs/demo", clip_index: int = 0, video: bool = False) -
     controllers, lower, notice = _models(root)
     if not os.path.isfile(os.path.join(lower, "policy.onnx")):
         raise FileNotFoundError(f"no lower-body policy under {root}/models: train one with `top train lower`")
-    clip = load_clips(os.path.join(root, "bags", "demo_T"))[clip_index]
+    clip = first_seconds(load_clips(os.path.join(root, "bags", "demo_T"))[clip_index], seconds)
     out = os.path.abspath(os.path.join(out_root, datetime.datetime.now(datetime.UTC).strftime("%Y%m%dT%H%M%S")))
     os.makedirs(out, exist_ok=True)
     if notice:

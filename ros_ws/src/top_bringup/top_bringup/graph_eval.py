@@ -63,6 +63,11 @@ class _Collector:
         n.create_subscription(SimStatus, "/sim/status", self.status.append, c)
         self.cmd_sub = n.create_subscription(JointCommand, "/joint_command", self._cmd, c)
 
+    @property
+    def lock(self):
+        """Held while a callback runs: take it to read the dicts while the graph runs."""
+        return self._probe.lock
+
     def heard_everything(self) -> bool:
         return (
             bool(self.js)
@@ -174,7 +179,7 @@ def run_clip_graph(
     # loop. Concurrent graph evaluations need their own ROS_DOMAIN_ID.
     launcher = Launcher(control_graph(spec, bag, record), log=lines.append)
     n_frames = clip.positions.shape[0]
-    settle, complete_at, fell_at = 0, None, None
+    settle, complete_at, fell_at, end_t = 0, None, None, None
     try:
         launcher.start()
         launcher.wait_ready()
@@ -199,17 +204,26 @@ def run_clip_graph(
                 newest, moved = ts[-1], time.monotonic()
             _check_progress(launcher, clip, lines, max(newest, 0), moved, "no new /top/target tick")
             for ns in ts[seen:]:
-                tg = col.target[ns]
-                if tg.motion_complete:
+                if col.target[ns].motion_complete:
                     complete_at = complete_at if complete_at is not None else ns * 1e-9 + 0.02
                     settle += 1
+                    if settle == SETTLE_TICKS:
+                        end_t = ns * 1e-9 + 0.02
             seen = len(ts)
-            fallen = [s for s in col.status if s.fallen]
+            if end_t is None and ts and ts[-1] * 1e-9 >= max_time:
+                end_t = ts[-1] * 1e-9
+            # the outcome is decided by sim time, never by how far the graph ran before this loop
+            # looked: a fall counts only up to the episode's end, and the end is declared only
+            # once the statuses up to it have arrived (a late fall status would flip the result)
+            with col.lock:
+                statuses = list(col.status)
+            fallen = [st.sim_time for st in statuses if st.fallen and (end_t is None or st.sim_time <= end_t + 1e-9)]
             if fallen:
-                fell_at = fallen[0].sim_time
+                fell_at = min(fallen)
                 break
-            if settle >= SETTLE_TICKS or (ts and ts[-1] * 1e-9 >= max_time):
+            if end_t is not None and statuses and max(st.sim_time for st in statuses) >= end_t - 1e-9:
                 break
+            _drain(col)
         else:
             newest = max(col.target, default=None)
             raise TimeoutError(
@@ -221,6 +235,13 @@ def run_clip_graph(
         launcher.stop()
         col.close()
         shutil.rmtree(tmp, ignore_errors=True)
+    timeouts = max((st.lockstep_timeouts for st in col.status), default=0)
+    if timeouts:
+        raise RuntimeError(
+            f"graph evaluation of {clip.source_id}: the sim stepped {timeouts} tick(s) on its lockstep_timeout, "
+            "without every awaited command, so the run depends on the machine's load; no metrics are given "
+            "(raise sim_bridge.lockstep_timeout or lower the load). Last node output:\n" + "\n".join(lines)
+        )
     log = _episode(spec, clip, col, n_frames, complete_at, fell_at)
     if video and col.js:
         try:
@@ -262,18 +283,51 @@ def render_replay(col: _Collector, path: str, fps: float = 10.0) -> str:
     return render_poses_in_subprocess(np.array(times), np.array(rows), path, fps=fps)
 
 
+TICK_NS = 20_000_000  # the control period in /clock nanoseconds
+
+
+def _drain(col: _Collector, timeout: float = 10.0) -> None:
+    """Before the graph is stopped: wait until the collector holds what every answered tick
+    needs (a starved collector receives late; once the publishers are gone, what it has not
+    received is lost)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        with col.lock:
+            stamps = sorted(col.target)[:-1]  # the newest target's answer may not exist yet
+            complete = all(ns + TICK_NS in col.js and ns + TICK_NS in col.gt and ns in col.legs for ns in stamps)
+        if complete:
+            return
+        time.sleep(0.05)
+
+
+def _lost(clip, topic: str, ns: int) -> str:
+    return (
+        f"graph evaluation of {clip.source_id}: the collector lost {topic} at sim time {ns * 1e-9:.2f} s while "
+        "later ticks arrived; the episode would be rebuilt from a subset of its ticks, so no metrics are given"
+    )
+
+
 def _episode(spec, clip, col: _Collector, n_frames: int, complete_at, fell_at) -> EpisodeLog:
     robot = get_robot()
     kin = Simulator(SimConfig())  # free-base kinematics of the measured state
     names = list(robot.joint_names)
     rec = EpisodeRecorder(robot, clip.source_id, n_frames, 0.02, kin.robot_model.default_qpos()[0:3])
     # one row per control tick that the sim answered: the state after the command of stamp t
-    stamps = sorted(ns for ns in col.target if ns + 20_000_000 in col.js and ns in col.legs)
-    for ns in stamps:
-        nxt = ns + 20_000_000
-        js, tg, gt = col.js[nxt], col.target[ns], col.gt.get(nxt)
-        if gt is None:
-            continue
+    stamps = sorted(col.target)
+    answered = [ns for ns in stamps if ns + TICK_NS in col.js]
+    last_answered = answered[-1] if answered else -1
+    for i, ns in enumerate(stamps):
+        nxt = ns + TICK_NS
+        js, tg, gt, lc = col.js.get(nxt), col.target[ns], col.gt.get(nxt), col.legs.get(ns)
+        if i and ns - stamps[i - 1] != TICK_NS:
+            raise RuntimeError(_lost(clip, "/top/target", stamps[i - 1] + TICK_NS))
+        gap = [
+            t for t, m in (("/joint_states", js), ("/sim/ground_truth", gt), ("/joint_command (legs)", lc)) if m is None
+        ]
+        if gap:
+            if ns < last_answered:  # later ticks were heard: this one was lost, not unfinished
+                raise RuntimeError(_lost(clip, gap[0], nxt if gap[0] != "/joint_command (legs)" else ns))
+            break  # the graph stopped before the sim answered this tick
         q = np.array([js.position[js.name.index(n)] for n in names])
         p, o = gt.pose.pose.position, gt.pose.pose.orientation
         quat = np.array([o.w, o.x, o.y, o.z])
@@ -284,7 +338,6 @@ def _episode(spec, clip, col: _Collector, n_frames: int, complete_at, fell_at) -
         mujoco.mj_kinematics(kin.model, d)
         tq = np.array([tg.position[list(tg.joint_names).index(n)] for n in robot.upper_joint_names])
         st = col.stab.get(nxt)
-        lc = col.legs[ns]
         rec.record(
             nxt * 1e-9,
             q,

@@ -27,6 +27,7 @@ uint32 clamped_targets          # accepted commands whose targets were clamped t
 uint32 mujoco_warnings          # sum of MuJoCo's warning counters
 uint64 control_ticks            # control periods stepped since the node started
 uint32 deadline_misses          # realtime mode: ticks that started more than one period late
+uint32 lockstep_timeouts        # lockstep mode: ticks stepped on lockstep_timeout, without every awaited command
 bool fault                      # non-finite physics state: the sim stopped stepping
 string fault_reason
 string state_hash                # first 16 hex chars of sha256(qpos, qvel, act, ctrl, time): determinism checks

@@ -61,7 +61,7 @@ class LowerBodyPolicy(TopNode):
         # stand by PD alone (a realtime graph can tick before every input has arrived)
         self.hold_kp = self.robot.hold_kp[self.robot.leg_indices].tolist()
         self.hold_kd = self.robot.hold_kd[self.robot.leg_indices].tolist()
-        self.pub = self.create_publisher(JointCommand, "/joint_command", qos.CONTROL)
+        self.pub = self.create_publisher(JointCommand, "/joint_command", qos.CONTROL_OUT)
         self.create_subscription(JointState, "/joint_states", self.on_state, qos.CONTROL)
         self.create_subscription(Imu, "/imu", self.on_imu, qos.CONTROL)
         self.create_subscription(MotionTarget, "/top/target", self.on_target, qos.CONTROL)

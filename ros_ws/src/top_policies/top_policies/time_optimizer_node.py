@@ -83,7 +83,7 @@ class TimeOptimizer(TopNode):
         self.core = TimeOptimizerCore(
             p.mode, p.fixed_dt, p.control_period, p.horizon, p.k, p.weight_order, dt_source, max_lag=p.max_lag
         )
-        self.pub = self.create_publisher(MotionTarget, "/top/target", qos.CONTROL)
+        self.pub = self.create_publisher(MotionTarget, "/top/target", qos.CONTROL_OUT)
         if p.use_latent:
             self.create_subscription(MotionClip, "/reference/clip", self.on_clip, qos.REFERENCE)
         else:

@@ -19,7 +19,7 @@ class UpperBodyTracker(TopNode):
         idx = self.robot.upper_indices
         self.kp = self.robot.kp[idx].tolist()
         self.kd = self.robot.kd[idx].tolist()
-        self.pub = self.create_publisher(JointCommand, "/joint_command", qos.CONTROL)
+        self.pub = self.create_publisher(JointCommand, "/joint_command", qos.CONTROL_OUT)
         self.create_subscription(MotionTarget, "/top/target", self.on_target, qos.CONTROL)
         self.set_state("running", ready=True)
 

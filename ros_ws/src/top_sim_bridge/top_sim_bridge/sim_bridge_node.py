@@ -52,10 +52,12 @@ class SimBridgeParams:
         ("legs", "upper"), "joint groups whose commands the lockstep waits for (empty: free-run)"
     )
     lockstep_timeout: float = param(
-        1.0,
-        "wall seconds to wait for commands before stepping anyway (after the whole graph has answered once)",
+        30.0,
+        "wall seconds to wait for commands before stepping anyway (after the whole graph has answered "
+        "once): a dead commander's bound; a tick stepped on it breaks reproducibility and is counted "
+        "in /sim/status lockstep_timeouts",
         0.01,
-        60.0,
+        600.0,
     )
     start_timeout: float = param(
         60.0,
@@ -117,11 +119,11 @@ class SimBridge(TopNode):
         self.answered: set[str] = set()
 
         self.pub_clock = self.create_publisher(Clock, "/clock", qos.CLOCK)
-        self.pub_js = self.create_publisher(JointState, "/joint_states", qos.CONTROL)
-        self.pub_imu = self.create_publisher(Imu, "/imu", qos.CONTROL)
-        self.pub_gt = self.create_publisher(Odometry, "/sim/ground_truth", qos.CONTROL)
-        self.pub_stab = self.create_publisher(StabilityState, "/sim/stability", qos.CONTROL)
-        self.pub_status = self.create_publisher(SimStatus, "/sim/status", qos.CONTROL)
+        self.pub_js = self.create_publisher(JointState, "/joint_states", qos.CONTROL_OUT)
+        self.pub_imu = self.create_publisher(Imu, "/imu", qos.CONTROL_OUT)
+        self.pub_gt = self.create_publisher(Odometry, "/sim/ground_truth", qos.CONTROL_OUT)
+        self.pub_stab = self.create_publisher(StabilityState, "/sim/stability", qos.CONTROL_OUT)
+        self.pub_status = self.create_publisher(SimStatus, "/sim/status", qos.CONTROL_OUT)
         self.create_subscription(JointCommand, "/joint_command", self.on_command, qos.CONTROL)
         self.create_service(Reset, "/sim/reset", self.on_reset)
         self.create_service(Push, "/sim/push", self.on_push)
@@ -143,6 +145,7 @@ class SimBridge(TopNode):
         self._state_wall = time.monotonic()
         self._graph_answered = False  # every awaited group has answered one state
         self._deadline_misses = 0
+        self._lockstep_timeouts = 0  # ticks stepped without every awaited command: not reproducible
         self._ticks = 0
         self._start_wall = time.monotonic()
         self.publish_state()
@@ -210,8 +213,10 @@ class SimBridge(TopNode):
                 "/joint_command",
                 "lockstep_timeout",
                 f"no command for {len(missing)} joint(s) (e.g. {missing[:3]}) within "
-                f"{self.params.lockstep_timeout} s; stepping with the latest commands (watchdog applies)",
+                f"{self.params.lockstep_timeout} s; stepping with the latest commands (watchdog applies); "
+                "from here on the run is not reproducible",
             )
+            self._lockstep_timeouts += 1
             self.advance()
         elif not self._graph_answered:
             started = time.monotonic() - self._start_wall
@@ -361,6 +366,7 @@ class SimBridge(TopNode):
         msg.mujoco_warnings = sim.mujoco_warnings()
         msg.control_ticks = self._ticks
         msg.deadline_misses = self._deadline_misses
+        msg.lockstep_timeouts = self._lockstep_timeouts
         msg.fault = sim.fault
         msg.fault_reason = sim.fault_reason
         msg.state_hash = sim.state_hash()[:16]

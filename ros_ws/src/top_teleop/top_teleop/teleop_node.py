@@ -174,7 +174,9 @@ class Teleop(TopNode):
         )
         self.session_id = p.session_id or f"teleop/{self.kind}/{int(time.time())}"
         self.pub = self.create_publisher(MotionFrame, p.motion_topic, qos.REFERENCE)
-        self.pub_pose = self.create_publisher(HumanPose, p.pose_topic, qos.CONTROL) if self.kind != "topic" else None
+        self.pub_pose = (
+            self.create_publisher(HumanPose, p.pose_topic, qos.CONTROL_OUT) if self.kind != "topic" else None
+        )
         self.create_service(Trigger, "~/calibrate", self.on_calibrate)
         # The file's last frame is sent long before the robot, slowed by TOP and lagging behind,
         # has executed it: a session that records the robot ends when the time optimizer says so.
