@@ -118,7 +118,7 @@ def bench_lockstep_graph(seconds: float = 10.0, repeats: int = 3) -> tuple[dict,
     }
 
 
-def bench_graph_latency(mode: str, seconds: float = 10.0) -> dict:
+def bench_graph_latency(mode: str, seconds: float = 10.0, processes: dict | None = None, sim_nice: int = 0) -> dict:
     """The full control graph (sim_bridge, bag_player, [motion_encoder], time_optimizer,
     upper_body_tracker, lower_body_policy) on the demo bag: wall time from the arrival of a
     /joint_states message to the arrival of the leg /joint_command that answers it (same stamp),
@@ -129,7 +129,7 @@ def bench_graph_latency(mode: str, seconds: float = 10.0) -> dict:
     from top_bringup.graph_eval import control_graph
     from top_bringup.launcher import Launcher
     from top_core.robots import get_robot
-    from top_msgs.msg import JointCommand
+    from top_msgs.msg import JointCommand, SimStatus
     from top_policies.evaluation.runner import ControllerSpec, default_dirs
     from top_ros import qos
     from top_ros.conversions import stamp_to_ns
@@ -140,11 +140,11 @@ def bench_graph_latency(mode: str, seconds: float = 10.0) -> dict:
     text = "top" if os.path.isfile(os.path.join(dirs["top_dir"], "policy.onnx")) else "fixed:0.01"
     spec = ControllerSpec.parse(text, **dirs)
     bag = os.path.join(root, "bags", "demo_T")
-    base = control_graph(spec, bag)
+    base = control_graph(spec, bag, processes=processes)
     nodes = []
     for n in base.nodes:
         if n.name == "sim_bridge":
-            n = NodeSpec(**{**n.__dict__, "parameters": {**n.parameters, "mode": mode}})
+            n = NodeSpec(**{**n.__dict__, "nice": sim_nice, "parameters": {**n.parameters, "mode": mode}})
         if n.name == "bag_player":
             n = NodeSpec(**{**n.__dict__, "parameters": {**n.parameters, "wait_for_subscribers": 1, "loop": True}})
         if n.name == "time_optimizer":
@@ -174,6 +174,12 @@ def bench_graph_latency(mode: str, seconds: float = 10.0) -> dict:
         if ns in seen_js:
             lat.append(time.perf_counter() - seen_js.pop(ns))
 
+    status = {}
+
+    def on_status(m):
+        status.update(deadline_misses=int(m.deadline_misses), ticks=int(m.control_ticks))
+
+    node.create_subscription(SimStatus, "/sim/status", on_status, qos.OBSERVE)
     node.create_subscription(JointState, "/joint_states", on_js, qos.OBSERVE)
     node.create_subscription(JointCommand, "/joint_command", on_cmd, qos.OBSERVE)
     launcher = Launcher(graph, log=lambda _: None)
@@ -195,7 +201,69 @@ def bench_graph_latency(mode: str, seconds: float = 10.0) -> dict:
     }
     if sim_t["wall1"] and sim_t["wall0"] and sim_t["wall1"] > sim_t["wall0"]:
         out["rtf"] = (sim_t["last"] - sim_t["first"]) / (sim_t["wall1"] - sim_t["wall0"])
+    if status:
+        out.update(status)
     return out
+
+
+# Realtime levers, measured one at a time on the full TOP graph (bench_levers): the environment
+# of every node process (top_ros.runtime_options), the process layout, the sim's priority.
+LEVERS = (
+    ("baseline (one process per node, SingleThreadedExecutor)", {"TOP_EXECUTOR": "single"}, None, 0),
+    ("EventsExecutor (the default now)", {"TOP_EXECUTOR": "events"}, None, 0),
+    ("gc.freeze after load, no collection inside a callback", {"TOP_EXECUTOR": "single", "TOP_GC": "freeze"}, None, 0),
+    ("no parameter services, no /rosout", {"TOP_EXECUTOR": "single", "TOP_ROS_SERVICES": "off"}, None, 0),
+    ("control chain in one process", {"TOP_EXECUTOR": "single"}, "chain", 0),
+    ("sim at nice -10", {"TOP_EXECUTOR": "single"}, None, -10),
+    (
+        "EventsExecutor + gc.freeze + no parameter services or /rosout",
+        {"TOP_EXECUTOR": "events", "TOP_GC": "freeze", "TOP_ROS_SERVICES": "off"},
+        None,
+        0,
+    ),
+    ("EventsExecutor + control chain in one process", {"TOP_EXECUTOR": "events"}, "chain", 0),
+    (
+        "all of the above",
+        {"TOP_EXECUTOR": "events", "TOP_GC": "freeze", "TOP_ROS_SERVICES": "off"},
+        "chain",
+        -10,
+    ),
+)
+
+
+def bench_levers(seconds: float = 20.0) -> list[dict]:
+    """The realtime full TOP graph under each lever of LEVERS: state-to-command latency p50 / p99
+    and the sim's missed deadlines over ``seconds`` of sim time."""
+    from top_bringup.graph_eval import CONTROL_CHAIN
+
+    rows = []
+    for label, env, processes, nice in LEVERS:
+        saved = {k: os.environ.get(k) for k in env}
+        os.environ.update(env)
+        try:
+            r = bench_graph_latency("realtime", seconds, CONTROL_CHAIN if processes else None, nice)
+        finally:
+            for k, v in saved.items():
+                if v is None:
+                    os.environ.pop(k, None)
+                else:
+                    os.environ[k] = v
+        rows.append({"lever": label, **r})
+        print(f"[bench levers] {label}: {r}", flush=True)
+    return rows
+
+
+def levers_markdown(rows: list[dict]) -> str:
+    lines = [
+        "| lever | p50 (ms) | p99 (ms) | deadline misses | ticks |",
+        "|---|---|---|---|---|",
+    ]
+    for r in rows:
+        misses = r.get("deadline_misses")
+        ticks = r.get("ticks")
+        share = f" ({100 * misses / ticks:.2f} %)" if misses is not None and ticks else ""
+        lines.append(f"| {r['lever']} | {r['p50_ms']:.2f} | {r['p99_ms']:.2f} | {misses}{share} | {ticks} |")
+    return "\n".join(lines)
 
 
 def bench_inference(repeats: int = 2000) -> dict:
@@ -397,6 +465,7 @@ def run(out_json: str = "bench.json", out_md: str = "docs/bench.md", quick: bool
     results["inference"] = bench_inference(200 if quick else 2000)
     results["retargeting"] = bench_retargeting(2.0 if quick else 4.0, reps)
     results["viewer"] = bench_viewer(secs, reps)
+    results["levers"] = bench_levers(2 * secs)
     with open(out_json, "w", encoding="utf-8") as f:
         json.dump(results, f, indent=2)
     os.makedirs(os.path.dirname(out_md) or ".", exist_ok=True)
@@ -449,6 +518,10 @@ def run(out_json: str = "bench.json", out_md: str = "docs/bench.md", quick: bool
     rows.append("| paper (RTX 4090): VAE / RL / TOP / total (ms) | | 1.01 / 1.74 / 1.86 / 4.62 | | |")
     rows.append("| paper (edge CPU): total (ms); control loop | | 4.88; 100 Hz | | |")
     md = "\n".join(rows) + f"\n\nMachine: {results['machine']}. Generated by `make bench`.\n"
+    md += (
+        "\nRealtime levers, one at a time, on the full graph above (state-to-command latency and the sim's "
+        f"missed 20 ms deadlines over {2 * secs:.0f} s of sim time):\n\n" + levers_markdown(results["levers"]) + "\n"
+    )
     with open(out_md, "w", encoding="utf-8") as f:
         f.write(md)
     print(md)

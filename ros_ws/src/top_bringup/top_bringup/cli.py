@@ -104,6 +104,15 @@ def _demo_sim_only(args) -> int:
 def cmd_bench(args) -> int:
     from top_bringup import bench
 
+    if args.levers:
+        rows = bench.bench_levers(args.levers)
+        with open(args.levers_markdown, "w", encoding="utf-8") as f:
+            f.write(
+                f"Realtime levers, one at a time, on the full TOP graph ({args.levers:.0f} s of sim time each; "
+                f"`top bench --levers {args.levers:g}`):\n\n" + bench.levers_markdown(rows) + "\n"
+            )
+        print(bench.levers_markdown(rows))
+        return 0
     bench.run(args.out, args.markdown, quick=args.quick)
     return 0
 
@@ -300,6 +309,8 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--out", default="bench.json")
     s.add_argument("--markdown", default="docs/bench.md")
     s.add_argument("--quick", action="store_true", help="fewer, shorter repeats")
+    s.add_argument("--levers", type=float, metavar="SECONDS", help="only the realtime levers, SECONDS of sim time each")
+    s.add_argument("--levers-markdown", default="docs/bench_levers.md", help="where --levers writes its table")
     s.set_defaults(func=cmd_bench)
 
     _register_optional(sub)

@@ -40,11 +40,20 @@ class NodeSpec:
     # clock of its graph and should not wait behind the other nodes for a core. Raising it
     # (negative values) needs CAP_SYS_NICE; without it the launcher warns and runs it at 0.
     nice: int = 0
+    # Nodes naming the same process run in one OS process, on one executor (still separate rclpy
+    # nodes exchanging topics): fewer processes for two cores to schedule, and no process switch
+    # between the nodes of a control tick. "" (the default): a process of its own.
+    process: str = ""
     parameters: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if not -20 <= self.nice <= 19:
             raise ConfigError(f"node {self.name!r}: nice={self.nice} is outside [-20, 19]")
+        if self.process and (self.terminal or self.restart):
+            raise ConfigError(
+                f"node {self.name!r}: process {self.process!r} groups nodes in one process, which cannot own "
+                "the terminal or be restarted alone; give it no process, or terminal/restart false"
+            )
 
 
 @dataclass(frozen=True)
@@ -65,6 +74,20 @@ class GraphSpec:
         terminals = [n.name for n in self.nodes if n.terminal]
         if len(terminals) > 1:
             raise ConfigError(f"graph {self.name!r}: only one node can own the terminal, got {terminals}")
+        clash = sorted({n.process for n in self.nodes if n.process} & set(names))
+        if clash:
+            raise ConfigError(f"graph {self.name!r}: process names {clash} are also node names; rename the process")
+        for group in {n.process for n in self.nodes if n.process}:
+            nices = {n.nice for n in self.nodes if n.process == group}
+            if len(nices) > 1:
+                raise ConfigError(f"graph {self.name!r}: the nodes of process {group!r} ask for different nice {nices}")
+
+    def processes(self) -> dict[str, tuple[NodeSpec, ...]]:
+        """The OS processes of the graph: a group's name, or a node's own name, to its nodes."""
+        out: dict[str, list[NodeSpec]] = {}
+        for n in self.nodes:
+            out.setdefault(n.process or n.name, []).append(n)
+        return {k: tuple(v) for k, v in out.items()}
 
 
 GRAPH_DIR = os.path.join(os.path.dirname(__file__), "graphs")

@@ -93,7 +93,13 @@ class _Collector:
         self._probe.close()
 
 
-def control_graph(spec: ControllerSpec, bag: str, record: str | None = None):
+# one process for the nodes of a control tick (a `process:` group, see graph.NodeSpec)
+CONTROL_CHAIN = {
+    n: "control_chain" for n in ("motion_encoder", "time_optimizer", "upper_body_tracker", "lower_body_policy")
+}
+
+
+def control_graph(spec: ControllerSpec, bag: str, record: str | None = None, processes: dict | None = None):
     from top_bringup.controllers import node_parameters
     from top_bringup.graph import GraphSpec, NodeSpec
 
@@ -136,6 +142,8 @@ def control_graph(spec: ControllerSpec, bag: str, record: str | None = None):
                 },
             )
         )
+    if processes:
+        nodes = [NodeSpec(**{**n.__dict__, "process": processes.get(n.name, "")}) for n in nodes]
     return GraphSpec(name="graph_eval", nodes=tuple(nodes), ready_timeout=60.0, grace_period=3.0)
 
 
@@ -165,6 +173,7 @@ def run_clip_graph(
     timeout: float = 900.0,
     record: str | None = None,
     video: str | None = None,
+    processes: dict | None = None,
 ) -> EpisodeLog:
     from top_bringup.launcher import Launcher
     from top_motion.bag import write_clips
@@ -177,7 +186,7 @@ def run_clip_graph(
     # NOTE: the video is rendered after the run from the recorded states (a kinematic replay), not
     # by the sim during it, so software-Mesa rendering (~0.1 s a frame) stays out of the lockstep
     # loop. Concurrent graph evaluations need their own ROS_DOMAIN_ID.
-    launcher = Launcher(control_graph(spec, bag, record), log=lines.append)
+    launcher = Launcher(control_graph(spec, bag, record, processes), log=lines.append)
     n_frames = clip.positions.shape[0]
     settle, complete_at, fell_at, end_t = 0, None, None, None
     try:

@@ -89,21 +89,36 @@ class Launcher:
         self.lines: dict[str, list[str]] = {}
 
     # ----------------------------------------------------------- processes
-    def _params_file(self, spec: NodeSpec) -> str:
+    def _params_file(self, label: str, specs: tuple[NodeSpec, ...]) -> str:
         # ${TOP_ROOT} (and other ${VARS}) in string parameters: graph files name repo paths portably
         env = node_environment()
-        params = {k: _expand(v, env) for k, v in spec.parameters.items()}
-        params["use_sim_time"] = spec.use_sim_time
-        path = os.path.join(self._tmp, f"{spec.name}.yaml")
+        sections = {}
+        for spec in specs:
+            params = {k: _expand(v, env) for k, v in spec.parameters.items()}
+            params["use_sim_time"] = spec.use_sim_time
+            sections[spec.name] = {"ros__parameters": params}
+        path = os.path.join(self._tmp, f"{label}.yaml")
         with open(path, "w", encoding="utf-8") as f:
-            yaml.safe_dump({spec.name: {"ros__parameters": params}}, f)
+            yaml.safe_dump(sections, f)
         return path
 
     def _start(self, spec: NodeSpec) -> Proc:
-        exe = executable_path(spec.executable)
-        # A .py file runs on this interpreter (the venv's), whatever its shebang says.
-        prefix = [sys.executable, exe] if exe.endswith(".py") else [exe]
-        cmd = [*prefix, "--ros-args", "-r", f"__node:={spec.name}", "--params-file", self._params_file(spec)]
+        return self._start_process(spec.name, (spec,))[0]
+
+    def _start_process(self, label: str, specs: tuple[NodeSpec, ...]) -> list[Proc]:
+        """One OS process for ``specs``: a node's own executable, or a process group (top_ros.group)."""
+        spec = specs[0]
+        if spec.process:
+            for s in specs:
+                executable_path(s.executable)  # a missing executable is named before anything starts
+            nodes = [a for s in specs for a in ("--node", f"{s.executable}={s.name}")]
+            cmd = [sys.executable, "-m", "top_ros.group", *nodes, "--ros-args"]
+        else:
+            exe = executable_path(spec.executable)
+            # A .py file runs on this interpreter (the venv's), whatever its shebang says.
+            prefix = [sys.executable, exe] if exe.endswith(".py") else [exe]
+            cmd = [*prefix, "--ros-args", "-r", f"__node:={spec.name}"]
+        cmd += ["--params-file", self._params_file(label, specs)]
         if spec.terminal:
             # Inherits the terminal (and its process group, to keep the controlling tty).
             popen = subprocess.Popen(cmd, env=node_environment())
@@ -119,13 +134,16 @@ class Launcher:
                 start_new_session=True,
             )
             proc = Proc(spec, popen)
-            t = threading.Thread(target=self._pump, args=(spec.name, popen), daemon=True)
+            t = threading.Thread(target=self._pump, args=(label, [s.name for s in specs], popen), daemon=True)
             t.start()
             proc.threads.append(t)
         if spec.nice:
-            self._set_priority(spec.name, popen.pid, spec.nice)
-        self.procs[spec.name] = proc
-        return proc
+            self._set_priority(label, popen.pid, spec.nice)
+        # every node of a group is supervised through the one process they share
+        procs = [proc] + [Proc(s, popen) for s in specs[1:]]
+        for p in procs:
+            self.procs[p.spec.name] = p
+        return procs
 
     def _set_priority(self, name: str, pid: int, nice: int) -> None:
         try:
@@ -138,15 +156,16 @@ class Launcher:
         except ProcessLookupError:
             pass  # it exited already; the monitor reports that
 
-    def _pump(self, name: str, popen: subprocess.Popen) -> None:
-        buf = self.lines.setdefault(name, [])
+    def _pump(self, label: str, names: list[str], popen: subprocess.Popen) -> None:
+        bufs = [self.lines.setdefault(name, []) for name in names]
         for line in popen.stdout:
             line = line.rstrip("\n")
-            buf.append(line)
-            if len(buf) > 2000:
-                del buf[:1000]
+            for buf in bufs:
+                buf.append(line)
+                if len(buf) > 2000:
+                    del buf[:1000]
             if not self._quiet:
-                self._log(f"[{name}] {line}")
+                self._log(f"[{label}] {line}")
 
     def check(self) -> None:
         """Refuse a graph whose nodes are given parameters they do not declare, before anything starts."""
@@ -157,9 +176,16 @@ class Launcher:
 
     def start(self) -> None:
         self.check()
-        for spec in self.graph.nodes:
-            self._start(spec)
-        self._log(f"[launch] started {len(self.procs)} node(s) of graph {self.graph.name!r}: {', '.join(self.procs)}")
+        groups = self.graph.processes()
+        for label, specs in groups.items():
+            self._start_process(label, specs)
+        self._log(
+            f"[launch] started {len(self.procs)} node(s) of graph {self.graph.name!r} in {len(groups)} process(es): "
+            + ", ".join(
+                label if len(specs) == 1 else f"{label} ({', '.join(s.name for s in specs)})"
+                for label, specs in groups.items()
+            )
+        )
 
     # ----------------------------------------------------------- readiness
     def wait_ready(self) -> None:
@@ -257,7 +283,7 @@ class Launcher:
     def stop(self) -> None:
         """SIGINT, then SIGTERM, then SIGKILL, each after the grace period."""
         self._stopping = True
-        live = [p for p in self.procs.values() if p.popen.poll() is None]
+        live = list({id(p.popen): p for p in self.procs.values() if p.popen.poll() is None}.values())
         for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
             for p in live:
                 if p.popen.poll() is None:

@@ -25,10 +25,13 @@ import time
 from dataclasses import dataclass, field
 
 
-def _spin(stop) -> None:
+def _spin(stop, parent: int) -> None:
     x = 0
     while not stop.is_set():
-        x = (x * 7 + 1) % 1_000_003
+        for _ in range(100_000):
+            x = (x * 7 + 1) % 1_000_003
+        if os.getppid() != parent:  # the series was killed without stopping its load
+            return
 
 
 @dataclass
@@ -46,7 +49,7 @@ class Load:
         ctx = multiprocessing.get_context("spawn")
         self._stop = ctx.Event()
         for _ in range(self.busy):
-            p = ctx.Process(target=_spin, args=(self._stop,), daemon=True)
+            p = ctx.Process(target=_spin, args=(self._stop, os.getpid()), daemon=True)
             p.start()
             self._procs.append(p)
         if self.other_graph:

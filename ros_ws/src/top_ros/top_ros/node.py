@@ -3,9 +3,10 @@
 
 from __future__ import annotations
 
+import gc
 import sys
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import rclpy
 import rclpy.exceptions
@@ -13,11 +14,15 @@ from rclpy.node import Node
 
 from top_msgs.msg import NodeStatus
 from top_ros import qos
+from top_ros.runtime_options import RuntimeOptions
 
 
 class TopNode(Node):
     def __init__(self, name: str, **kwargs):
-        super().__init__(name, **kwargs)
+        # node_name: the graph's name for this node where no `-r __node:=` remapping can give it
+        # (several nodes in one process, see run_group)
+        name = kwargs.pop("node_name", name)
+        super().__init__(name, **{**RuntimeOptions.from_env().node_kwargs(), **kwargs})
         self._status_pub = self.create_publisher(NodeStatus, "~/status", qos.STATUS)
         self.ready = False
         self.state = "starting"
@@ -67,17 +72,43 @@ class TopNode(Node):
         self._status_pub.publish(msg)
 
 
+def _executor(options: RuntimeOptions):
+    if options.executor == "events":
+        from rclpy.experimental import EventsExecutor
+
+        return EventsExecutor()
+    return rclpy.executors.SingleThreadedExecutor()
+
+
 def run(factory: Callable[[], Node], args=None) -> int:
-    """Build a node, spin it on a SingleThreadedExecutor, clean up on any exit."""
+    """Build a node, spin it on the executor of TOP_EXECUTOR (runtime_options), clean up on any exit."""
+    return run_group([factory], args)
+
+
+def run_group(factories: Sequence[Callable[[], Node]], args=None) -> int:
+    """Build the nodes, spin them on one executor until each is done (or the context shuts down),
+    clean up on any exit; the exit code is the first non-zero one of the nodes."""
+    options = RuntimeOptions.from_env()
     rclpy.init(args=args if args is not None else sys.argv)
-    node = None
+    nodes: list[Node] = []
     code = 0
+    factory = factories[0]
     try:
-        node = factory()
-        executor = rclpy.executors.SingleThreadedExecutor()
-        executor.add_node(node)
-        while rclpy.ok() and not getattr(node, "done", False):
+        executor = _executor(options)
+        for factory in factories:
+            nodes.append(factory())
+            executor.add_node(nodes[-1])
+        collect_at = None
+        if options.gc == "freeze":
+            gc.collect()
+            gc.freeze()  # what start-up built (models, messages, modules) is never scanned again
+            gc.disable()
+            collect_at = time.monotonic() + 1.0
+        while rclpy.ok() and not all(getattr(n, "done", False) for n in nodes):
             executor.spin_once(timeout_sec=0.1)
+            if collect_at is not None and time.monotonic() >= collect_at:
+                gc.collect(0)  # between callbacks, never inside one
+                collect_at = time.monotonic() + 1.0
     except KeyboardInterrupt:
         pass
     except rclpy.executors.ExternalShutdownException:
@@ -85,7 +116,7 @@ def run(factory: Callable[[], Node], args=None) -> int:
     except Exception as e:  # start-up refusals: a clear message and a non-zero exit
         from top_core.errors import TopError
 
-        if node is not None and not rclpy.ok():
+        if nodes and not rclpy.ok():
             # NOTE: SIGINT shuts the context down from rclpy's signal handler; a callback already
             # running then fails on its next publish ("publisher's context is invalid"). That
             # is the requested stop, not a crash.
@@ -97,8 +128,8 @@ def run(factory: Callable[[], Node], args=None) -> int:
         else:
             raise
     finally:
-        if node is not None:
-            node.destroy_node()  # may finish work (a recorder closes its bag) and set exit_code
-            code = code or int(getattr(node, "exit_code", 0))
+        for n in nodes:
+            n.destroy_node()  # may finish work (a recorder closes its bag) and set exit_code
+            code = code or int(getattr(n, "exit_code", 0))
         rclpy.try_shutdown()
     return code
