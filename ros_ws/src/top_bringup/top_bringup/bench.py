@@ -210,7 +210,7 @@ def bench_graph_latency(mode: str, seconds: float = 10.0, processes: dict | None
 # of every node process (top_ros.runtime_options), the process layout, the sim's priority.
 LEVERS = (
     ("baseline (one process per node, SingleThreadedExecutor)", {"TOP_EXECUTOR": "single"}, None, 0),
-    ("EventsExecutor (the default now)", {"TOP_EXECUTOR": "events"}, None, 0),
+    ("EventsExecutor", {"TOP_EXECUTOR": "events"}, None, 0),
     ("gc.freeze after load, no collection inside a callback", {"TOP_EXECUTOR": "single", "TOP_GC": "freeze"}, None, 0),
     ("no parameter services, no /rosout", {"TOP_EXECUTOR": "single", "TOP_ROS_SERVICES": "off"}, None, 0),
     ("control chain in one process", {"TOP_EXECUTOR": "single"}, "chain", 0),
