@@ -101,3 +101,13 @@ def test_a_target_repeated_for_a_repeated_state_is_one_tick(tmp_path):
     once, twice = session_summary(str(tmp_path / "once"), 1.0), session_summary(str(tmp_path / "twice"), 1.0)
     assert twice["ticks"] == once["ticks"] == 4 and twice["dt_mean"] == once["dt_mean"] == pytest.approx(0.0175)
     assert analyze(str(tmp_path / "twice"), 1.0)["ticks"] == 4
+
+
+def test_a_fall_before_the_motion_is_tabled_by_its_sim_time(tmp_path):
+    from top_bringup import scripted_teleop as ts
+
+    write_session(tmp_path / "bag", [0.01] * 50, [0.2] * 50, fallen_at=30)
+    r = analyze(str(tmp_path / "bag"), max_lag=1.0)
+    r = {**r, "fell_at_operator_time": None}  # no target of the motion had played before the fall
+    table = ts.write_tables(str(tmp_path / "out"), {"top": r})
+    assert f"no (at sim time {r['fell_at_sim_time']:.2f} s, before the motion)" in table

@@ -205,7 +205,12 @@ def write_tables(out: str, results: dict) -> str:
         "|---|---|---|---|---|---|---|---|",
     ]
     for label, r in results.items():
-        fell = "yes" if r["stood_throughout"] else f"no ({r['fell_at_operator_time']:.2f} s)"
+        if r["stood_throughout"]:
+            fell = "yes"
+        elif r["fell_at_operator_time"] is None:  # fell before any target of the motion had played
+            fell = f"no (at sim time {r['fell_at_sim_time']:.2f} s, before the motion)"
+        else:
+            fell = f"no ({r['fell_at_operator_time']:.2f} s)"
         rows.append(
             f"| {label} | {r['ticks']} | {r['dt_fast_mean']:.4f} / {r['dt_fast_max']:.4f} | "
             f"{r['dt_slow_mean']:.4f} | {100 * r['share_dt_above_0.01_fast']:.0f} % | "
