@@ -139,13 +139,14 @@ def plot(record: dict, png: str) -> None:
     colors = ["tab:green" if r["exit_code"] == 0 else "tab:red" for r in record["results"]]
     fig, ax = plt.subplots(figsize=(7, 3))
     ax.bar(range(1, len(walls) + 1), walls, color=colors)
-    ax.set_xlabel("run")
+    ax.set_xticks(range(1, len(walls) + 1))
+    ax.set_xlabel("run (green: completed, red: failed or timed out)")
     ax.set_ylabel("wall time (s)")
     load = record["load"]
     clip = f"first {record['seconds_of_clip']} s of the clip" if record["seconds_of_clip"] else "whole clip"
     ax.set_title(
         f"top demo x {record['runs']} ({clip}): {record['completed']} completed, "
-        f"metrics identical: {record['identical_metrics']}\n"
+        f"metrics identical across them: {record['identical_metrics']}\n"
         f"load: {load['busy_processes']} busy processes"
         + (f" + {load['other_graph']} in another ROS domain" if load["other_graph"] else "")
         + f", {record['cpu_count']} cores",
