@@ -232,7 +232,6 @@ def run_clip_graph(
                 break
             if end_t is not None and statuses and max(st.sim_time for st in statuses) >= end_t - 1e-9:
                 break
-            _drain(col)
         else:
             newest = max(col.target, default=None)
             raise TimeoutError(
@@ -240,6 +239,7 @@ def run_clip_graph(
                 f"{timeout} s (newest target at {None if newest is None else newest * 1e-9} s); "
                 "last node output:\n" + "\n".join(lines)
             )
+        _drain(col)
     finally:
         launcher.stop()
         col.close()
@@ -295,6 +295,18 @@ def render_replay(col: _Collector, path: str, fps: float = 10.0) -> str:
 TICK_NS = 20_000_000  # the control period in /clock nanoseconds
 
 
+def _missing(col: _Collector, ns: int) -> list[tuple[str, int]]:
+    """(topic, stamp) of what the episode row of the target at ``ns`` needs and the collector
+    has not heard: the sim's answer (state and ground truth one tick later) and the leg command."""
+    nxt = ns + TICK_NS
+    needs = (
+        ("/joint_states", col.js, nxt),
+        ("/sim/ground_truth", col.gt, nxt),
+        ("/joint_command (legs)", col.legs, ns),
+    )
+    return [(topic, at) for topic, heard, at in needs if at not in heard]
+
+
 def _drain(col: _Collector, timeout: float = 10.0) -> None:
     """Before the graph is stopped: wait until the collector holds what every answered tick
     needs (a starved collector receives late; once the publishers are gone, what it has not
@@ -303,7 +315,7 @@ def _drain(col: _Collector, timeout: float = 10.0) -> None:
     while time.monotonic() < deadline:
         with col.lock:
             stamps = sorted(col.target)[:-1]  # the newest target's answer may not exist yet
-            complete = all(ns + TICK_NS in col.js and ns + TICK_NS in col.gt and ns in col.legs for ns in stamps)
+            complete = not any(_missing(col, ns) for ns in stamps)
         if complete:
             return
         time.sleep(0.05)
@@ -327,16 +339,14 @@ def _episode(spec, clip, col: _Collector, n_frames: int, complete_at, fell_at) -
     last_answered = answered[-1] if answered else -1
     for i, ns in enumerate(stamps):
         nxt = ns + TICK_NS
-        js, tg, gt, lc = col.js.get(nxt), col.target[ns], col.gt.get(nxt), col.legs.get(ns)
         if i and ns - stamps[i - 1] != TICK_NS:
             raise RuntimeError(_lost(clip, "/top/target", stamps[i - 1] + TICK_NS))
-        gap = [
-            t for t, m in (("/joint_states", js), ("/sim/ground_truth", gt), ("/joint_command (legs)", lc)) if m is None
-        ]
+        gap = _missing(col, ns)
         if gap:
             if ns < last_answered:  # later ticks were heard: this one was lost, not unfinished
-                raise RuntimeError(_lost(clip, gap[0], nxt if gap[0] != "/joint_command (legs)" else ns))
+                raise RuntimeError(_lost(clip, *gap[0]))
             break  # the graph stopped before the sim answered this tick
+        js, tg, gt, lc = col.js[nxt], col.target[ns], col.gt[nxt], col.legs[ns]
         q = np.array([js.position[js.name.index(n)] for n in names])
         p, o = gt.pose.pose.position, gt.pose.pose.orientation
         quat = np.array([o.w, o.x, o.y, o.z])
