@@ -13,7 +13,7 @@ from top_bringup.cli import _maybe_viz, build_parser
 from top_bringup.docs import check_parameters
 from top_bringup.graph import load_graph, with_viewer
 from top_bringup.viewer_shot import crop_to_window, robot_pixels
-from top_bringup.xdisplay import screenshot, virtual_display, xvfb_problem
+from top_bringup.xdisplay import any_display, screenshot, xvfb_problem
 from top_core.errors import ConfigError
 from top_sim_bridge.viewer import LiveViewer, display_problem
 
@@ -44,12 +44,9 @@ def test_without_a_display_the_viewer_refuses_naming_what_is_missing(monkeypatch
 @pytest.fixture
 def x_display():
     """A display: the desktop's, else an Xvfb this test starts; skipped only where neither exists."""
-    if os.environ.get("DISPLAY"):
-        yield os.environ["DISPLAY"]
-        return
-    if xvfb_problem():
+    if not os.environ.get("DISPLAY") and xvfb_problem():
         pytest.skip(f"no X server: DISPLAY is not set and {xvfb_problem()}")
-    with virtual_display() as display:
+    with any_display() as display:
         yield display
 
 

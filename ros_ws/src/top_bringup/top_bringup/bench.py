@@ -13,6 +13,7 @@ Writes bench.json and docs/bench.md. Current figures:
 
 from __future__ import annotations
 
+import contextlib
 import json
 import os
 import platform
@@ -24,6 +25,21 @@ import numpy as np
 def _stats(values) -> dict:
     v = np.asarray(values, dtype=float)
     return {"min": float(v.min()), "median": float(np.median(v)), "max": float(v.max()), "n": int(v.size)}
+
+
+@contextlib.contextmanager
+def _environ(updates: dict[str, str]):
+    """os.environ with ``updates`` for the block, restored after it."""
+    saved = {k: os.environ.get(k) for k in updates}
+    os.environ.update(updates)
+    try:
+        yield
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
 
 
 def _time_ms(fn, repeats: int, warmup: int = 0) -> dict:
@@ -238,16 +254,8 @@ def bench_levers(seconds: float = 20.0) -> list[dict]:
 
     rows = []
     for label, env, processes, nice in LEVERS:
-        saved = {k: os.environ.get(k) for k in env}
-        os.environ.update(env)
-        try:
+        with _environ(env):  # the launcher's node processes inherit it
             r = bench_graph_latency("realtime", seconds, CONTROL_CHAIN if processes else None, nice)
-        finally:
-            for k, v in saved.items():
-                if v is None:
-                    os.environ.pop(k, None)
-                else:
-                    os.environ[k] = v
         rows.append({"lever": label, **r})
         print(f"[bench levers] {label}: {r}", flush=True)
     return rows
@@ -413,38 +421,27 @@ def bench_viewer(seconds: float = 10.0, repeats: int = 3) -> dict:
     30 Hz of wall time (on the desktop's display, else on an Xvfb started here): real-time factors.
     The viewer draws in its own thread; on a machine without a GPU (Mesa's software renderer)
     that thread takes CPU time from everything else."""
-    import contextlib
-
-    from top_bringup.xdisplay import virtual_display, xvfb_problem
+    from top_bringup.xdisplay import any_display, xvfb_problem
     from top_sim_bridge.config import SimConfig
     from top_sim_bridge.simulator import Simulator
     from top_sim_bridge.viewer import LiveViewer
 
     if not os.environ.get("DISPLAY") and xvfb_problem():
         return {"unavailable": f"no display: {xvfb_problem()}"}
-    display = contextlib.nullcontext(os.environ.get("DISPLAY")) if os.environ.get("DISPLAY") else virtual_display()
     out: dict[str, list[float]] = {"without": [], "with": []}
-    with display as name:
-        old = os.environ.get("DISPLAY")
-        os.environ["DISPLAY"] = name
-        try:
-            for _ in range(repeats):
-                for kind in ("without", "with"):
-                    sim = Simulator(SimConfig(controller="hold"))
-                    viewer = LiveViewer(sim.model, sim.data, 30.0, sim.robot.base_body) if kind == "with" else None
-                    t0 = time.perf_counter()
-                    for _ in range(int(seconds / sim.config.control_period)):
-                        sim.step_control_period()
-                        if viewer is not None:
-                            viewer.maybe_sync(time.monotonic())
-                    out[kind].append(seconds / (time.perf_counter() - t0))
+    with any_display() as name, _environ({"DISPLAY": name}):
+        for _ in range(repeats):
+            for kind in ("without", "with"):
+                sim = Simulator(SimConfig(controller="hold"))
+                viewer = LiveViewer(sim.model, sim.data, 30.0, sim.robot.base_body) if kind == "with" else None
+                t0 = time.perf_counter()
+                for _ in range(int(seconds / sim.config.control_period)):
+                    sim.step_control_period()
                     if viewer is not None:
-                        viewer.close()
-        finally:
-            if old is None:
-                os.environ.pop("DISPLAY", None)
-            else:
-                os.environ["DISPLAY"] = old
+                        viewer.maybe_sync(time.monotonic())
+                out[kind].append(seconds / (time.perf_counter() - t0))
+                if viewer is not None:
+                    viewer.close()
     return {"rtf_without": _stats(out["without"]), "rtf_with": _stats(out["with"])}
 
 

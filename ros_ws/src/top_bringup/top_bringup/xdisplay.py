@@ -46,6 +46,16 @@ def virtual_display(width: int = 1280, height: int = 720, timeout: float = 10.0)
             proc.wait()
 
 
+@contextmanager
+def any_display() -> Iterator[str]:
+    """The desktop's display (DISPLAY) if there is one, else a virtual_display() for the block."""
+    if os.environ.get("DISPLAY"):
+        yield os.environ["DISPLAY"]
+        return
+    with virtual_display() as display:
+        yield display
+
+
 def _read_display_number(fd: int, proc: subprocess.Popen, timeout: float) -> int:
     deadline = time.monotonic() + timeout
     text = b""
