@@ -57,8 +57,7 @@ class LiveViewer:
         self._model, self._source = model, data
         self._shadow = mujoco.MjData(model)
         self._staged = (data.qpos.copy(), data.qvel.copy(), [data.time])
-        self._stage()
-        self._shadow.qpos[:], self._shadow.qvel[:] = self._staged[0], self._staged[1]
+        self._shadow.qpos[:], self._shadow.qvel[:] = data.qpos, data.qvel
         self._staged_lock = threading.Lock()
         self._pending = threading.Event()
         self._closing = threading.Event()

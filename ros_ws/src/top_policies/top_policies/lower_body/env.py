@@ -152,7 +152,7 @@ class LowerBodyEnv:
         self.strength = np.ones(n)
         self.alpha = np.full(motions.num_clips, cfg.curriculum.initial if cfg.curriculum.enabled else 1.0)
         rc = cfg.randomization_curriculum
-        self._dr_outcomes: list[bool] = []  # falls of the episodes ended since the last decision
+        self._dr_falls = self._dr_ended = 0  # episodes ended (and fallen) since the last decision
         self.set_randomization_level(rc.initial if rc.enabled else 1.0)
         self.episode_sums: dict[str, np.ndarray] = {}
         self._sensordata = None
@@ -404,11 +404,12 @@ class LowerBodyEnv:
         rc = self.cfg.randomization_curriculum
         if not rc.enabled:
             return
-        self._dr_outcomes.extend(bool(f) for f in fell)
-        if len(self._dr_outcomes) < rc.window:
+        self._dr_falls += int(np.count_nonzero(fell))
+        self._dr_ended += len(fell)
+        if self._dr_ended < rc.window:
             return
-        rate = float(np.mean(self._dr_outcomes))
-        self._dr_outcomes.clear()
+        rate = self._dr_falls / self._dr_ended
+        self._dr_falls = self._dr_ended = 0
         if rate < rc.raise_below:
             self.set_randomization_level(min(1.0, self.dr_level + rc.step))
         elif rate > rc.lower_above:
