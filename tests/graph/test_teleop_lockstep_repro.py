@@ -3,30 +3,22 @@ same operator file, with a busy loop competing for the CPU, reach the end of the
 same tick with the same simulator state hash."""
 
 import json
-import multiprocessing
 import os
 import subprocess
 import sys
 
 import pytest
 
+from top_bringup.stress import Load
+
 pytestmark = pytest.mark.graph
 ROOT = os.path.join(os.path.dirname(__file__), "..", "..")
 
 
-def _burn(stop):
-    x = 0
-    while not stop.is_set():
-        x = (x * 7 + 1) % 1_000_003
-
-
 def test_five_lockstep_sessions_of_one_file_end_in_the_same_state(tmp_path):
     top = os.path.join(os.path.dirname(sys.executable), "top")
-    stop = multiprocessing.Event()
-    burner = multiprocessing.Process(target=_burn, args=(stop,), daemon=True)
-    burner.start()
     summaries = []
-    try:
+    with Load(busy=1, other_graph=False):  # a busy loop competes for the CPU the whole time
         for i in range(5):
             bag = tmp_path / f"session_{i}"
             r = subprocess.run(
@@ -49,9 +41,6 @@ def test_five_lockstep_sessions_of_one_file_end_in_the_same_state(tmp_path):
             assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
             with open(bag / "session.json", encoding="utf-8") as f:  # every top teleop run writes one
                 summaries.append(json.load(f))
-    finally:
-        stop.set()
-        burner.join(timeout=5)
     keys = ("state_hash_at_end_of_motion", "motion_executed_at_sim_time", "ticks", "dt_mean", "lag_max")
     first = {k: summaries[0][k] for k in keys}
     assert first["state_hash_at_end_of_motion"] and first["motion_executed_at_sim_time"] is not None

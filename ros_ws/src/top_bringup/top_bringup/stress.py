@@ -78,7 +78,9 @@ class Load:
 
 
 def _top() -> str:
-    return os.path.join(os.path.dirname(sys.executable), "top")
+    from top_bringup.launcher import executable_path
+
+    return executable_path("top")
 
 
 def _demo_once(out: str, seconds: float | None, timeout: float) -> dict:
