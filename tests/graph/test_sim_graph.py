@@ -83,8 +83,36 @@ def test_hold_stands_60s_in_realtime_mode():
         assert rec.status[-1].mode == "realtime"
 
 
-def lockstep_run(seconds=2.0):
-    with Commander(until=seconds) as cmd:
+class SplitCommander(Commander):
+    """Commander's motion sent as a real graph sends it, upper body and legs in two messages;
+    with ``stale``, between the two, a different upper-body command stamped with the previous
+    state: the late duplicate of an older answer."""
+
+    def __init__(self, until: float, stale: bool):
+        super().__init__(until)
+        self.stale = stale
+        self.previous = None
+
+    def answer(self, js: JointState):
+        t = js.header.stamp.sec + js.header.stamp.nanosec * 1e-9
+        key = (js.header.stamp.sec, js.header.stamp.nanosec)
+        if key == self.last or t >= self.until:
+            return
+        self.last = key
+        q = ROBOT.default_positions.copy()
+        q[ROBOT.upper_indices] += self.swing * np.sin(2 * np.pi * 0.5 * t)
+        upper, legs = list(ROBOT.upper_joint_names), list(ROBOT.leg_joint_names)
+        up, lg = q[ROBOT.upper_indices].tolist(), q[ROBOT.leg_indices].tolist()
+        self.pub.publish(JointCommand(header=js.header, joint_names=upper, position=up))
+        if self.stale and self.previous is not None:
+            wrong = (np.asarray(up) - 0.5).tolist()
+            self.pub.publish(JointCommand(header=self.previous, joint_names=upper, position=wrong))
+        self.pub.publish(JointCommand(header=js.header, joint_names=legs, position=lg))
+        self.previous = js.header
+
+
+def lockstep_run(seconds=2.0, commander=None):
+    with commander or Commander(until=seconds) as cmd:
         with running(graph(sim_node(mode="lockstep", controller="external", duration=seconds + 0.02))):
             cmd.wait(lambda: any(s.sim_time >= seconds - 1e-9 for s in cmd.status), timeout=120, what="lockstep run")
         at_end = [s for s in cmd.status if abs(s.sim_time - seconds) < 1e-9]
@@ -98,6 +126,19 @@ def test_lockstep_is_deterministic_bit_for_bit():
     h2, seq2 = lockstep_run()
     assert h1 == h2
     assert len(set(seq1)) > 50  # the state really moved
+
+
+def test_lockstep_drops_an_answer_to_an_older_state():
+    """A command stamped with the previous state, arriving between the two halves of the current
+    answer (a commander's repeat answer, late), is dropped and counted: the run ends in the
+    state of the run without it."""
+    clean, _ = lockstep_run(1.0, SplitCommander(1.0, stale=False))
+    with SplitCommander(1.0, stale=True) as cmd:
+        with running(graph(sim_node(mode="lockstep", controller="external", duration=1.02))):
+            cmd.wait(lambda: any(s.sim_time >= 1.0 - 1e-9 for s in cmd.status), timeout=120, what="lockstep run")
+        end = next(s for s in cmd.status if abs(s.sim_time - 1.0) < 1e-9)
+    assert end.state_hash == clean
+    assert end.late_commands == 49  # one per tick after the first, up to t = 1 s
 
 
 def test_watchdog_rejections_and_reset_through_topics():

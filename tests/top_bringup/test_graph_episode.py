@@ -75,3 +75,10 @@ def test_a_tick_the_sim_never_answered_ends_the_episode_there():
     col.target[20 * P] = col.target[19 * P]
     log = _episode(SimpleNamespace(), SimpleNamespace(source_id="s"), col, 100, None, None)
     assert len(log.t) == 19 and not log.completed
+
+
+def test_max_time_ends_the_episode_where_the_fast_evaluator_does_however_long_the_collector_listened():
+    # the fast evaluator ticks while sim time < max_time: targets at 0 .. 0.48 s, rows up to 0.5 s
+    short = _episode(SimpleNamespace(), SimpleNamespace(source_id="s"), collector(30, 1000), 100, None, None, 0.5)
+    long = _episode(SimpleNamespace(), SimpleNamespace(source_id="s"), collector(80, 1000), 100, None, None, 0.5)
+    assert len(short.t) == len(long.t) == 25 and short.t[-1] == 0.5 and not short.completed

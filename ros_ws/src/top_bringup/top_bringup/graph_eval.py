@@ -219,8 +219,9 @@ def run_clip_graph(
                     if settle == SETTLE_TICKS:
                         end_t = ns * 1e-9 + 0.02
             seen = len(ts)
-            if end_t is None and ts and ts[-1] * 1e-9 >= max_time:
-                end_t = ts[-1] * 1e-9
+            if end_t is None and ts and ts[-1] * 1e-9 >= max_time - 1e-9:
+                # the fast evaluator's last tick: the first state at or past max_time
+                end_t = next(ns for ns in ts if ns * 1e-9 >= max_time - 1e-9) * 1e-9
             # the outcome is decided by sim time, never by how far the graph ran before this loop
             # looked: a fall counts only up to the episode's end, and the end is declared only
             # once the statuses up to it have arrived (a late fall status would flip the result)
@@ -251,7 +252,7 @@ def run_clip_graph(
             "without every awaited command, so the run depends on the machine's load; no metrics are given "
             "(raise sim_bridge.lockstep_timeout or lower the load). Last node output:\n" + "\n".join(lines)
         )
-    log = _episode(spec, clip, col, n_frames, complete_at, fell_at)
+    log = _episode(spec, clip, col, n_frames, complete_at, fell_at, max_time)
     if video and col.js:
         try:
             render_replay(col, video)
@@ -328,7 +329,7 @@ def _lost(clip, topic: str, ns: int) -> str:
     )
 
 
-def _episode(spec, clip, col: _Collector, n_frames: int, complete_at, fell_at) -> EpisodeLog:
+def _episode(spec, clip, col: _Collector, n_frames: int, complete_at, fell_at, max_time: float = 200.0) -> EpisodeLog:
     robot = get_robot()
     kin = Simulator(SimConfig())  # free-base kinematics of the measured state
     names = list(robot.joint_names)
@@ -338,6 +339,8 @@ def _episode(spec, clip, col: _Collector, n_frames: int, complete_at, fell_at) -
     answered = [ns for ns in stamps if ns + TICK_NS in col.js]
     last_answered = answered[-1] if answered else -1
     for i, ns in enumerate(stamps):
+        if ns * 1e-9 >= max_time - 1e-9:
+            break  # the fast evaluator ticks while sim time < max_time
         nxt = ns + TICK_NS
         if i and ns - stamps[i - 1] != TICK_NS:
             raise RuntimeError(_lost(clip, "/top/target", stamps[i - 1] + TICK_NS))

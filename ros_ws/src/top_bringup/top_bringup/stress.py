@@ -118,17 +118,36 @@ def series(runs: int, seconds: float | None, busy: int, other_graph: bool, work:
                 flush=True,
             )
     done = [r for r in results if r["exit_code"] == 0]
-    first = done[0]["metrics"] if done else None
+    differences = metric_differences([r["metrics"] for r in done])
     return {
         "runs": runs,
         "completed": len(done),
         "seconds_of_clip": seconds,
         "load": {"busy_processes": busy, "other_graph": "top launch sim_hold" if other_graph else None},
         "cpu_count": os.cpu_count(),
-        "identical_metrics": bool(done) and all(r["metrics"] == first for r in done),
+        "identical_metrics": bool(done) and not differences,
+        "differences": differences,
         "wall_s": [r["wall_s"] for r in results],
         "results": results,
     }
+
+
+def metric_differences(tables: list[dict]) -> list[dict]:
+    """Where the completed runs' tables disagree with the first: one row per (run, controller,
+    metric) with both values, in run order (empty when every table is the same)."""
+    out = []
+    first = tables[0] if tables else {}
+    for i, table in enumerate(tables[1:], start=1):
+        for ctrl in sorted(set(first) | set(table)):
+            a, b = first.get(ctrl), table.get(ctrl)
+            if a is None or b is None:
+                row = {"run": i, "controller": ctrl, "metric": None, "first": a is not None, "this": b is not None}
+                out.append(row)
+                continue
+            for key in sorted(set(a) | set(b)):
+                if a.get(key) != b.get(key):
+                    out.append({"run": i, "controller": ctrl, "metric": key, "first": a.get(key), "this": b.get(key)})
+    return out
 
 
 def plot(record: dict, png: str) -> None:
@@ -188,6 +207,11 @@ def cmd(args) -> int:
     with open(args.out + ".json", "w", encoding="utf-8") as f:
         json.dump(record, f, indent=1)
     plot(record, args.out + ".png")
+    for d in record["differences"][:20]:
+        print(
+            f"[demo-stress] run {d['run'] + 1} differs from run 1: {d['controller']} {d['metric']}: "
+            f"{d['first']} vs {d['this']}"
+        )
     print(
         f"[demo-stress] {record['completed']}/{record['runs']} completed, metrics identical: "
         f"{record['identical_metrics']}; wrote {args.out}.json and .png"

@@ -28,6 +28,7 @@ uint32 mujoco_warnings          # sum of MuJoCo's warning counters
 uint64 control_ticks            # control periods stepped since the node started
 uint32 deadline_misses          # realtime mode: ticks that started more than one period late
 uint32 lockstep_timeouts        # lockstep mode: ticks stepped on lockstep_timeout, without every awaited command
+uint32 late_commands            # commands dropped as answers to an older state (duplicates, out of order)
 bool fault                      # non-finite physics state: the sim stopped stepping
 string fault_reason
 string state_hash                # first 16 hex chars of sha256(qpos, qvel, act, ctrl, time): determinism checks

@@ -146,6 +146,8 @@ class SimBridge(TopNode):
         self._graph_answered = False  # every awaited group has answered one state
         self._deadline_misses = 0
         self._lockstep_timeouts = 0  # ticks stepped without every awaited command: not reproducible
+        self._late_commands = 0  # answers to an older state, dropped (see _late)
+        self._cmd_ns: dict[str, int] = {}  # per joint: the stamp of the command applied last
         self._ticks = 0
         self._start_wall = time.monotonic()
         self.publish_state()
@@ -160,16 +162,34 @@ class SimBridge(TopNode):
         self.set_state(f"running ({p.mode}, {p.controller})", ready=True)
 
     # ------------------------------------------------------------ inputs
+    def _late(self, names, ns: int) -> bool:
+        """Whether a command stamped ``ns`` answers an older state than the one it would replace.
+
+        Lockstep: only answers to the current state are applied. A commander answers a repeated
+        state again (start-up), and such a duplicate can arrive after the sim has stepped on the
+        first answer: applied, it would overwrite a newer command with an older one, at a moment
+        that depends on the machine's timing. Realtime: a command older than the newest one
+        applied to any of its joints arrived out of order and is dropped for the same reason.
+        """
+        if self.params.mode == "lockstep":
+            return ns != self._state_ns
+        return any(self._cmd_ns.get(n, -1) > ns for n in names)
+
     def on_command(self, msg: JointCommand) -> None:
         if self.sim.config.controller == "hold":
             self.reject("/joint_command", "hold_controller", "controller=hold ignores commands")
+            return
+        ns = stamp_to_ns(msg.header.stamp)
+        if self._late(msg.joint_names, ns):
+            self._late_commands += 1
             return
         res = self.sim.set_command(msg.joint_names, msg.position, msg.velocity, msg.kp, msg.kd, msg.effort)
         if not res.accepted:
             self.reject("/joint_command", res.reason, res.detail)
             return
         self.accept()
-        if stamp_to_ns(msg.header.stamp) == self._state_ns:
+        self._cmd_ns.update(dict.fromkeys(msg.joint_names, ns))
+        if ns == self._state_ns:
             self.answered.update(msg.joint_names)
             if self.params.mode == "lockstep" and self.required and self.required <= self.answered:
                 self._graph_answered = True
@@ -177,6 +197,7 @@ class SimBridge(TopNode):
 
     def on_reset(self, request: Reset.Request, response: Reset.Response) -> Reset.Response:
         response.episode_id = self.sim.reset(clear_fault=request.clear_fault)
+        self._cmd_ns = {}  # sim time starts again at 0
         if self.renderer is not None:
             self.renderer.reset()
         response.success = True
@@ -275,7 +296,8 @@ class SimBridge(TopNode):
         self._close_video()
         self.get_logger().info(
             f"done: {self.sim.time:.2f} s sim time, episode {self.sim.episode_id}, fallen={self.sim.fallen}, "
-            f"rejected={self.messages_rejected}, deadline misses={self._deadline_misses}/{self._ticks}"
+            f"rejected={self.messages_rejected}, deadline misses={self._deadline_misses}/{self._ticks}, "
+            f"late commands dropped={self._late_commands}"
         )
         self.set_state("done", ready=True)
         self.done = True
@@ -367,6 +389,7 @@ class SimBridge(TopNode):
         msg.control_ticks = self._ticks
         msg.deadline_misses = self._deadline_misses
         msg.lockstep_timeouts = self._lockstep_timeouts
+        msg.late_commands = self._late_commands
         msg.fault = sim.fault
         msg.fault_reason = sim.fault_reason
         msg.state_hash = sim.state_hash()[:16]
