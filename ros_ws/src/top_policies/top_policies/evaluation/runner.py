@@ -12,6 +12,7 @@ stance with the robot module's stiff hold gains).
 from __future__ import annotations
 
 import os
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -184,8 +185,9 @@ class Evaluator:
             s.time_optimizer_mode, dt, self.sim.config.control_period, s.horizon, s.k, s.weight_order, self.dt_source
         )
 
-    def run_clip(self, clip, max_time: float = 200.0) -> EpisodeLog:
-        """Execute one clip from the standing pose until it completes, the robot falls, or max_time."""
+    def run_clip(self, clip, max_time: float = 200.0, on_tick: Callable[[Simulator], None] | None = None) -> EpisodeLog:
+        """Execute one clip from the standing pose until it completes, the robot falls, or max_time.
+        ``on_tick(sim)``, when given, sees the simulator after every control period (diagnostics)."""
         from top_policies.latents import clip_latents
 
         robot, sim = self.robot, self.sim
@@ -225,6 +227,8 @@ class Evaluator:
                 )
             sim.set_command(all_names, q_cmd, dq_cmd, **self._gains)
             sim.step_control_period()
+            if on_tick is not None:
+                on_tick(sim)
             self._record(rec, target, q_cmd[leg].copy())
             if sim.fallen:
                 rec.fell(sim.time)
