@@ -146,6 +146,7 @@ class SimBridge(TopNode):
         self._graph_answered = False  # every awaited group has answered one state
         self._deadline_misses = 0
         self._lockstep_timeouts = 0  # ticks stepped without every awaited command: not reproducible
+        self._early_events = 0  # realtime timer events before the next tick was due (skipped)
         self._late_commands = 0  # answers to an older state, dropped (see _late)
         self._cmd_ns: dict[str, int] = {}  # per joint: the stamp of the command applied last
         self._ticks = 0
@@ -257,7 +258,11 @@ class SimBridge(TopNode):
     def on_realtime_tick(self) -> None:
         if self.done:
             return
-        if self._pacing.tick(time.monotonic()):
+        now = time.monotonic()
+        if not self._pacing.due(now):
+            self._early_events += 1  # an executor's queued extra event: the tick already ran
+            return
+        if self._pacing.tick(now):
             self._deadline_misses += 1
         self.advance()
 
@@ -297,7 +302,7 @@ class SimBridge(TopNode):
         self.get_logger().info(
             f"done: {self.sim.time:.2f} s sim time, episode {self.sim.episode_id}, fallen={self.sim.fallen}, "
             f"rejected={self.messages_rejected}, deadline misses={self._deadline_misses}/{self._ticks}, "
-            f"late commands dropped={self._late_commands}"
+            f"late commands dropped={self._late_commands}, early timer events skipped={self._early_events}"
         )
         self.set_state("done", ready=True)
         self.done = True
