@@ -79,3 +79,28 @@ def test_live_lag_is_bounded_by_catching_up_on_static_stretches():
     assert max(lags) < 0.5 * 1.1
     assert min(dts) < 0.01  # catching up plays faster than the original speed
     assert max(abs(a - b) for a, b in zip(dts, dts[1:], strict=False)) < 0.01  # ramps, never jumps
+
+
+def test_a_policy_period_of_two_control_ticks_asks_the_dt_source_every_other_tick_and_holds_its_dt():
+    calls = []
+
+    def source(context):
+        calls.append(len(calls))
+        return np.full(10, 0.02 + 0.01 * len(calls))  # a different dt at every call
+
+    core = TimeOptimizerCore("speed_limit", control_period=0.01, dt_source=source, policy_period=0.02, k=0.0)
+    feed(core, n=101)
+    dts = [core.tick().applied_dt for _ in range(6)]
+    assert len(calls) == 3 and core.decimation == 2
+    assert dts[0] == dts[1] and dts[2] == dts[3] and dts[4] == dts[5] and dts[0] != dts[2]
+    # a 0.01 s tick advances the playhead half as far as a 0.02 s tick at the same dt
+    one = TimeOptimizerCore("fixed", fixed_dt=0.02, control_period=0.01)
+    feed(one)
+    assert [one.tick().playhead for _ in range(3)] == pytest.approx([0.0, 0.005, 0.01])
+
+
+def test_a_policy_period_that_is_not_a_whole_multiple_of_the_control_period_is_refused():
+    with pytest.raises(ConfigError, match="policy_period=0.015 s is not a whole multiple of control_period=0.01"):
+        TimeOptimizerCore("fixed", control_period=0.01, policy_period=0.015)
+    with pytest.raises(ConfigError, match="policy_period=0.005"):
+        TimeOptimizerCore("fixed", control_period=0.01, policy_period=0.005)

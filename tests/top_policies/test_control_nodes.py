@@ -211,6 +211,54 @@ def test_lower_body_policy_commands_legs_and_holds_on_bad_input(ctx, tiny_lower_
         h.close()
 
 
+def test_lower_body_policy_at_half_its_period_runs_the_policy_every_other_tick_and_holds_between(
+    ctx, tiny_lower_policy
+):
+    from top_core.errors import ConfigError
+    from top_policies.lower_body_policy_node import LowerBodyPolicy
+
+    params = [Parameter("model_dir", value=tiny_lower_policy), Parameter("control_period", value=0.01)]
+    node = LowerBodyPolicy(context=ctx, parameter_overrides=params + [Parameter("policy_period", value=0.02)])
+    steps = []
+    inner = node.controller.step
+    node.controller.step = lambda *a: steps.append(a[0].copy()) or inner(*a)
+    h = Harness(ctx, node)
+    try:
+        cmds = []
+        h.io.create_subscription(JointCommand, "/joint_command", cmds.append, qos.CONTROL)
+        js = h.io.create_publisher(JointState, "/joint_states", qos.CONTROL)
+        ip = h.io.create_publisher(Imu, "/imu", qos.CONTROL)
+        tp = h.io.create_publisher(MotionTarget, "/top/target", qos.CONTROL)
+        h.spin_until(
+            lambda: js.get_subscription_count() and ip.get_subscription_count() and tp.get_subscription_count(),
+            what="matching",
+        )
+        up = ROBOT.default_positions[12:].tolist()
+        for i in range(4):
+            t = 0.01 * i
+            state = joint_state(t)
+            state.position[0] += 0.01 * i  # a different state each tick
+            js.publish(state)
+            ip.publish(imu(t))
+            tp.publish(
+                MotionTarget(
+                    header=Header(stamp=seconds_to_stamp(t)),
+                    joint_names=list(ROBOT.upper_joint_names),
+                    position=up,
+                    velocity=[0.0] * 15,
+                    base_orientation_6d=[1.0, 0, 0, 0, 1.0, 0],
+                )
+            )
+            h.spin_until(lambda i=i: len(cmds) == i + 1, what=f"leg command {i}")
+        assert len(steps) == 2 and steps[1][0] == pytest.approx(steps[0][0] + 0.02)  # ticks 0 and 2
+        assert list(cmds[1].position) == list(cmds[0].position) and list(cmds[3].position) == list(cmds[2].position)
+        assert [c.header.stamp.nanosec for c in cmds] == [0, 10_000_000, 20_000_000, 30_000_000]
+    finally:
+        h.close()
+    with pytest.raises(ConfigError, match="not a whole multiple"):
+        LowerBodyPolicy(context=ctx, parameter_overrides=params + [Parameter("policy_period", value=0.015)])
+
+
 def test_lower_body_policy_refuses_a_policy_for_another_robot(ctx, tiny_lower_policy, tmp_path):
     from top_policies.lower_body_policy_node import LowerBodyPolicy
 

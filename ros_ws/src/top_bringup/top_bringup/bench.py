@@ -134,15 +134,21 @@ def bench_lockstep_graph(seconds: float = 10.0, repeats: int = 3) -> tuple[dict,
     }
 
 
-def bench_graph_latency(mode: str, seconds: float = 10.0, processes: dict | None = None, sim_nice: int = 0) -> dict:
+def bench_graph_latency(
+    mode: str, seconds: float = 10.0, processes: dict | None = None, sim_nice: int = 0, control_period: float = 0.02
+) -> dict:
     """The full control graph (sim_bridge, bag_player, [motion_encoder], time_optimizer,
     upper_body_tracker, lower_body_policy) on the demo bag: wall time from the arrival of a
     /joint_states message to the arrival of the leg /joint_command that answers it (same stamp),
-    both seen by one probe node, p50/p99; in lockstep also the graph's real-time factor."""
+    both seen by one probe node, p50/p99; in lockstep also the graph's real-time factor.
+
+    ``control_period`` 0.01: the graph at 100 Hz (the paper's rate): the sim, the time optimizer
+    and the upper-body tracker tick every 0.01 s; the networks trained at 0.02 s (TOP, the lower
+    body) run on every other tick at their own period and hold their output in between."""
     from sensor_msgs.msg import JointState
 
     from top_bringup.graph import GraphSpec, NodeSpec
-    from top_bringup.graph_eval import control_graph
+    from top_bringup.graph_eval import control_graph, with_control_period
     from top_bringup.launcher import Launcher
     from top_core.robots import get_robot
     from top_msgs.msg import JointCommand, SimStatus
@@ -158,6 +164,7 @@ def bench_graph_latency(mode: str, seconds: float = 10.0, processes: dict | None
     bag = os.path.join(root, "bags", "demo_T")
     base = control_graph(spec, bag, processes=processes)
     nodes = []
+    base = with_control_period(base, control_period)
     for n in base.nodes:
         if n.name == "sim_bridge":
             n = NodeSpec(**{**n.__dict__, "nice": sim_nice, "parameters": {**n.parameters, "mode": mode}})
@@ -211,6 +218,7 @@ def bench_graph_latency(mode: str, seconds: float = 10.0, processes: dict | None
     ms = np.array(lat) * 1e3
     out = {
         "controller": text,
+        "control_period": control_period,
         "samples": int(ms.size),
         "p50_ms": float(np.percentile(ms, 50)) if ms.size else float("nan"),
         "p99_ms": float(np.percentile(ms, 99)) if ms.size else float("nan"),
@@ -223,39 +231,53 @@ def bench_graph_latency(mode: str, seconds: float = 10.0, processes: dict | None
 
 
 # Realtime levers, measured one at a time on the full TOP graph (bench_levers): the environment
-# of every node process (top_ros.runtime_options), the process layout, the sim's priority.
+# of every node process (top_ros.runtime_options), the process layout, the sim's priority, and
+# the control period (0.02 s; 0.01 s: the paper's 100 Hz, the networks at their own 0.02 s).
 LEVERS = (
-    ("baseline (one process per node, SingleThreadedExecutor)", {"TOP_EXECUTOR": "single"}, None, 0),
-    ("EventsExecutor", {"TOP_EXECUTOR": "events"}, None, 0),
-    ("gc.freeze after load, no collection inside a callback", {"TOP_EXECUTOR": "single", "TOP_GC": "freeze"}, None, 0),
-    ("no parameter services, no /rosout", {"TOP_EXECUTOR": "single", "TOP_ROS_SERVICES": "off"}, None, 0),
-    ("control chain in one process", {"TOP_EXECUTOR": "single"}, "chain", 0),
-    ("sim at nice -10", {"TOP_EXECUTOR": "single"}, None, -10),
+    ("baseline (one process per node, SingleThreadedExecutor)", {"TOP_EXECUTOR": "single"}, None, 0, 0.02),
+    ("EventsExecutor", {"TOP_EXECUTOR": "events"}, None, 0, 0.02),
+    (
+        "gc.freeze after load, no collection inside a callback",
+        {"TOP_EXECUTOR": "single", "TOP_GC": "freeze"},
+        None,
+        0,
+        0.02,
+    ),
+    ("no parameter services, no /rosout", {"TOP_EXECUTOR": "single", "TOP_ROS_SERVICES": "off"}, None, 0, 0.02),
+    ("control chain in one process", {"TOP_EXECUTOR": "single"}, "chain", 0, 0.02),
+    ("sim at nice -10", {"TOP_EXECUTOR": "single"}, None, -10, 0.02),
     (
         "EventsExecutor + gc.freeze + no parameter services or /rosout",
         {"TOP_EXECUTOR": "events", "TOP_GC": "freeze", "TOP_ROS_SERVICES": "off"},
         None,
         0,
+        0.02,
     ),
-    ("EventsExecutor + control chain in one process", {"TOP_EXECUTOR": "events"}, "chain", 0),
+    ("EventsExecutor + control chain in one process", {"TOP_EXECUTOR": "events"}, "chain", 0, 0.02),
     (
         "all of the above",
         {"TOP_EXECUTOR": "events", "TOP_GC": "freeze", "TOP_ROS_SERVICES": "off"},
         "chain",
         -10,
+        0.02,
     ),
+    ("100 Hz: baseline", {"TOP_EXECUTOR": "single"}, None, 0, 0.01),
+    ("100 Hz: EventsExecutor", {"TOP_EXECUTOR": "events"}, None, 0, 0.01),
 )
 
 
-def bench_levers(seconds: float = 20.0) -> list[dict]:
-    """The realtime full TOP graph under each lever of LEVERS: state-to-command latency p50 / p99
-    and the sim's missed deadlines over ``seconds`` of sim time."""
+def bench_levers(seconds: float = 20.0, only: str | None = None) -> list[dict]:
+    """The realtime full TOP graph under each lever of LEVERS (those whose label contains
+    ``only``, when given): state-to-command latency p50 / p99 and the sim's missed deadlines over
+    ``seconds`` of sim time."""
     from top_bringup.graph_eval import CONTROL_CHAIN
 
     rows = []
-    for label, env, processes, nice in LEVERS:
+    for label, env, processes, nice, period in LEVERS:
+        if only and only not in label:
+            continue
         with _environ(env):  # the launcher's node processes inherit it
-            r = bench_graph_latency("realtime", seconds, CONTROL_CHAIN if processes else None, nice)
+            r = bench_graph_latency("realtime", seconds, CONTROL_CHAIN if processes else None, nice, period)
         rows.append({"lever": label, **r})
         print(f"[bench levers] {label}: {r}", flush=True)
     return rows
@@ -263,14 +285,17 @@ def bench_levers(seconds: float = 20.0) -> list[dict]:
 
 def levers_markdown(rows: list[dict]) -> str:
     lines = [
-        "| lever | p50 (ms) | p99 (ms) | deadline misses | ticks |",
-        "|---|---|---|---|---|",
+        "| lever | period (ms) | p50 (ms) | p99 (ms) | deadline misses | ticks |",
+        "|---|---|---|---|---|---|",
     ]
     for r in rows:
         misses = r.get("deadline_misses")
         ticks = r.get("ticks")
         share = f" ({100 * misses / ticks:.2f} %)" if misses is not None and ticks else ""
-        lines.append(f"| {r['lever']} | {r['p50_ms']:.2f} | {r['p99_ms']:.2f} | {misses}{share} | {ticks} |")
+        period = 1e3 * r.get("control_period", 0.02)
+        lines.append(
+            f"| {r['lever']} | {period:.0f} | {r['p50_ms']:.2f} | {r['p99_ms']:.2f} | {misses}{share} | {ticks} |"
+        )
     return "\n".join(lines)
 
 
@@ -517,7 +542,7 @@ def run(out_json: str = "bench.json", out_md: str = "docs/bench.md", quick: bool
     md = "\n".join(rows) + f"\n\nMachine: {results['machine']}. Generated by `make bench`.\n"
     md += (
         "\nRealtime levers, one at a time, on the full graph above (state-to-command latency and the sim's "
-        f"missed 20 ms deadlines over {2 * secs:.0f} s of sim time):\n\n" + levers_markdown(results["levers"]) + "\n"
+        f"missed deadlines over {2 * secs:.0f} s of sim time):\n\n" + levers_markdown(results["levers"]) + "\n"
     )
     with open(out_md, "w", encoding="utf-8") as f:
         f.write(md)

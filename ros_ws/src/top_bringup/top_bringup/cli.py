@@ -105,7 +105,7 @@ def cmd_bench(args) -> int:
     from top_bringup import bench
 
     if args.levers:
-        rows = bench.bench_levers(args.levers)
+        rows = bench.bench_levers(args.levers, args.levers_only)
         with open(args.levers_markdown, "w", encoding="utf-8") as f:
             f.write(
                 f"Realtime levers, one at a time, on the full TOP graph ({args.levers:.0f} s of sim time each; "
@@ -314,6 +314,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--quick", action="store_true", help="fewer, shorter repeats")
     s.add_argument("--levers", type=float, metavar="SECONDS", help="only the realtime levers, SECONDS of sim time each")
     s.add_argument("--levers-markdown", default="docs/bench_levers.md", help="where --levers writes its table")
+    s.add_argument("--levers-only", metavar="TEXT", help="only the levers whose label contains TEXT (e.g. '100 Hz')")
     s.set_defaults(func=cmd_bench)
 
     _register_optional(sub)

@@ -147,6 +147,29 @@ def control_graph(spec: ControllerSpec, bag: str, record: str | None = None, pro
     return GraphSpec(name="graph_eval", nodes=tuple(nodes), ready_timeout=60.0, grace_period=3.0)
 
 
+POLICY_PERIOD = 0.02  # s: the period the committed networks (TOP, lower body) were trained at
+
+
+def with_control_period(graph, control_period: float):
+    """``graph`` ticking every ``control_period`` s (0.01: the paper's 100 Hz): the sim, the time
+    optimizer and the upper-body tracker at that period; the networks trained at POLICY_PERIOD
+    run at it, every POLICY_PERIOD / control_period ticks, their output held in between."""
+    from top_bringup.graph import GraphSpec, NodeSpec
+
+    if control_period == POLICY_PERIOD:
+        return graph
+    period = {"control_period": control_period}
+    extra = {
+        "sim_bridge": period,
+        "time_optimizer": {**period, "policy_period": POLICY_PERIOD},
+        "lower_body_policy": {**period, "policy_period": POLICY_PERIOD},
+    }
+    nodes = tuple(
+        NodeSpec(**{**n.__dict__, "parameters": {**n.parameters, **extra.get(n.name, {})}}) for n in graph.nodes
+    )
+    return GraphSpec(**{**graph.__dict__, "nodes": nodes})
+
+
 STALL_TIMEOUT = 60.0  # wall s without a new tick (at start-up or later) before the run fails
 
 

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 from sensor_msgs.msg import Imu, JointState
 
+from top_core.retiming import policy_decimation
 from top_core.robots import get_robot
 from top_core.ticks import TickSync
 from top_msgs.msg import JointCommand, MotionTarget
@@ -39,7 +40,14 @@ class LowerBodyParams:
         choices=CONTROLLERS,
     )
     model_dir: str = param("models/lower_body", "folder with policy.onnx and policy.json (controller policy)")
-    control_period: float = param(0.02, "control tick (s); must match the policy", 0.002, 0.1)
+    control_period: float = param(0.02, "control tick (s)", 0.002, 0.1)
+    policy_period: float = param(
+        0.0,
+        "how often the policy runs (s; 0: every control tick); must match the policy's own period, "
+        "a whole multiple of control_period (0.02 in a 0.01 s loop: its command held for two ticks)",
+        0.0,
+        0.1,
+    )
     stale_timeout: float = param(0.1, "sim s after which /imu or /top/target is stale: hold", 0.0, 10.0)
 
 
@@ -49,10 +57,12 @@ class LowerBodyPolicy(TopNode):
         p = self.params = declare(self, LowerBodyParams)
         self.robot = get_robot()
         self.controller = None
+        policy_period = p.policy_period or p.control_period
+        self.decimation = policy_decimation(policy_period, p.control_period)
+        self._phase = 0  # healthy ticks since the policy last ran, modulo decimation
+        self._last_legs: list[float] = []
         if p.controller == "policy":
-            self.controller = LowerBodyController(
-                LowerBodyRuntime(p.model_dir, self.robot, p.control_period), self.robot
-            )
+            self.controller = LowerBodyController(LowerBodyRuntime(p.model_dir, self.robot, policy_period), self.robot)
         self.names = list(self.robot.joint_names)
         self.legs = list(self.robot.leg_joint_names)
         self.upper = list(self.robot.upper_joint_names)
@@ -193,7 +203,10 @@ class LowerBodyPolicy(TopNode):
                 z = None
                 if self.controller.uses_latent:
                     z = finite_array("target.z", target.z, self.controller.builder.layout.latent_dim)
-                legs = self.controller.step(q, dq, quat, gyro, tq, tdq, ori, z).tolist()
+                if self._phase == 0:  # the policy's own tick; in between its command holds
+                    self._last_legs = self.controller.step(q, dq, quat, gyro, tq, tdq, ori, z).tolist()
+                legs = self._last_legs
+                self._phase = (self._phase + 1) % self.decimation
                 self.accept()
             except Exception as e:
                 reason = f"bad input: {e}"
@@ -207,6 +220,7 @@ class LowerBodyPolicy(TopNode):
             self.set_state(f"holding: {reason}" if reason else "running")
         if reason:
             self.controller.reset()
+            self._phase = 0
         if reason:
             gains = {"kp": self.hold_kp, "kd": self.hold_kd}
         elif self.controller.runtime.leg_gains != "policy":  # a policy trained on other gains: send them

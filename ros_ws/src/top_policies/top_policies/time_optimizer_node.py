@@ -31,6 +31,13 @@ class TimeOptimizerParams:
     mode: str = param("fixed", "dt source", choices=MODES)
     fixed_dt: float = param(0.01, "dt in fixed mode (s per source interval)", 0.01, 0.1)
     control_period: float = param(0.02, "control tick (s)", 0.002, 0.1)
+    policy_period: float = param(
+        0.0,
+        "how often the dt source runs (s; 0: every control tick): a whole multiple of control_period, "
+        "e.g. 0.02 for the TOP policy (trained at 0.02 s) in a 0.01 s loop, its dt held in between",
+        0.0,
+        0.1,
+    )
     horizon: int = param(10, "dt chunk length N", 1, 100)
     k: float = param(0.5, "chunk weight decay w_i = exp(-k i)", 0.0, 10.0)
     weight_order: str = param("oldest_first", "which prediction w_0 weights", choices=("oldest_first", "newest_first"))
@@ -70,10 +77,11 @@ class TimeOptimizer(TopNode):
         p = self.params = declare(self, TimeOptimizerParams)
         self.robot = get_robot()
         self.upper = list(self.robot.upper_joint_names)
+        policy_period = p.policy_period or p.control_period
         dt_source, self.policy = make_dt_source(
             p.mode,
             self.robot,
-            p.control_period,
+            policy_period,
             p.horizon,
             model_dir=p.model_dir,
             speed_limit=p.speed_limit,
@@ -81,7 +89,15 @@ class TimeOptimizer(TopNode):
             zmp_margin=p.zmp_margin,
         )
         self.core = TimeOptimizerCore(
-            p.mode, p.fixed_dt, p.control_period, p.horizon, p.k, p.weight_order, dt_source, max_lag=p.max_lag
+            p.mode,
+            p.fixed_dt,
+            p.control_period,
+            p.horizon,
+            p.k,
+            p.weight_order,
+            dt_source,
+            max_lag=p.max_lag,
+            policy_period=policy_period,
         )
         self.pub = self.create_publisher(MotionTarget, "/top/target", qos.CONTROL_OUT)
         if p.use_latent:

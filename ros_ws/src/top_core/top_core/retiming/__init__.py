@@ -9,7 +9,7 @@
 """
 
 from top_core.retiming.catchup import CatchUp, CatchUpConfig, catchup_dt, lag_growth, reference_speed  # noqa: I001
-from top_core.retiming.optimizer import MODES, POLICY_MODES, ClipFrames, TimeOptimizerCore
+from top_core.retiming.optimizer import MODES, POLICY_MODES, ClipFrames, TimeOptimizerCore, policy_decimation
 from top_core.retiming.playhead import (
     DT_MAX,
     DT_MIN,
@@ -25,6 +25,7 @@ from top_core.retiming.playhead import (
 from top_core.retiming.retimers import RETIMER_MODES, make_retimer
 
 __all__ = [
+    "policy_decimation",
     "DT_MAX",
     "DT_MIN",
     "FRAME_PERIOD",

@@ -36,6 +36,19 @@ class ClipFrames:
     live: bool = False
 
 
+def policy_decimation(policy_period: float, control_period: float) -> int:
+    """Control ticks per policy tick: ``policy_period / control_period``, a whole number >= 1."""
+    if not (control_period > 0.0 and policy_period > 0.0):
+        raise ConfigError(f"policy_period={policy_period} s, control_period={control_period} s: both must be > 0")
+    ratio = policy_period / control_period
+    n = int(round(ratio))
+    if n < 1 or abs(ratio - n) > 1e-6:
+        raise ConfigError(
+            f"policy_period={policy_period} s is not a whole multiple of control_period={control_period} s"
+        )
+    return n
+
+
 class TimeOptimizerCore:
     def __init__(
         self,
@@ -47,7 +60,11 @@ class TimeOptimizerCore:
         weight_order: str = "oldest_first",
         dt_source: Callable[[dict], np.ndarray] | None = None,
         max_lag: float = 1.0,
+        policy_period: float | None = None,
     ):
+        """``policy_period``: how often the dt source is asked (default: every control tick); a
+        whole multiple of ``control_period``, so a policy trained at 0.02 s runs in a 0.01 s
+        loop at its own rate and its dt holds for the ticks in between (zero-order hold)."""
         if mode not in MODES:
             raise ConfigError(f"time_optimizer mode {mode!r} is not one of {list(MODES)}")
         if not (DT_MIN <= fixed_dt <= DT_MAX):
@@ -57,6 +74,10 @@ class TimeOptimizerCore:
         self.mode = mode
         self.fixed_dt = fixed_dt
         self.control_period = control_period
+        self.policy_period = control_period if policy_period is None else policy_period
+        self.decimation = policy_decimation(self.policy_period, control_period)
+        self._phase = 0  # non-hold ticks since the dt source was last asked, modulo decimation
+        self._policy_dt = fixed_dt
         self.horizon = 1 if mode == "no_chunk" else horizon
         self.blender = ChunkBlender(self.horizon, k, weight_order)
         self.dt_source = dt_source
@@ -104,11 +125,18 @@ class TimeOptimizerCore:
                 self.playhead = Playhead(self.current.buffer, self.control_period)
                 self.blender.reset()
                 self.catchup.reset()
+                self._phase = 0
             elif self.current is None:
                 return None
         ph = self.playhead
         assert ph is not None  # every current clip got its playhead when it became current
-        dt = self._dt(context or {}) if not hold else self.fixed_dt
+        if hold:
+            dt = self.fixed_dt
+        else:
+            if self._phase == 0:
+                self._policy_dt = self._dt(context or {})
+            dt = self._policy_dt
+            self._phase = (self._phase + 1) % self.decimation
         if self.current.live and not hold:
             buf = self.current.buffer
             i = min(int(ph.time / buf.frame_period), len(buf) - 1)
