@@ -163,7 +163,7 @@ def sweep(
             "source_id": pose.source_id,
             "time": pose.time,
             "held": bool(held),
-            "fell_at": log.fell_at,
+            "fell_at": None if log.fell_at is None else round(log.fell_at, 3),
             "ramp_s": round(clip.metadata["ramp_s"], 3),
             "support_margin_m": round(margin, 4),
             "leg_saturated_share": round(sat, 4),
