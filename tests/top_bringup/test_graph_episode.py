@@ -82,3 +82,16 @@ def test_max_time_ends_the_episode_where_the_fast_evaluator_does_however_long_th
     short = _episode(SimpleNamespace(), SimpleNamespace(source_id="s"), collector(30, 1000), 100, None, None, 0.5)
     long = _episode(SimpleNamespace(), SimpleNamespace(source_id="s"), collector(80, 1000), 100, None, None, 0.5)
     assert len(short.t) == len(long.t) == 25 and short.t[-1] == 0.5 and not short.completed
+
+
+def test_with_control_period_sets_the_tick_and_runs_the_networks_at_their_own_period():
+    from top_bringup.graph_eval import control_graph, with_control_period
+    from top_policies.evaluation.runner import ControllerSpec, default_dirs
+
+    g = control_graph(ControllerSpec.parse("top", **default_dirs()), "bag")
+    assert with_control_period(g, 0.02) is g
+    params = {n.name: n.parameters for n in with_control_period(g, 0.01).nodes}
+    assert params["sim_bridge"]["control_period"] == 0.01 and params["sim_bridge"]["mode"] == "lockstep"
+    for name in ("time_optimizer", "lower_body_policy"):
+        assert params[name]["control_period"] == 0.01 and params[name]["policy_period"] == 0.02
+    assert "control_period" not in params["upper_body_tracker"] and "control_period" not in params["bag_player"]
