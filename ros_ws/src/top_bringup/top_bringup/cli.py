@@ -210,9 +210,13 @@ def cmd_teleop_session(args) -> int:
 
 
 def cmd_soak(args) -> int:
+    import shlex
+    import sys
+
     from top_bringup import soak
 
-    r = soak.run(args.minutes, args.graph, args.out)
+    command = "top " + " ".join(shlex.quote(a) for a in sys.argv[1:])
+    r = soak.run(args.minutes, args.graph, args.out, control_period=args.control_period, command=command)
     return 0 if r["miss_share"] < 0.01 else 1
 
 
@@ -364,6 +368,7 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("soak", help="long realtime run: missed deadlines and memory (writes docs/soak.md)")
     s.add_argument("--minutes", type=float, default=10.0)
     s.add_argument("--graph", default="pipeline")
+    s.add_argument("--control-period", type=float, default=0.02, help="0.01: the graph at 100 Hz")
     s.add_argument("--out", default="docs/soak.md")
     s.set_defaults(func=cmd_soak)
 
