@@ -37,7 +37,8 @@ def run(
 
     executor = os.environ.get("TOP_EXECUTOR", "single") or "single"
 
-    ov = {"sim_bridge": {"mode": "realtime"}, "bag_player": {"loop": True}}
+    # the motion never runs out: the bag player loops its bag, a teleop file source its file
+    ov = {"sim_bridge": {"mode": "realtime"}, "bag_player": {"loop": True}, "teleop": {"file_loop": True}}
     for k, v in (overrides or {}).items():
         ov.setdefault(k, {}).update(v)
     graph = load_graph(graph_name, {k: v for k, v in ov.items() if k in {n.name for n in load_graph(graph_name).nodes}})
