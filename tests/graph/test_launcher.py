@@ -93,6 +93,57 @@ def test_cli_ctrl_c_stops_the_graph_with_exit_0(tmp_path):
     assert "stopping the graph" in out
 
 
+def _cli_graph(tmp_path):
+    gfile = tmp_path / "g.yaml"
+    gfile.write_text(f"name: cli\nnodes:\n  - name: n1\n    executable: {FAKE_NODE}\n    use_sim_time: false\n")
+    return [os.path.join(os.path.dirname(sys.executable), "top"), "launch", str(gfile)]
+
+
+def _node_pids(launcher_pid: int) -> list[int]:
+    return [c.pid for c in psutil.Process(launcher_pid).children()]
+
+
+def _wait_ready(p) -> list[str]:
+    lines = []
+    for line in p.stdout:
+        lines.append(line)
+        if "ready" in line and "all" in line:
+            return lines
+    raise AssertionError("".join(lines))
+
+
+def test_ctrl_c_stops_the_graph_even_when_the_launcher_started_with_sigint_ignored(tmp_path):
+    # what a non-interactive shell does to a job it starts in the background (cmd &)
+    p = subprocess.Popen(
+        _cli_graph(tmp_path),
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_IGN),
+    )
+    lines = _wait_ready(p)
+    nodes = _node_pids(p.pid)
+    p.send_signal(signal.SIGINT)
+    out, _ = p.communicate(timeout=30)
+    assert p.returncode == 0 and "stopping the graph" in out, "".join(lines) + out
+    assert nodes and not any(psutil.pid_exists(n) and psutil.Process(n).status() != "zombie" for n in nodes)
+
+
+def test_the_nodes_end_when_their_launcher_is_killed_outright(tmp_path):
+    p = subprocess.Popen(_cli_graph(tmp_path), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    _wait_ready(p)
+    nodes = _node_pids(p.pid)
+    assert nodes
+    p.kill()  # SIGKILL: the launcher cannot stop them
+    p.wait(timeout=10)
+    deadline = time.monotonic() + 20
+    alive = nodes
+    while alive and time.monotonic() < deadline:
+        alive = [n for n in nodes if psutil.pid_exists(n) and psutil.Process(n).status() != "zombie"]
+        time.sleep(0.1)
+    assert not alive, f"node process(es) {alive} outlived their launcher"
+
+
 def test_an_optional_node_that_is_not_ready_does_not_hold_the_graph_back(monkeypatch):
     import top_bringup.launcher as launcher_module
 

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 import yaml
 
 from top_bringup.graph import GraphSpec, NodeSpec
+from top_ros.lifetime import LAUNCHER_PID
 
 
 def repo_root() -> str:
@@ -35,6 +36,7 @@ def node_environment() -> dict[str, str]:
     env.setdefault("TOP_ROOT", root)
     env.setdefault("MUJOCO_GL", "egl")  # headless offscreen rendering (sim_bridge video_path)
     env["PYTHONUNBUFFERED"] = "1"
+    env[LAUNCHER_PID] = str(os.getpid())  # its nodes end with it (top_ros.lifetime)
     return env
 
 
@@ -309,6 +311,11 @@ class Launcher:
     def run(self) -> int:
         """Start, wait for readiness, supervise; Ctrl-C and SIGTERM stop the graph cleanly."""
         previous = signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt()))
+        # started in the background by a non-interactive shell, a process inherits SIGINT ignored,
+        # and Python then never raises KeyboardInterrupt: Ctrl-C / SIGINT must still stop the graph
+        previous_int = signal.getsignal(signal.SIGINT)
+        if previous_int == signal.SIG_IGN:
+            signal.signal(signal.SIGINT, signal.default_int_handler)
         try:
             self.start()
             self.wait_ready()
@@ -325,3 +332,5 @@ class Launcher:
             if not self._stopping:
                 self.stop()
             signal.signal(signal.SIGTERM, previous)
+            if previous_int == signal.SIG_IGN:
+                signal.signal(signal.SIGINT, signal.SIG_IGN)

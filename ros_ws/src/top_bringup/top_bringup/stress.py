@@ -64,7 +64,7 @@ class Load:
 
     def __exit__(self, *exc) -> None:
         if self._graph is not None and self._graph.poll() is None:
-            self._graph.send_signal(signal.SIGINT)  # the launcher stops its nodes on SIGINT
+            self._graph.send_signal(signal.SIGTERM)  # the launcher stops its nodes on SIGTERM
             try:
                 self._graph.wait(timeout=30)
             except subprocess.TimeoutExpired:

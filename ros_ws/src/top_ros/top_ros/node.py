@@ -14,6 +14,7 @@ from rclpy.node import Node
 
 from top_msgs.msg import NodeStatus
 from top_ros import qos
+from top_ros.lifetime import exit_with_launcher
 from top_ros.runtime_options import RuntimeOptions
 
 
@@ -90,6 +91,7 @@ def run_group(factories: Sequence[Callable[[], Node]], args=None) -> int:
     clean up on any exit; the exit code is the first non-zero one of the nodes."""
     options = RuntimeOptions.from_env()
     rclpy.init(args=args if args is not None else sys.argv)
+    exit_with_launcher()  # started by the launcher: end with it, even if it is killed outright
     nodes: list[Node] = []
     code = 0
     factory = factories[0]
