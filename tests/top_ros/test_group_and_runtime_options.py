@@ -10,7 +10,8 @@ from top_ros.runtime_options import RuntimeOptions
 
 
 def test_runtime_options_from_the_environment_and_their_refusals():
-    assert RuntimeOptions.from_env({}) == RuntimeOptions("single", "auto", True)
+    assert RuntimeOptions.from_env({}) == RuntimeOptions("events", "auto", True)
+    assert RuntimeOptions.from_env({"TOP_EXECUTOR": "single"}).executor == "single"
     o = RuntimeOptions.from_env({"TOP_EXECUTOR": "events", "TOP_GC": "freeze", "TOP_ROS_SERVICES": "off"})
     assert (o.executor, o.gc, o.ros_services) == ("events", "freeze", False)
     assert o.node_kwargs() == {"start_parameter_services": False, "enable_rosout": False}

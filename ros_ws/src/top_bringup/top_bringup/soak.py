@@ -34,8 +34,9 @@ def run(
     from top_bringup.graph_eval import with_control_period
     from top_bringup.launcher import Launcher
     from top_bringup.monitor import GraphMonitor
+    from top_ros.runtime_options import RuntimeOptions
 
-    executor = os.environ.get("TOP_EXECUTOR", "single") or "single"
+    executor = RuntimeOptions.from_env().executor
 
     # the motion never runs out: the bag player loops its bag, a teleop file source its file
     ov = {"sim_bridge": {"mode": "realtime"}, "bag_player": {"loop": True}, "teleop": {"file_loop": True}}

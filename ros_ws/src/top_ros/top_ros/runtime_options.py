@@ -1,12 +1,13 @@
 """How a node process runs, chosen by environment variables so that a graph (or a benchmark)
 can switch a lever for every node it starts without touching a graph file (no rclpy here):
 
-- ``TOP_EXECUTOR``: ``single`` (the default: rclpy's SingleThreadedExecutor) or ``events``
-  (``rclpy.experimental.EventsExecutor``: callbacks dispatched from rcl events instead of a
-  wait-set rebuilt every spin). On the full realtime TOP graph ``events`` took the
-  state-to-command latency from p50 8.1 / p99 21.2 ms to 5.4 / 10.0 ms (docs/bench_levers.md),
-  but in a realtime teleop session the sim's wall-clock timer then fired 60,568 times where the
-  session had about 700 ticks, so it is not the default.
+- ``TOP_EXECUTOR``: ``events`` (the default: ``rclpy.experimental.EventsExecutor``, callbacks
+  dispatched from rcl events instead of a wait-set rebuilt every spin) or ``single`` (rclpy's
+  SingleThreadedExecutor). On the full realtime TOP graph ``events`` roughly halves the
+  state-to-command latency (docs/bench_levers.md), and the scripted realtime teleop session
+  stands in both modes with no missed deadline, where ``single`` misses 24-41 and falls. (The
+  EventsExecutor queues one timer event per period that elapsed during an overrunning callback;
+  the realtime sim skips those, see top_sim_bridge.pacing.)
 - ``TOP_GC``: ``auto`` (Python's collector as it comes, the default) or ``freeze``: after the
   node is built, everything alive is moved out of the collector's reach (``gc.freeze``) and
   automatic collection is off; the young generation is collected between callbacks at most once
@@ -30,14 +31,14 @@ SWITCH = ("on", "off")
 
 @dataclass(frozen=True)
 class RuntimeOptions:
-    executor: str = "single"
+    executor: str = "events"
     gc: str = "auto"
     ros_services: bool = True
 
     @classmethod
     def from_env(cls, env: Mapping[str, str] | None = None) -> RuntimeOptions:
         env = os.environ if env is None else env
-        executor = env.get("TOP_EXECUTOR", "single") or "single"
+        executor = env.get("TOP_EXECUTOR", "events") or "events"
         gc = env.get("TOP_GC", "auto") or "auto"
         services = env.get("TOP_ROS_SERVICES", "on") or "on"
         if executor not in EXECUTORS:
