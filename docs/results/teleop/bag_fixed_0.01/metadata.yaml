@@ -3,15 +3,15 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data: null
   duration:
-    nanoseconds: 10820000000
+    nanoseconds: 11020000000
   files:
   - duration:
-      nanoseconds: 10820000000
-    message_count: 4166
+      nanoseconds: 11020000000
+    message_count: 4778
     path: bag_fixed_0.01.new.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 4166
+  message_count: 4778
   relative_file_paths:
   - bag_fixed_0.01.new.mcap
   ros_distro: rosbags
@@ -42,7 +42,7 @@ rosbag2_bagfile_information:
       type: top_msgs/msg/MotionFrame
       type_description_hash: 
         RIHS01_69c02fa095ef574d1716f8981f7facee9905f1ed5bfb26279423807333a7f505
-  - message_count: 541
+  - message_count: 551
     topic_metadata:
       name: /top/target
       offered_qos_profiles:
@@ -65,30 +65,7 @@ rosbag2_bagfile_information:
       type: top_msgs/msg/MotionTarget
       type_description_hash: 
         RIHS01_2570c61a22fca8c2687aec67a9901930b1fdd23f35fc329bd80779d5df899a80
-  - message_count: 542
-    topic_metadata:
-      name: /joint_states
-      offered_qos_profiles:
-      - avoid_ros_namespace_conventions: false
-        deadline:
-          nsec: 0
-          sec: 0
-        depth: 500
-        durability: volatile
-        history: keep_last
-        lifespan:
-          nsec: 0
-          sec: 0
-        liveliness: automatic
-        liveliness_lease_duration:
-          nsec: 0
-          sec: 0
-        reliability: reliable
-      serialization_format: cdr
-      type: sensor_msgs/msg/JointState
-      type_description_hash: 
-        RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
-  - message_count: 541
+  - message_count: 556
     topic_metadata:
       name: /sim/status
       offered_qos_profiles:
@@ -110,8 +87,8 @@ rosbag2_bagfile_information:
       serialization_format: cdr
       type: top_msgs/msg/SimStatus
       type_description_hash: 
-        RIHS01_23a7cf15ec6fb5846776aeb9cc1b2c2aadfc4c266ce9948dcc4da6aa7a6aec2f
-  - message_count: 541
+        RIHS01_f7f2c12f45828d9967fb8dfe207dc0ef14df4fdd75bd9743690b04956adf0463
+  - message_count: 556
     topic_metadata:
       name: /sim/stability
       offered_qos_profiles:
@@ -134,7 +111,76 @@ rosbag2_bagfile_information:
       type: top_msgs/msg/StabilityState
       type_description_hash: 
         RIHS01_c300ec6d89b99b4c5bff8a2fd85f274219a23d1562ff68de2c90b0f98f3d5f40
-  - message_count: 1000
+  - message_count: 556
+    topic_metadata:
+      name: /joint_states
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 500
+        durability: volatile
+        history: keep_last
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: reliable
+      serialization_format: cdr
+      type: sensor_msgs/msg/JointState
+      type_description_hash: 
+        RIHS01_a13ee3a330e346c9d87b5aa18d24e11690752bd33a0350f11c5882bc9179260e
+  - message_count: 1
+    topic_metadata:
+      name: /robot_description
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 1
+        durability: transient_local
+        history: keep_last
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: reliable
+      serialization_format: cdr
+      type: std_msgs/msg/String
+      type_description_hash: 
+        RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
+  - message_count: 556
+    topic_metadata:
+      name: /tf
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 500
+        durability: volatile
+        history: keep_last
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: reliable
+      serialization_format: cdr
+      type: tf2_msgs/msg/TFMessage
+      type_description_hash: 
+        RIHS01_e369d0f05a23ae52508854b66f6aa0437f3449d652e8cbf22d5abe85d020f087
+  - message_count: 1001
     topic_metadata:
       name: /teleop/human_pose
       offered_qos_profiles:
