@@ -11,7 +11,7 @@ help:
 	@echo "make test    - the whole test suite (unit, node, graph, reliability, linters)"
 	@echo "make demo    - the main job: run the graph headless and print a summary"
 	@echo "make bench   - benchmarks (writes bench.json and docs/bench.md)"
-	@echo "make soak    - 10-minute realtime soak (deadline misses, memory)"
+	@echo "make soak    - 10-minute realtime soak of the TOP teleop graph (deadline misses, memory)"
 	@echo "make test-fast - the suite without the multi-process graph tests"
 	@echo "make lint    - ruff check, ruff format --check, codespell and mypy (what pre-commit runs)"
 	@echo "make clean   - remove the colcon build folders and runs/"
@@ -38,7 +38,7 @@ bench:
 	@$(VENV)/bin/top bench
 
 soak:
-	@$(VENV)/bin/top soak
+	@$(VENV)/bin/top soak --graph teleop --controller top
 
 clean:
 	rm -rf ros_ws/build ros_ws/install ros_ws/log runs

@@ -216,7 +216,8 @@ def cmd_soak(args) -> int:
     from top_bringup import soak
 
     command = "top " + " ".join(shlex.quote(a) for a in sys.argv[1:])
-    r = soak.run(args.minutes, args.graph, args.out, control_period=args.control_period, command=command)
+    period, ctrl = args.control_period, args.controller
+    r = soak.run(args.minutes, args.graph, args.out, control_period=period, command=command, controller=ctrl)
     return 0 if r["miss_share"] < 0.01 else 1
 
 
@@ -369,6 +370,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--minutes", type=float, default=10.0)
     s.add_argument("--graph", default="pipeline")
     s.add_argument("--control-period", type=float, default=0.02, help="0.01: the graph at 100 Hz")
+    s.add_argument("--controller", default="", help="the controller of the graph (default: the graph file's)")
     s.add_argument("--out", default="docs/soak.md")
     s.set_defaults(func=cmd_soak)
 

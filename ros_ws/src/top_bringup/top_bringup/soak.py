@@ -1,7 +1,7 @@
 """`top soak`: a long realtime run of the control graph; reports the control loop's missed
 deadlines and every node's memory over time (flat memory = no leak).
 
-    top soak --minutes 10 [--graph pipeline] [--control-period 0.01] [--out docs/soak.md]
+    top soak --minutes 10 [--graph pipeline|teleop] [--controller top] [--control-period 0.01] [--out docs/soak.md]
 
 Default graph: the pipeline (bag player looping the demo bag, encoder, time optimizer in fixed
 mode, upper-body PD, lower-body policy) with the sim in realtime mode. ``--control-period 0.01``
@@ -29,6 +29,7 @@ def run(
     overrides: dict | None = None,
     control_period: float = 0.02,
     command: str = "make soak",
+    controller: str = "",
 ) -> dict:
     from top_bringup.graph import load_graph
     from top_bringup.graph_eval import with_control_period
@@ -42,7 +43,8 @@ def run(
     ov = {"sim_bridge": {"mode": "realtime"}, "bag_player": {"loop": True}, "teleop": {"file_loop": True}}
     for k, v in (overrides or {}).items():
         ov.setdefault(k, {}).update(v)
-    graph = load_graph(graph_name, {k: v for k, v in ov.items() if k in {n.name for n in load_graph(graph_name).nodes}})
+    names = {n.name for n in load_graph(graph_name).nodes}
+    graph = load_graph(graph_name, {k: v for k, v in ov.items() if k in names}, controller=controller)
     graph = with_control_period(graph, control_period)
     launcher = Launcher(graph, quiet_nodes=True)
     monitor = GraphMonitor("soak_monitor")
@@ -84,6 +86,7 @@ def run(
     result = {
         "minutes": minutes,
         "graph": graph_name,
+        "controller": controller or graph.controller,
         "control_period": control_period,
         "executor": executor,
         "control_ticks": ticks,
@@ -96,7 +99,8 @@ def run(
     with open(out_json, "w", encoding="utf-8") as f:
         json.dump(result, f, indent=2)
     rows = [
-        f"Soak: {minutes:g} min realtime run of graph `{graph_name}` at {1 / control_period:.0f} Hz "
+        f"Soak: {minutes:g} min realtime run of graph `{graph_name}` (controller {result['controller'] or '-'}) "
+        f"at {1 / control_period:.0f} Hz "
         f"(executor: {executor}): {ticks} control ticks, {misses} missed deadlines "
         f"({100 * result['miss_share']:.2f}%), fallen: {result['fallen']}.",
         "",
