@@ -141,3 +141,20 @@ def test_zmp_preview_slows_a_fast_swing_and_not_a_slow_one(centroidal):
     assert max(fast_dt) > 0.02
     # a margin the static pose cannot keep: the slowest dt
     assert ZmpPreview(centroidal, margin=0.15, horizon=1).chunk(slow, 0.0)[0] == pytest.approx(DT_MAX)
+
+
+def test_the_per_frame_cache_follows_the_playhead_and_gives_what_a_fresh_retimer_gives():
+    from top_core.retiming.playhead import ReferenceBuffer
+    from top_core.retiming.retimers import SpeedLimit
+
+    rng = np.random.default_rng(0)
+    buf = ReferenceBuffer()
+    for _ in range(3000):
+        buf.append(rng.normal(size=3), rng.normal(0.0, 1.5, size=3))
+    running = SpeedLimit(1.0)
+    for t in np.arange(0.0, 25.0, 0.37):
+        got = running.chunk(buf, t)
+        assert np.array_equal(got, SpeedLimit(1.0).chunk(buf, t))
+        assert len(running._frame_dt) <= 10 * 2 + 31 + 2  # the look-ahead, not the clip
+    buf.forget_before(2000)  # frames behind the playhead can go; the chunk never reads them
+    assert np.array_equal(running.chunk(buf, 25.0), SpeedLimit(1.0).chunk(buf, 25.0))

@@ -104,3 +104,29 @@ def test_a_policy_period_that_is_not_a_whole_multiple_of_the_control_period_is_r
         TimeOptimizerCore("fixed", control_period=0.01, policy_period=0.015)
     with pytest.raises(ConfigError, match="policy_period=0.005"):
         TimeOptimizerCore("fixed", control_period=0.01, policy_period=0.005)
+
+
+def test_a_live_clip_keeps_a_bounded_buffer_however_long_the_session():
+    from top_core.retiming.optimizer import LIVE_HISTORY_FRAMES
+
+    core = TimeOptimizerCore("speed_limit", dt_source=lambda c: np.full(10, 0.01))
+    n = 5000  # 50 s of operator motion, played as it arrives
+    for k in range(n):
+        core.add_frame("live", k, [0.01 * k], [1.0], live=True)
+        if k >= 2 and k % 2 == 0:
+            t = core.tick()
+    buf = core.current.buffer
+    assert len(buf) == n and t.frame > n - 100  # the playhead kept up
+    assert buf.first_kept >= t.frame - LIVE_HISTORY_FRAMES - 2
+    assert len(buf.positions._items) <= LIVE_HISTORY_FRAMES + 110  # bounded, not 5000
+    with pytest.raises(IndexError, match="frame 0 was forgotten"):
+        buf.positions[0]
+    assert buf.positions[-1][0] == pytest.approx(0.01 * (n - 1))
+
+
+def test_a_recorded_clip_is_never_trimmed():
+    core = TimeOptimizerCore("fixed", fixed_dt=0.01)
+    feed(core, n=500)
+    for _ in range(300):
+        core.tick()
+    assert core.current.buffer.first_kept == 0

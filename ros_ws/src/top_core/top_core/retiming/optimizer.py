@@ -26,6 +26,9 @@ from top_core.retiming.playhead import DT_MAX, DT_MIN, ChunkBlender, Playhead, R
 from top_core.retiming.retimers import RETIMER_MODES
 
 POLICY_MODES = ("top", "no_chunk", "no_prior")
+# frames of a live clip kept behind the playhead's frame (2 s at 100 Hz): what any dt source or
+# re-timer looks back at is one frame; the rest of a session's past is dropped as it plays
+LIVE_HISTORY_FRAMES = 200
 MODES = ("fixed", *POLICY_MODES, *RETIMER_MODES)
 
 
@@ -146,7 +149,10 @@ class TimeOptimizerCore:
                 speed=reference_speed(buf.velocities[i]),
                 period=self.control_period,
             )
-            return ph.advance(dt, hold=hold, dt_min=self.catchup.config.dt_floor)
+            target = ph.advance(dt, hold=hold, dt_min=self.catchup.config.dt_floor)
+            # a live stream never ends: keep only what a tick can still look back at
+            self.current.buffer.forget_before(target.frame - LIVE_HISTORY_FRAMES)
+            return target
         return ph.advance(dt, hold=hold)
 
     def _done(self) -> bool:

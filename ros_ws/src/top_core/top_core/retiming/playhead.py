@@ -103,29 +103,73 @@ class Target:
     frame: int  # index of the source frame at or before the playhead
 
 
+class FrameStore:
+    """A list of per-frame values indexed by absolute frame index, whose oldest entries can be
+    forgotten: a live stream keeps only what its playhead can still look at, so a teleop session
+    of any length holds a bounded buffer. ``len`` counts every frame ever appended; reading a
+    forgotten frame raises IndexError naming it."""
+
+    def __init__(self) -> None:
+        self._items: list = []
+        self.start = 0  # absolute index of _items[0]
+
+    def __len__(self) -> int:
+        return self.start + len(self._items)
+
+    def append(self, item) -> None:
+        self._items.append(item)
+
+    def __getitem__(self, i: int):
+        if i < 0:
+            i += len(self)
+        if i < self.start:
+            raise IndexError(f"frame {i} was forgotten (frames from {self.start} on are kept)")
+        return self._items[i - self.start]
+
+    def forget_before(self, i: int) -> None:
+        drop = min(max(i - self.start, 0), len(self._items))
+        if drop:
+            del self._items[:drop]
+            self.start += drop
+
+
 class ReferenceBuffer:
-    """Source frames of one clip as they arrive (all of a bag clip, or a live stream)."""
+    """Source frames of one clip as they arrive (all of a bag clip, or a live stream), indexed by
+    frame index from the clip's first frame; ``forget_before`` drops frames no one reads again."""
 
     def __init__(self, frame_period: float = FRAME_PERIOD):
         self.frame_period = frame_period
-        self.positions: list[np.ndarray] = []
-        self.velocities: list[np.ndarray] = []
-        self.orientations: list[np.ndarray] = []
-        self.latents: list[np.ndarray | None] = []
+        self.positions = FrameStore()
+        self.velocities = FrameStore()
+        self.orientations = FrameStore()
+        self.latents = FrameStore()
         self.final = False
+        self._shape: tuple[int, ...] | None = None
 
     def __len__(self) -> int:
         return len(self.positions)
+
+    @property
+    def first_kept(self) -> int:
+        """The oldest frame index still held."""
+        return self.positions.start
+
+    def forget_before(self, index: int) -> None:
+        """Drop the frames before ``index`` (the newest frame is always kept)."""
+        index = min(index, len(self) - 1)
+        for store in (self.positions, self.velocities, self.orientations, self.latents):
+            store.forget_before(index)
 
     def append(self, position, velocity, orientation_6d=None, latent=None, last: bool = False) -> None:
         if self.final:
             raise InvalidInputError("frame appended after the clip's last frame")
         p = np.asarray(position, dtype=np.float64)
         v = np.asarray(velocity, dtype=np.float64)
-        if self.positions and p.shape != self.positions[0].shape:
-            raise InvalidInputError(f"frame has {p.size} joints, the clip has {self.positions[0].size}")
+        if self._shape is not None and p.shape != self._shape:
+            raise InvalidInputError(f"frame has {p.size} joints, the clip has {int(np.prod(self._shape))}")
         if p.shape != v.shape or not (np.all(np.isfinite(p)) and np.all(np.isfinite(v))):
             raise InvalidInputError("frame position/velocity must be finite and of equal length")
+        self._shape = p.shape
         self.positions.append(p)
         self.velocities.append(v)
         self.orientations.append(

@@ -55,35 +55,46 @@ class FrameDtRetimer:
         self.control_period = control_period
         self.lookahead = lookahead
         self._buffer: ReferenceBuffer | None = None
-        self._frame_dt: list[float] = []
+        self._frame_dt: list[float] = []  # required dt of frames _cache_start, _cache_start + 1, ...
+        self._cache_start = 0
 
     def frame_dt(self, buffer: ReferenceBuffer, i: int) -> float:  # pragma: no cover - abstract
         raise NotImplementedError
 
-    def _frames_dt(self, buffer: ReferenceBuffer) -> np.ndarray:
-        """Required dt of every frame computed so far (cached per buffer; a live buffer grows)."""
-        if buffer is not self._buffer:
-            self._buffer, self._frame_dt = buffer, []
+    def _frames_dt(self, buffer: ReferenceBuffer, first: int, stop: int) -> np.ndarray:
+        """Required dt of frames ``first`` .. ``stop - 1`` (cached per buffer; the playhead never
+        goes back, so frames before ``first`` leave the cache: it stays as short as the look-ahead)."""
+        if buffer is not self._buffer or first < self._cache_start:
+            self._buffer, self._frame_dt, self._cache_start = buffer, [], first
+        if first > self._cache_start:
+            del self._frame_dt[: first - self._cache_start]
+            self._cache_start = first
         n = len(buffer)
+        stop = min(stop, n)
         # the newest frame of a live buffer is provisional (its successor may change it)
-        done = n if buffer.final else max(n - 1, 0)
-        while len(self._frame_dt) < done:
-            self._frame_dt.append(self.frame_dt(buffer, len(self._frame_dt)))
-        tail = [] if len(self._frame_dt) >= n else [self.frame_dt(buffer, n - 1)]
-        return np.asarray(self._frame_dt + tail)
+        done = min(stop, n if buffer.final else max(n - 1, 0))
+        while self._cache_start + len(self._frame_dt) < done:
+            self._frame_dt.append(self.frame_dt(buffer, self._cache_start + len(self._frame_dt)))
+        have = self._frame_dt[first - self._cache_start : stop - self._cache_start]
+        tail = [self.frame_dt(buffer, i) for i in range(first + len(have), stop)]
+        return np.asarray(have + tail)
 
     def chunk(self, buffer: ReferenceBuffer, playhead_time: float) -> np.ndarray:
-        per_frame = self._frames_dt(buffer)
-        if per_frame.size == 0:
+        n = len(buffer)
+        if n == 0:
             return np.full(self.horizon, DT_MIN)
         fp = buffer.frame_period
-        n = len(per_frame)
         width = window_frames(self.lookahead, fp)
+        first = min(int(math.floor(playhead_time / fp + 1e-9)), n - 1)
+        # the chunk's playhead moves at most control_period / DT_MIN frames a tick
+        reach = first + int(math.ceil(self.horizon * self.control_period / DT_MIN)) + width + 2
+        per_frame = self._frames_dt(buffer, first, reach)
         out = np.empty(self.horizon)
         s = playhead_time
         for j in range(self.horizon):
             i0 = min(int(math.floor(s / fp + 1e-9)), n - 1)
-            out[j] = float(np.clip(per_frame[i0 : min(i0 + width, n - 1) + 1].max(), DT_MIN, DT_MAX))
+            lo, hi = i0 - first, min(i0 + width, n - 1) + 1 - first
+            out[j] = float(np.clip(per_frame[lo:hi].max(), DT_MIN, DT_MAX))
             s += self.control_period * fp / out[j]
         return out
 
