@@ -181,13 +181,14 @@ class SimBridge(TopNode):
             self.reject("/joint_command", "hold_controller", "controller=hold ignores commands")
             return
         ns = stamp_to_ns(msg.header.stamp)
+        res, checked = self.sim.check_command(msg.joint_names, msg.position, msg.velocity, msg.kp, msg.kd, msg.effort)
+        if not res.accepted:  # a malformed command is rejected and counted, whatever its stamp
+            self.reject("/joint_command", res.reason, res.detail)
+            return
         if self._late(msg.joint_names, ns):
             self._late_commands += 1
             return
-        res = self.sim.set_command(msg.joint_names, msg.position, msg.velocity, msg.kp, msg.kd, msg.effort)
-        if not res.accepted:
-            self.reject("/joint_command", res.reason, res.detail)
-            return
+        self.sim.apply_command(checked)
         self.accept()
         self._cmd_ns.update(dict.fromkeys(msg.joint_names, ns))
         if ns == self._state_ns:

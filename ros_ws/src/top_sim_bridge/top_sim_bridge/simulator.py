@@ -158,6 +158,22 @@ class Simulator:
         effort: Sequence[float] = (),
     ) -> CommandResult:
         """Validate and merge a joint command by name. Nothing reaches the physics on rejection."""
+        res, checked = self.check_command(names, position, velocity, kp, kd, effort)
+        if checked is not None:
+            self.apply_command(checked)
+        return res
+
+    def check_command(
+        self,
+        names: Sequence[str],
+        position: Sequence[float],
+        velocity: Sequence[float] = (),
+        kp: Sequence[float] = (),
+        kd: Sequence[float] = (),
+        effort: Sequence[float] = (),
+    ) -> tuple[CommandResult, dict | None]:
+        """Validate a joint command (a rejection is counted): the result, and on acceptance what
+        ``apply_command`` merges. Nothing changes in the simulation."""
         n = len(names)
         arrays = {"position": position, "velocity": velocity, "kp": kp, "kd": kd, "effort": effort}
         for key, arr in arrays.items():
@@ -167,26 +183,31 @@ class Simulator:
                     REJECT_LENGTH,
                     f"{key} has {len(arr)} values for {n} joint names"
                     + ("" if required else " (use 0 values for defaults)"),
-                )
+                ), None
         unknown = [nm for nm in names if nm not in self._name_to_idx]
         if unknown:
             return self._reject(
                 REJECT_UNKNOWN_JOINT, f"unknown joint name(s) {unknown}; valid: {list(self.robot.joint_names)}"
-            )
+            ), None
         if len(set(names)) != n:
-            return self._reject(REJECT_LENGTH, f"duplicate joint names in {list(names)}")
+            return self._reject(REJECT_LENGTH, f"duplicate joint names in {list(names)}"), None
         vals = {k: np.asarray(v, dtype=np.float64) for k, v in arrays.items()}
         for key, v in vals.items():
             if not np.all(np.isfinite(v)):
-                return self._reject(REJECT_NON_FINITE, f"{key} contains NaN or infinite values: {v.tolist()}")
+                return self._reject(REJECT_NON_FINITE, f"{key} contains NaN or infinite values: {v.tolist()}"), None
         for key in ("kp", "kd"):
             if len(vals[key]) and not np.all(vals[key] >= 0.0):
-                return self._reject(REJECT_RANGE, f"{key} must be >= 0, got {vals[key].tolist()}")
+                return self._reject(REJECT_RANGE, f"{key} must be >= 0, got {vals[key].tolist()}"), None
         idx = np.array([self._name_to_idx[nm] for nm in names], dtype=np.int64)
         lo, hi = self.robot.lower_limits[idx], self.robot.upper_limits[idx]
         q = np.clip(vals["position"], lo, hi)
         clamped = int(np.count_nonzero(q != vals["position"]))
-        self.counters["clamped"] += clamped
+        return CommandResult(True, clamped=clamped), {"idx": idx, "q": q, "vals": vals, "clamped": clamped}
+
+    def apply_command(self, checked: dict) -> None:
+        """Merge a command that ``check_command`` accepted."""
+        idx, q, vals = checked["idx"], checked["q"], checked["vals"]
+        self.counters["clamped"] += checked["clamped"]
         self._cmd_q[idx] = q
         self._cmd_dq[idx] = vals["velocity"] if len(vals["velocity"]) else 0.0
         self._cmd_kp[idx] = vals["kp"] if len(vals["kp"]) else self.robot.kp[idx]
@@ -196,7 +217,6 @@ class Simulator:
         stale = self._stale_mask(now)[idx] & np.isfinite(self._cmd_time[idx])
         self._recover_start[idx[stale]] = now
         self._cmd_time[idx] = now
-        return CommandResult(True, clamped=clamped)
 
     def _reject(self, reason: str, detail: str) -> CommandResult:
         self.counters[reason] += 1
