@@ -148,6 +148,15 @@ def comma_entries(text: str) -> list[str] | None:
     return None if any(not e for e in entries) else entries
 
 
+def whole_ratio(value: float, unit: float) -> int | None:
+    """``value / unit`` as a whole number >= 1 when it is one (to 1e-6), else None (for the
+    caller to name what is wrong): a control period in physics steps, a policy period in control
+    ticks. Both must be > 0."""
+    ratio = value / unit
+    n = int(round(ratio))
+    return n if n >= 1 and abs(ratio - n) <= 1e-6 else None
+
+
 def check_range(where: str, value: float, lo: float, hi: float) -> None:
     """Raise ConfigError unless lo <= value <= hi. NaN fails."""
     if not (lo <= value <= hi):

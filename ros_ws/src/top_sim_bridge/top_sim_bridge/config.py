@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Literal
 
-from top_core.config import check_range
+from top_core.config import check_range, whole_ratio
 
 
 @dataclass(frozen=True)
@@ -41,8 +41,7 @@ class SimConfig:
     def __post_init__(self) -> None:
         check_range("timestep", self.timestep, 1e-4, 0.01)
         check_range("control_period", self.control_period, self.timestep, 1.0)
-        ratio = self.control_period / self.timestep
-        if abs(ratio - round(ratio)) > 1e-6:
+        if whole_ratio(self.control_period, self.timestep) is None:
             from top_core.errors import ConfigError
 
             raise ConfigError(

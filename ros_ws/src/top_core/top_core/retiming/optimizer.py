@@ -20,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from top_core.config import whole_ratio
 from top_core.errors import ConfigError, InvalidInputError
 from top_core.retiming.catchup import CatchUp, CatchUpConfig, reference_speed
 from top_core.retiming.playhead import DT_MAX, DT_MIN, ChunkBlender, Playhead, ReferenceBuffer, Target
@@ -43,9 +44,8 @@ def policy_decimation(policy_period: float, control_period: float) -> int:
     """Control ticks per policy tick: ``policy_period / control_period``, a whole number >= 1."""
     if not (control_period > 0.0 and policy_period > 0.0):
         raise ConfigError(f"policy_period={policy_period} s, control_period={control_period} s: both must be > 0")
-    ratio = policy_period / control_period
-    n = int(round(ratio))
-    if n < 1 or abs(ratio - n) > 1e-6:
+    n = whole_ratio(policy_period, control_period)
+    if n is None:
         raise ConfigError(
             f"policy_period={policy_period} s is not a whole multiple of control_period={control_period} s"
         )

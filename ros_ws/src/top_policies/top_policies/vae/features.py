@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from top_core.config import whole_ratio
 from top_core.errors import ConfigError, InvalidInputError
 from top_core.retiming import FRAME_PERIOD
 from top_core.rotations import IDENTITY_6D
@@ -95,9 +96,8 @@ def window_stride(control_period: float = CONTROL_PERIOD, source_period: float =
     """Source frames per window step; the ratio must be a whole number."""
     if not (control_period > 0 and source_period > 0):
         raise ConfigError(f"control_period={control_period} and source_period={source_period} must be > 0")
-    ratio = control_period / source_period
-    stride = int(round(ratio))
-    if stride < 1 or abs(ratio - stride) > 1e-6:
+    stride = whole_ratio(control_period, source_period)
+    if stride is None:
         raise ConfigError(
             f"control_period={control_period} s is not a whole number of source periods ({source_period} s)"
         )
