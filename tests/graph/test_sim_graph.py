@@ -53,7 +53,11 @@ class Commander(Recorder):
         self.last = key
         q = ROBOT.default_positions.copy()
         q[ROBOT.upper_indices] += self.swing * np.sin(2 * np.pi * 0.5 * t)
-        self.pub.publish(JointCommand(header=js.header, joint_names=list(ROBOT.joint_names), position=q.tolist()))
+        self.send(js.header, q)
+
+    def send(self, header, q: np.ndarray) -> None:
+        """The answer to the state stamped ``header``: one full-body command."""
+        self.pub.publish(JointCommand(header=header, joint_names=list(ROBOT.joint_names), position=q.tolist()))
 
 
 def test_hold_stands_60s_in_lockstep_and_publishes_every_topic():
@@ -93,22 +97,15 @@ class SplitCommander(Commander):
         self.stale = stale
         self.previous = None
 
-    def answer(self, js: JointState):
-        t = js.header.stamp.sec + js.header.stamp.nanosec * 1e-9
-        key = (js.header.stamp.sec, js.header.stamp.nanosec)
-        if key == self.last or t >= self.until:
-            return
-        self.last = key
-        q = ROBOT.default_positions.copy()
-        q[ROBOT.upper_indices] += self.swing * np.sin(2 * np.pi * 0.5 * t)
+    def send(self, header, q: np.ndarray) -> None:
         upper, legs = list(ROBOT.upper_joint_names), list(ROBOT.leg_joint_names)
         up, lg = q[ROBOT.upper_indices].tolist(), q[ROBOT.leg_indices].tolist()
-        self.pub.publish(JointCommand(header=js.header, joint_names=upper, position=up))
+        self.pub.publish(JointCommand(header=header, joint_names=upper, position=up))
         if self.stale and self.previous is not None:
             wrong = (np.asarray(up) - 0.5).tolist()
             self.pub.publish(JointCommand(header=self.previous, joint_names=upper, position=wrong))
-        self.pub.publish(JointCommand(header=js.header, joint_names=legs, position=lg))
-        self.previous = js.header
+        self.pub.publish(JointCommand(header=header, joint_names=legs, position=lg))
+        self.previous = header
 
 
 def lockstep_run(seconds=2.0, commander=None):

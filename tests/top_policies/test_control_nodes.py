@@ -155,52 +155,54 @@ def imu(t):
     return Imu(header=Header(stamp=seconds_to_stamp(t)), orientation=Quaternion(w=1.0, x=0.0, y=0.0, z=0.0))
 
 
+def stance_target(t):
+    """A /top/target at the upper body's default pose, stamped t."""
+    return MotionTarget(
+        header=Header(stamp=seconds_to_stamp(t)),
+        joint_names=list(ROBOT.upper_joint_names),
+        position=ROBOT.default_positions[12:].tolist(),
+        velocity=[0.0] * 15,
+        base_orientation_6d=[1.0, 0, 0, 0, 1.0, 0],
+    )
+
+
+def lower_body_io(h):
+    """The harness's leg-command list and a ``tick(state, t)`` that publishes a tick's three
+    inputs (the state, /imu and /top/target stamped t) to a lower-body node, matched."""
+    cmds = []
+    h.io.create_subscription(JointCommand, "/joint_command", cmds.append, qos.CONTROL)
+    js = h.io.create_publisher(JointState, "/joint_states", qos.CONTROL)
+    ip = h.io.create_publisher(Imu, "/imu", qos.CONTROL)
+    tp = h.io.create_publisher(MotionTarget, "/top/target", qos.CONTROL)
+    h.spin_until(
+        lambda: js.get_subscription_count() and ip.get_subscription_count() and tp.get_subscription_count(),
+        what="matching",
+    )
+
+    def tick(state, t):
+        js.publish(state)
+        ip.publish(imu(t))
+        tp.publish(stance_target(t))
+
+    return cmds, tick
+
+
 def test_lower_body_policy_commands_legs_and_holds_on_bad_input(ctx, tiny_lower_policy):
     from top_policies.lower_body_policy_node import LowerBodyPolicy
 
     node = LowerBodyPolicy(context=ctx, parameter_overrides=[Parameter("model_dir", value=tiny_lower_policy)])
     h = Harness(ctx, node)
     try:
-        cmds = []
-        h.io.create_subscription(JointCommand, "/joint_command", cmds.append, qos.CONTROL)
-        js = h.io.create_publisher(JointState, "/joint_states", qos.CONTROL)
-        ip = h.io.create_publisher(Imu, "/imu", qos.CONTROL)
-        tp = h.io.create_publisher(MotionTarget, "/top/target", qos.CONTROL)
-        h.spin_until(
-            lambda: js.get_subscription_count() and ip.get_subscription_count() and tp.get_subscription_count(),
-            what="matching",
-        )
-        up = ROBOT.default_positions[12:].tolist()
+        cmds, tick = lower_body_io(h)
         for i in range(3):
-            t = 0.02 * i
-            js.publish(joint_state(t))
-            ip.publish(imu(t))
-            tp.publish(
-                MotionTarget(
-                    header=Header(stamp=seconds_to_stamp(t)),
-                    joint_names=list(ROBOT.upper_joint_names),
-                    position=up,
-                    velocity=[0.0] * 15,
-                    base_orientation_6d=[1.0, 0, 0, 0, 1.0, 0],
-                )
-            )
+            tick(joint_state(0.02 * i), 0.02 * i)
             h.spin_until(lambda i=i: len(cmds) == i + 1, what=f"leg command {i}")
         assert list(cmds[0].joint_names) == list(ROBOT.leg_joint_names)
         assert len(cmds[0].kp) == 0  # the policy in control: the robot module's default gains
         assert node.state == "running" and node.messages_in == 3
         bad = joint_state(0.06)
         bad.position[0] = math.nan
-        js.publish(bad)
-        ip.publish(imu(0.06))
-        tp.publish(
-            MotionTarget(
-                header=Header(stamp=seconds_to_stamp(0.06)),
-                joint_names=list(ROBOT.upper_joint_names),
-                position=up,
-                velocity=[0.0] * 15,
-                base_orientation_6d=[1.0, 0, 0, 0, 1.0, 0],
-            )
-        )
+        tick(bad, 0.06)
         h.spin_until(lambda: len(cmds) == 4, what="hold command")
         assert cmds[-1].position == pytest.approx(ROBOT.default_positions[:12].tolist())
         # holding stands by PD alone: the stiff hold gains, not the policy's
@@ -224,31 +226,11 @@ def test_lower_body_policy_at_half_its_period_runs_the_policy_every_other_tick_a
     node.controller.step = lambda *a: steps.append(a[0].copy()) or inner(*a)
     h = Harness(ctx, node)
     try:
-        cmds = []
-        h.io.create_subscription(JointCommand, "/joint_command", cmds.append, qos.CONTROL)
-        js = h.io.create_publisher(JointState, "/joint_states", qos.CONTROL)
-        ip = h.io.create_publisher(Imu, "/imu", qos.CONTROL)
-        tp = h.io.create_publisher(MotionTarget, "/top/target", qos.CONTROL)
-        h.spin_until(
-            lambda: js.get_subscription_count() and ip.get_subscription_count() and tp.get_subscription_count(),
-            what="matching",
-        )
-        up = ROBOT.default_positions[12:].tolist()
+        cmds, tick = lower_body_io(h)
         for i in range(4):
-            t = 0.01 * i
-            state = joint_state(t)
+            state = joint_state(0.01 * i)
             state.position[0] += 0.01 * i  # a different state each tick
-            js.publish(state)
-            ip.publish(imu(t))
-            tp.publish(
-                MotionTarget(
-                    header=Header(stamp=seconds_to_stamp(t)),
-                    joint_names=list(ROBOT.upper_joint_names),
-                    position=up,
-                    velocity=[0.0] * 15,
-                    base_orientation_6d=[1.0, 0, 0, 0, 1.0, 0],
-                )
-            )
+            tick(state, 0.01 * i)
             h.spin_until(lambda i=i: len(cmds) == i + 1, what=f"leg command {i}")
         assert len(steps) == 2 and steps[1][0] == pytest.approx(steps[0][0] + 0.02)  # ticks 0 and 2
         assert list(cmds[1].position) == list(cmds[0].position) and list(cmds[3].position) == list(cmds[2].position)
