@@ -162,9 +162,8 @@ def bench_graph_latency(
     text = "top" if os.path.isfile(os.path.join(dirs["top_dir"], "policy.onnx")) else "fixed:0.01"
     spec = ControllerSpec.parse(text, **dirs)
     bag = os.path.join(root, "bags", "demo_T")
-    base = control_graph(spec, bag, processes=processes)
+    base = with_control_period(control_graph(spec, bag, processes=processes), control_period)
     nodes = []
-    base = with_control_period(base, control_period)
     for n in base.nodes:
         if n.name == "sim_bridge":
             n = NodeSpec(**{**n.__dict__, "nice": sim_nice, "parameters": {**n.parameters, "mode": mode}})

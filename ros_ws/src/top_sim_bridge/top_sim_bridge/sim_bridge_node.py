@@ -148,7 +148,7 @@ class SimBridge(TopNode):
         self._lockstep_timeouts = 0  # ticks stepped without every awaited command: not reproducible
         self._early_events = 0  # realtime timer events before the next tick was due (skipped)
         self._late_commands = 0  # answers to an older state, dropped (see _late)
-        self._cmd_ns: dict[str, int] = {}  # per joint: the stamp of the command applied last
+        self._cmd_ns: dict[str, int] = {}  # realtime, per joint: the stamp of the command applied last
         self._ticks = 0
         self._start_wall = time.monotonic()
         self.publish_state()
@@ -190,7 +190,8 @@ class SimBridge(TopNode):
             return
         self.sim.apply_command(checked)
         self.accept()
-        self._cmd_ns.update(dict.fromkeys(msg.joint_names, ns))
+        if self.params.mode == "realtime":  # lockstep judges lateness by the current state alone
+            self._cmd_ns.update(dict.fromkeys(msg.joint_names, ns))
         if ns == self._state_ns:
             self.answered.update(msg.joint_names)
             if self.params.mode == "lockstep" and self.required and self.required <= self.answered:
