@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import sys
 import time
@@ -180,6 +179,7 @@ def _teleop_summary(bag: str, max_lag: float, code: int) -> int:
     """Print what the session did (final sim state hash included); a session whose reference
     never reached the robot is an error, whatever the graph's exit code."""
     from top_bringup.scripted_teleop import session_summary
+    from top_policies.model_metadata import write_json
 
     if not os.path.exists(os.path.join(bag, "metadata.yaml")):
         print(f"[teleop] error: no finished bag at {bag}", file=sys.stderr)
@@ -190,9 +190,7 @@ def _teleop_summary(bag: str, max_lag: float, code: int) -> int:
         print(f"[teleop] error: {e}", file=sys.stderr)
         return code or 1
     path = os.path.join(bag, "session.json")
-    with open(path + ".tmp", "w", encoding="utf-8") as f:
-        json.dump({**summary, "graph_exit_code": code}, f, indent=1)
-    os.replace(path + ".tmp", path)
+    write_json(path, {**summary, "graph_exit_code": code}, indent=1)
     for k, v in summary.items():
         print(f"[teleop] {k:30s} {v}")
     print(f"[teleop] written to {path}")

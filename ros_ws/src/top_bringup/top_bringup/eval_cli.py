@@ -9,12 +9,12 @@ Writes ``<out>/metrics.json`` (per-episode and aggregated metrics, the resolved 
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import time
 from dataclasses import asdict
 
 from top_policies.evaluation.metrics import aggregate, episode_metrics, markdown_table
+from top_policies.model_metadata import write_json
 
 
 def eval_bag(set_name: str) -> str:
@@ -110,10 +110,7 @@ def write_results(
         "dirs": dirs,
         "notes": list(notes),
     }
-    tmp = os.path.join(out, "metrics.json.tmp")
-    with open(tmp, "w", encoding="utf-8") as f:
-        json.dump(doc, f, indent=1)
-    os.replace(tmp, os.path.join(out, "metrics.json"))
+    write_json(os.path.join(out, "metrics.json"), doc, indent=1)
     load = f", {payload_kg:g} kg at each hand" if payload_kg else ""
     table = markdown_table(results, f"set {set_name}: {len(clips)} clips, {minutes:.1f} min of source motion{load}")
     if notes:

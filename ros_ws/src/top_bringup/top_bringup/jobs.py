@@ -141,12 +141,10 @@ def write_job(cache: str, clips: list, rows: list[dict], wall_s: float | None, *
     """Aggregate ``rows`` over ``clips`` and write the job atomically; returns the aggregate."""
     from top_bringup.eval_cli import summarise
     from top_policies.evaluation.metrics import EpisodeMetrics
+    from top_policies.model_metadata import write_json
 
     agg = summarise([EpisodeMetrics(**r) for r in rows], clips, wall_s)
-    tmp = cache + ".tmp"
-    with open(tmp, "w", encoding="utf-8") as f:
-        json.dump({"agg": agg, "rows": rows, **provenance}, f)
-    os.replace(tmp, cache)
+    write_json(cache, {"agg": agg, "rows": rows, **provenance}, indent=None)
     return agg
 
 

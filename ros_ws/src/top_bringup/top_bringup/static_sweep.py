@@ -13,7 +13,6 @@ Writes ``<out>/static_sweep.json`` (every pose's row, the settings) and ``<out>/
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import time
 
@@ -124,11 +123,10 @@ def markdown(doc: dict) -> str:
 
 def write(doc: dict, out: str) -> None:
     """``<out>/static_sweep.json`` (atomically) and ``<out>/static_sweep.md``."""
+    from top_policies.model_metadata import write_json
+
     os.makedirs(out, exist_ok=True)
-    tmp = os.path.join(out, "static_sweep.json.tmp")
-    with open(tmp, "w", encoding="utf-8") as f:
-        json.dump(doc, f, indent=1)
-    os.replace(tmp, os.path.join(out, "static_sweep.json"))
+    write_json(os.path.join(out, "static_sweep.json"), doc, indent=1)
     with open(os.path.join(out, "static_sweep.md"), "w", encoding="utf-8") as f:
         f.write(markdown(doc))
 

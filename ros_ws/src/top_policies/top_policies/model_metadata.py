@@ -52,7 +52,7 @@ def sha256_file(path: str) -> str:
     return h.hexdigest()
 
 
-def write_json(path: str, data: Mapping, *, indent: int = 2, final_newline: bool = False) -> None:
+def write_json(path: str, data: Mapping, *, indent: int | None = 2, final_newline: bool = False) -> None:
     """Write ``data`` as JSON to ``path`` atomically (a temporary file, then ``os.replace``), so a
     reader never sees half a file. The text is ``json.dumps(data, indent=indent)``, plus a newline
     when ``final_newline``."""
