@@ -37,7 +37,13 @@ def test_the_top_graph_at_100_hz_answers_every_tick_and_runs_the_networks_at_50_
         n.create_subscription(JointCommand, "/joint_command", on_cmd, qos.OBSERVE)
         n.create_subscription(MotionFrame, "/reference/motion", lambda _: None, qos.REFERENCE)  # the player waits for 2
         with running(g):
-            p.wait(lambda: any(s.sim_time >= 1.5 - 1e-9 for s in status), timeout=300, what="1.5 s of sim time")
+            # this graph's own answers to the first 1.5 s (a sample left over from an earlier graph
+            # in this domain must not end the wait early)
+            p.wait(
+                lambda: all(k * TICK in cmds for k in range(150)) and any(s.sim_time >= 1.5 - 1e-9 for s in status),
+                timeout=300,
+                what="1.5 s of sim time",
+            )
         with p.lock:
             st, legs_cmds, tg = list(status), dict(cmds), dict(targets)
     assert not any(s.fallen for s in st) and max(s.lockstep_timeouts for s in st) == 0
