@@ -95,3 +95,42 @@ def test_with_control_period_sets_the_tick_and_runs_the_networks_at_their_own_pe
     for name in ("time_optimizer", "lower_body_policy"):
         assert params[name]["control_period"] == 0.01 and params[name]["policy_period"] == 0.02
     assert "control_period" not in params["upper_body_tracker"] and "control_period" not in params["bag_player"]
+
+
+def _decisions(complete_from: int, fall_at: float | None, ticks: int = 160, max_time: float = 200.0):
+    """Every outcome EpisodeOutcome decides over every interleaving of what the collector may
+    have heard: the first k targets and the first m statuses, in any proportion."""
+    from top_bringup.graph_eval import EpisodeOutcome
+
+    targets = {i * P: i >= complete_from for i in range(ticks)}
+    statuses = [(round((i + 1) * 0.02, 2), fall_at is not None and (i + 1) * 0.02 >= fall_at - 1e-9) for i in range(ticks)]
+    decided = set()
+    for k in range(0, ticks + 1, 3):
+        for m in range(0, ticks + 1, 3):
+            out = EpisodeOutcome(max_time)
+            if out.update(dict(list(targets.items())[:k]), statuses[:m]):
+                decided.add((out.fell_at, out.complete_at))
+    return decided
+
+
+def test_the_outcome_does_not_depend_on_the_order_targets_and_statuses_arrive_in():
+    # completion at tick 100 (2.02 s), the episode's end (2.50 s) at the 25th complete tick; the robot
+    # falls at 2.66 s, after the end: the episode succeeded, however far the statuses ran ahead
+    # of the targets (on a loaded machine a fall status could arrive before the targets that
+    # end the episode, and the run was scored as a fall)
+    assert _decisions(100, 2.66) == {(None, 2.02)}
+    # a fall before the end is a fall, whichever arrived first
+    assert _decisions(100, 2.30) == {(2.3, 2.02)}
+    assert _decisions(1000, 1.0) == {(1.0, None)}
+    # max_time ends an episode that never completes; a fall past it does not count
+    assert _decisions(1000, 2.0, max_time=1.5) == {(None, None)}
+
+
+def test_a_fall_status_is_not_decided_before_the_targets_up_to_it_are_heard():
+    from top_bringup.graph_eval import EpisodeOutcome
+
+    out = EpisodeOutcome(200.0)
+    targets = {i * P: i >= 100 for i in range(111)}  # to 2.20 s: the episode's end (2.50 s) not yet known
+    assert not out.update(targets, [(2.66, True)]) and out.fell_at is None
+    targets.update({i * P: True for i in range(111, 126)})
+    assert out.update(targets, [(2.66, True)]) and out.fell_at is None and abs(out.end_t - 2.50) < 1e-9

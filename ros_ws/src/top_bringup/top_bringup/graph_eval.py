@@ -189,6 +189,55 @@ def _check_progress(launcher, clip, lines, newest_ns: int, since: float, what: s
         )
 
 
+class EpisodeOutcome:
+    """Where a graph episode ends and whether it fell, decided by sim time alone, as the fast
+    evaluator decides it: the episode ends SETTLE_TICKS ticks after the first target that says
+    the motion is complete, or at the first state at or past ``max_time``; a fall counts only
+    up to that end.
+
+    The collector hears /top/target and /sim/status on separate subscriptions, in an order set
+    by the machine's load, and the lockstep graph runs on past the end until it is stopped. A
+    fall status at sim time t is therefore decided only once every target that could end the
+    episode before t has been heard; the end is declared only once the statuses up to it have
+    arrived (a late fall status would flip the result).
+    """
+
+    def __init__(self, max_time: float):
+        self.max_time = max_time
+        self.complete_at: float | None = None
+        self.fell_at: float | None = None
+        self.end_t: float | None = None
+
+    def _end(self, targets: dict[int, bool]) -> float | None:
+        """The episode's end from the targets heard so far (None while it is not yet known)."""
+        settle, complete_at = 0, None
+        for ns in sorted(targets):
+            t = ns * 1e-9
+            if t >= self.max_time - 1e-9:
+                return t  # the fast evaluator's last tick: the first state at or past max_time
+            if targets[ns]:
+                complete_at = complete_at if complete_at is not None else t + 0.02
+                settle += 1
+                if settle == SETTLE_TICKS:
+                    self.complete_at = complete_at
+                    return t + 0.02
+        self.complete_at = complete_at
+        return None
+
+    def update(self, targets: dict[int, bool], statuses: list[tuple[float, bool]]) -> bool:
+        """``targets``: stamp (ns) -> motion_complete of every target heard; ``statuses``:
+        (sim_time, fallen) of every status heard. True once the outcome is decided."""
+        self.end_t = self._end(targets)
+        heard_to = max(targets) * 1e-9 + 0.02 if targets else -1.0  # the newest state a target answers
+        falls = sorted(t for t, fallen in statuses if fallen and (self.end_t is None or t <= self.end_t + 1e-9))
+        if falls and (self.end_t is not None or falls[0] <= heard_to + 1e-9):
+            self.fell_at = falls[0]  # every target that could have ended the episode first was heard
+            return True
+        if self.end_t is not None and statuses and max(t for t, _ in statuses) >= self.end_t - 1e-9:
+            return True
+        return False
+
+
 def run_clip_graph(
     spec: ControllerSpec,
     clip,
@@ -211,7 +260,7 @@ def run_clip_graph(
     # loop. Concurrent graph evaluations need their own ROS_DOMAIN_ID.
     launcher = Launcher(control_graph(spec, bag, record, processes), log=lines.append)
     n_frames = clip.positions.shape[0]
-    settle, complete_at, fell_at, end_t = 0, None, None, None
+    complete_at, fell_at = None, None
     try:
         launcher.start()
         launcher.wait_ready()
@@ -228,33 +277,18 @@ def run_clip_graph(
             )
             time.sleep(0.05)
         col.join_reference()
-        seen, newest, moved = 0, -1, time.monotonic()
+        outcome = EpisodeOutcome(max_time)
+        newest, moved = -1, time.monotonic()
         while time.monotonic() < deadline:
             time.sleep(0.05)
-            ts = sorted(col.target)
-            if ts and ts[-1] > newest:
-                newest, moved = ts[-1], time.monotonic()
+            with col.lock:  # one consistent snapshot: no callback runs while the lock is held
+                targets = {ns: m.motion_complete for ns, m in col.target.items()}
+                statuses = [(st.sim_time, st.fallen) for st in col.status]
+            if targets and max(targets) > newest:
+                newest, moved = max(targets), time.monotonic()
             _check_progress(launcher, clip, lines, max(newest, 0), moved, "no new /top/target tick")
-            for ns in ts[seen:]:
-                if col.target[ns].motion_complete:
-                    complete_at = complete_at if complete_at is not None else ns * 1e-9 + 0.02
-                    settle += 1
-                    if settle == SETTLE_TICKS:
-                        end_t = ns * 1e-9 + 0.02
-            seen = len(ts)
-            if end_t is None and ts and ts[-1] * 1e-9 >= max_time - 1e-9:
-                # the fast evaluator's last tick: the first state at or past max_time
-                end_t = next(ns for ns in ts if ns * 1e-9 >= max_time - 1e-9) * 1e-9
-            # the outcome is decided by sim time, never by how far the graph ran before this loop
-            # looked: a fall counts only up to the episode's end, and the end is declared only
-            # once the statuses up to it have arrived (a late fall status would flip the result)
-            with col.lock:
-                statuses = list(col.status)
-            fallen = [st.sim_time for st in statuses if st.fallen and (end_t is None or st.sim_time <= end_t + 1e-9)]
-            if fallen:
-                fell_at = min(fallen)
-                break
-            if end_t is not None and statuses and max(st.sim_time for st in statuses) >= end_t - 1e-9:
+            if outcome.update(targets, statuses):
+                complete_at, fell_at = outcome.complete_at, outcome.fell_at
                 break
         else:
             newest = max(col.target, default=None)
