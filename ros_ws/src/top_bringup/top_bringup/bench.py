@@ -18,6 +18,7 @@ import json
 import os
 import platform
 import time
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -135,7 +136,12 @@ def bench_lockstep_graph(seconds: float = 10.0, repeats: int = 3) -> tuple[dict,
 
 
 def bench_graph_latency(
-    mode: str, seconds: float = 10.0, processes: dict | None = None, sim_nice: int = 0, control_period: float = 0.02
+    mode: str,
+    seconds: float = 10.0,
+    processes: dict | None = None,
+    sim_nice: int = 0,
+    control_period: float = 0.02,
+    scheduling: dict[str, dict] | None = None,
 ) -> dict:
     """The full control graph (sim_bridge, bag_player, [motion_encoder], time_optimizer,
     upper_body_tracker, lower_body_policy) on the demo bag: wall time from the arrival of a
@@ -144,17 +150,17 @@ def bench_graph_latency(
 
     ``control_period`` 0.01: the graph at 100 Hz (the paper's rate): the sim, the time optimizer
     and the upper-body tracker tick every 0.01 s; the networks trained at 0.02 s (TOP, the lower
-    body) run on every other tick at their own period and hold their output in between."""
-    from sensor_msgs.msg import JointState
+    body) run on every other tick at their own period and hold their output in between.
 
+    ``scheduling``: node name -> NodeSpec fields (``rt_priority``, ``cpus``) for that node."""
     from top_bringup.graph import GraphSpec, NodeSpec
     from top_bringup.graph_eval import control_graph, with_control_period
+    from top_bringup.latency import StateToCommandLatency, answer_latency_summary
     from top_bringup.launcher import Launcher
     from top_core.robots import get_robot
-    from top_msgs.msg import JointCommand, SimStatus
+    from top_msgs.msg import SimStatus
     from top_policies.evaluation.runner import ControllerSpec, default_dirs
     from top_ros import qos
-    from top_ros.conversions import stamp_to_ns
     from top_ros.probe import Probe
 
     root = os.environ.get("TOP_ROOT", ".")
@@ -171,97 +177,95 @@ def bench_graph_latency(
             n = NodeSpec(**{**n.__dict__, "parameters": {**n.parameters, "wait_for_subscribers": 1, "loop": True}})
         if n.name == "time_optimizer":
             n = NodeSpec(**{**n.__dict__, "parameters": {**n.parameters, "wait_for_reference": False}})
+        if scheduling and n.name in scheduling:
+            n = NodeSpec(**{**n.__dict__, **scheduling[n.name]})
         nodes.append(n)
     graph = GraphSpec(name=f"bench_{mode}", nodes=tuple(nodes), ready_timeout=120.0, grace_period=3.0)
     probe = Probe("bench_probe", background=False)
     node = probe.node
-    legs = set(get_robot().leg_joint_names)
-    seen_js: dict[int, float] = {}
-    lat: list[float] = []
-    sim_t = {"first": None, "last": 0.0, "wall0": None, "wall1": None}
+    latency = StateToCommandLatency(node, get_robot().leg_joint_names)
 
-    def on_js(m):
-        ns = stamp_to_ns(m.header.stamp)
-        if ns not in seen_js:
-            seen_js[ns] = time.perf_counter()
-            t = ns * 1e-9
-            if sim_t["first"] is None:
-                sim_t["first"], sim_t["wall0"] = t, time.perf_counter()
-            sim_t["last"], sim_t["wall1"] = t, time.perf_counter()
-
-    def on_cmd(m):
-        if not m.joint_names or not set(m.joint_names) <= legs:  # the lower body's command names the legs
-            return
-        ns = stamp_to_ns(m.header.stamp)
-        if ns in seen_js:
-            lat.append(time.perf_counter() - seen_js.pop(ns))
+    def sim_span() -> float:
+        return latency.last_state[0] - latency.first_state[0] if latency.first_state else -1.0
 
     status = {}
+    statuses = []
 
     def on_status(m):
         status.update(deadline_misses=int(m.deadline_misses), ticks=int(m.control_ticks))
+        if latency.first_state is not None:  # the ticks the probe measures
+            statuses.append(m)
 
     node.create_subscription(SimStatus, "/sim/status", on_status, qos.OBSERVE)
-    node.create_subscription(JointState, "/joint_states", on_js, qos.OBSERVE)
-    node.create_subscription(JointCommand, "/joint_command", on_cmd, qos.OBSERVE)
     launcher = Launcher(graph, log=lambda _: None)
     launcher.start()
     try:
         launcher.wait_ready()
         t_end = time.monotonic() + 20 * seconds + 60
-        while (sim_t["first"] is None or sim_t["last"] - sim_t["first"] < seconds) and time.monotonic() < t_end:
+        while sim_span() < seconds and time.monotonic() < t_end:
             probe.spin_once(timeout_sec=0.01)
     finally:
         launcher.stop()
         probe.close()
-    ms = np.array(lat) * 1e3
-    out = {
-        "controller": text,
-        "control_period": control_period,
-        "samples": int(ms.size),
-        "p50_ms": float(np.percentile(ms, 50)) if ms.size else float("nan"),
-        "p99_ms": float(np.percentile(ms, 99)) if ms.size else float("nan"),
-    }
-    if sim_t["wall1"] and sim_t["wall0"] and sim_t["wall1"] > sim_t["wall0"]:
-        out["rtf"] = (sim_t["last"] - sim_t["first"]) / (sim_t["wall1"] - sim_t["wall0"])
+    lat = latency.summary()
+    out = {"controller": text, "control_period": control_period, **{k: lat[k] for k in ("samples", "p50_ms", "p99_ms")}}
+    if latency.first_state and latency.last_state[1] > latency.first_state[1]:
+        out["rtf"] = sim_span() / (latency.last_state[1] - latency.first_state[1])
     if status:
         out.update(status)
+    at_sim = answer_latency_summary(statuses)
+    out.update(sim_p50_ms=at_sim["p50_ms"], sim_p99_ms=at_sim["p99_ms"], sim_unanswered=at_sim["unanswered"])
     return out
 
 
 # Realtime levers, measured one at a time on the full TOP graph (bench_levers): the environment
-# of every node process (top_ros.runtime_options), the process layout, the sim's priority, and
-# the control period (0.02 s; 0.01 s: the paper's 100 Hz, the networks at their own 0.02 s).
+# of every node process (top_ros.runtime_options), the process layout, the sim's priority, the
+# real-time scheduling and CPU affinity of the control loop's processes, and the control period
+# (0.02 s; 0.01 s: the paper's 100 Hz, the networks at their own 0.02 s).
+CONTROL_NODES = ("motion_encoder", "time_optimizer", "upper_body_tracker", "lower_body_policy")
+# SCHED_FIFO: the sim (the graph's clock) above the nodes of a control tick; the bag player and
+# the benchmark's probe stay on the normal scheduler
+FIFO = {"sim_bridge": {"rt_priority": 50}, **{n: {"rt_priority": 40} for n in CONTROL_NODES}}
+# affinity: the sim on one core, the control tick's nodes (which run one after the other) on the other
+AFFINITY = {"sim_bridge": {"cpus": (1,)}, **{n: {"cpus": (0,)} for n in CONTROL_NODES}}
+LEAN = {"TOP_EXECUTOR": "events", "TOP_GC": "freeze", "TOP_ROS_SERVICES": "off"}
+
+
+@dataclass(frozen=True)
+class Lever:
+    label: str
+    env: dict
+    chain: bool = False  # the control chain's nodes in one process
+    sim_nice: int = 0
+    period: float = 0.02
+    scheduling: dict | None = None
+
+
+def _merge(*parts: dict) -> dict:
+    out: dict = {}
+    for part in parts:
+        for node, fields in part.items():
+            out.setdefault(node, {}).update(fields)
+    return out
+
+
 LEVERS = (
-    ("baseline (one process per node, SingleThreadedExecutor)", {"TOP_EXECUTOR": "single"}, None, 0, 0.02),
-    ("EventsExecutor", {"TOP_EXECUTOR": "events"}, None, 0, 0.02),
-    (
-        "gc.freeze after load, no collection inside a callback",
-        {"TOP_EXECUTOR": "single", "TOP_GC": "freeze"},
-        None,
-        0,
-        0.02,
-    ),
-    ("no parameter services, no /rosout", {"TOP_EXECUTOR": "single", "TOP_ROS_SERVICES": "off"}, None, 0, 0.02),
-    ("control chain in one process", {"TOP_EXECUTOR": "single"}, "chain", 0, 0.02),
-    ("sim at nice -10", {"TOP_EXECUTOR": "single"}, None, -10, 0.02),
-    (
-        "EventsExecutor + gc.freeze + no parameter services or /rosout",
-        {"TOP_EXECUTOR": "events", "TOP_GC": "freeze", "TOP_ROS_SERVICES": "off"},
-        None,
-        0,
-        0.02,
-    ),
-    ("EventsExecutor + control chain in one process", {"TOP_EXECUTOR": "events"}, "chain", 0, 0.02),
-    (
-        "all of the above",
-        {"TOP_EXECUTOR": "events", "TOP_GC": "freeze", "TOP_ROS_SERVICES": "off"},
-        "chain",
-        -10,
-        0.02,
-    ),
-    ("100 Hz: baseline", {"TOP_EXECUTOR": "single"}, None, 0, 0.01),
-    ("100 Hz: EventsExecutor", {"TOP_EXECUTOR": "events"}, None, 0, 0.01),
+    Lever("baseline (one process per node, SingleThreadedExecutor)", {"TOP_EXECUTOR": "single"}),
+    Lever("EventsExecutor", {"TOP_EXECUTOR": "events"}),
+    Lever("gc.freeze after load, no collection inside a callback", {"TOP_EXECUTOR": "single", "TOP_GC": "freeze"}),
+    Lever("no parameter services, no /rosout", {"TOP_EXECUTOR": "single", "TOP_ROS_SERVICES": "off"}),
+    Lever("control chain in one process", {"TOP_EXECUTOR": "single"}, chain=True),
+    Lever("sim at nice -10", {"TOP_EXECUTOR": "single"}, sim_nice=-10),
+    Lever("SCHED_FIFO: sim 50, control nodes 40", {"TOP_EXECUTOR": "single"}, scheduling=FIFO),
+    Lever("CPU affinity: sim on core 1, control nodes on core 0", {"TOP_EXECUTOR": "single"}, scheduling=AFFINITY),
+    Lever("EventsExecutor + gc.freeze + no parameter services or /rosout", LEAN),
+    Lever("EventsExecutor + control chain in one process", {"TOP_EXECUTOR": "events"}, chain=True),
+    Lever("EventsExecutor + gc.freeze + no services + SCHED_FIFO", LEAN, scheduling=FIFO),
+    Lever("EventsExecutor + gc.freeze + no services + SCHED_FIFO + affinity", LEAN, scheduling=_merge(FIFO, AFFINITY)),
+    Lever("all of the above but affinity, chain in one process", LEAN, chain=True, sim_nice=-10, scheduling=FIFO),
+    Lever("100 Hz: baseline", {"TOP_EXECUTOR": "single"}, period=0.01),
+    Lever("100 Hz: EventsExecutor", {"TOP_EXECUTOR": "events"}, period=0.01),
+    Lever("100 Hz: EventsExecutor + gc.freeze + no services + SCHED_FIFO", LEAN, period=0.01, scheduling=FIFO),
 )
 
 
@@ -272,20 +276,29 @@ def bench_levers(seconds: float = 20.0, only: str | None = None) -> list[dict]:
     from top_bringup.graph_eval import CONTROL_CHAIN
 
     rows = []
-    for label, env, processes, nice, period in LEVERS:
-        if only and only not in label:
+    for lever in LEVERS:
+        if only and only not in lever.label:
             continue
-        with _environ(env):  # the launcher's node processes inherit it
-            r = bench_graph_latency("realtime", seconds, CONTROL_CHAIN if processes else None, nice, period)
-        rows.append({"lever": label, **r})
-        print(f"[bench levers] {label}: {r}", flush=True)
+        # (the control chain's process is CONTROL_NODES: one scheduling, as a process group needs)
+        with _environ(lever.env):  # the launcher's node processes inherit it
+            r = bench_graph_latency(
+                "realtime",
+                seconds,
+                CONTROL_CHAIN if lever.chain else None,
+                lever.sim_nice,
+                lever.period,
+                lever.scheduling,
+            )
+        rows.append({"lever": lever.label, **r})
+        print(f"[bench levers] {lever.label}: {r}", flush=True)
     return rows
 
 
 def levers_markdown(rows: list[dict]) -> str:
     lines = [
-        "| lever | period (ms) | p50 (ms) | p99 (ms) | deadline misses | ticks |",
-        "|---|---|---|---|---|---|",
+        "| lever | period (ms) | probe p50 (ms) | probe p99 (ms) | sim p50 (ms) | sim p99 (ms) "
+        "| deadline misses | ticks |",
+        "|---|---|---|---|---|---|---|---|",
     ]
     for r in rows:
         misses = r.get("deadline_misses")
@@ -293,7 +306,9 @@ def levers_markdown(rows: list[dict]) -> str:
         share = f" ({100 * misses / ticks:.2f} %)" if misses is not None and ticks else ""
         period = 1e3 * r.get("control_period", 0.02)
         lines.append(
-            f"| {r['lever']} | {period:.0f} | {r['p50_ms']:.2f} | {r['p99_ms']:.2f} | {misses}{share} | {ticks} |"
+            f"| {r['lever']} | {period:.0f} | {r['p50_ms']:.2f} | {r['p99_ms']:.2f} | "
+            f"{r.get('sim_p50_ms', float('nan')):.2f} | {r.get('sim_p99_ms', float('nan')):.2f} | "
+            f"{misses}{share} | {ticks} |"
         )
     return "\n".join(lines)
 

@@ -40,6 +40,15 @@ class NodeSpec:
     # clock of its graph and should not wait behind the other nodes for a core. Raising it
     # (negative values) needs CAP_SYS_NICE; without it the launcher warns and runs it at 0.
     nice: int = 0
+    # Real-time scheduling: SCHED_FIFO at this priority (1-98) for the whole process, set by the
+    # process itself before rclpy starts, so the DDS threads inherit it (0: the normal scheduler).
+    # A FIFO thread runs ahead of every normal one as soon as it is ready, which is what a
+    # control tick needs on a machine without a core to spare. Needs CAP_SYS_NICE or an rtprio
+    # limit; without them the node warns and runs on the normal scheduler.
+    rt_priority: int = 0
+    # CPU affinity: the cores the process may run on (empty: any). A core it may not use is a
+    # warning, not an error, so a graph file can name cores another machine lacks.
+    cpus: tuple[int, ...] = ()
     # Nodes naming the same process run in one OS process, on one executor (still separate rclpy
     # nodes exchanging topics): fewer processes for two cores to schedule, and no process switch
     # between the nodes of a control tick. "" (the default): a process of its own.
@@ -49,6 +58,13 @@ class NodeSpec:
     def __post_init__(self) -> None:
         if not -20 <= self.nice <= 19:
             raise ConfigError(f"node {self.name!r}: nice={self.nice} is outside [-20, 19]")
+        if not 0 <= self.rt_priority <= 98:
+            raise ConfigError(
+                f"node {self.name!r}: rt_priority={self.rt_priority} is outside [0, 98] (0: no SCHED_FIFO)"
+            )
+        bad = [c for c in self.cpus if not isinstance(c, int) or isinstance(c, bool) or c < 0]
+        if bad:
+            raise ConfigError(f"node {self.name!r}: cpus {list(self.cpus)} holds {bad}; expected core numbers >= 0")
         if self.process and (self.terminal or self.restart):
             raise ConfigError(
                 f"node {self.name!r}: process {self.process!r} groups nodes in one process, which cannot own "
@@ -78,9 +94,14 @@ class GraphSpec:
         if clash:
             raise ConfigError(f"graph {self.name!r}: process names {clash} are also node names; rename the process")
         for group in {n.process for n in self.nodes if n.process}:
-            nices = {n.nice for n in self.nodes if n.process == group}
-            if len(nices) > 1:
-                raise ConfigError(f"graph {self.name!r}: the nodes of process {group!r} ask for different nice {nices}")
+            members = [n for n in self.nodes if n.process == group]
+            for key in ("nice", "rt_priority", "cpus"):
+                values = {getattr(n, key) for n in members}
+                if len(values) > 1:
+                    raise ConfigError(
+                        f"graph {self.name!r}: the nodes of process {group!r} ask for different {key} "
+                        f"{sorted(values)}; one process has one scheduling"
+                    )
 
     def processes(self) -> dict[str, tuple[NodeSpec, ...]]:
         """The OS processes of the graph: a group's name, or a node's own name, to its nodes."""

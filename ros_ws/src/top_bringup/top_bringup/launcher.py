@@ -28,7 +28,8 @@ def repo_root() -> str:
     return os.environ.get("TOP_ROOT") or os.path.abspath(os.path.join(os.path.dirname(__file__), *[".."] * 4))
 
 
-def node_environment() -> dict[str, str]:
+def node_environment(spec: NodeSpec | None = None) -> dict[str, str]:
+    """The environment of a node process (``spec``: its scheduling, see top_ros.runtime_options)."""
     env = dict(os.environ)
     root = repo_root()
     env.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", os.path.join(root, "dds", "fastdds_localhost.xml"))
@@ -37,6 +38,11 @@ def node_environment() -> dict[str, str]:
     env.setdefault("MUJOCO_GL", "egl")  # headless offscreen rendering (sim_bridge video_path)
     env["PYTHONUNBUFFERED"] = "1"
     env[LAUNCHER_PID] = str(os.getpid())  # its nodes end with it (top_ros.lifetime)
+    if spec is not None:
+        if spec.rt_priority:
+            env["TOP_RT_PRIORITY"] = str(spec.rt_priority)
+        if spec.cpus:
+            env["TOP_CPUS"] = ",".join(str(c) for c in spec.cpus)
     return env
 
 
@@ -123,14 +129,14 @@ class Launcher:
         cmd += ["--params-file", self._params_file(label, specs)]
         if spec.terminal:
             # Inherits the terminal (and its process group, to keep the controlling tty).
-            popen = subprocess.Popen(cmd, env=node_environment())
+            popen = subprocess.Popen(cmd, env=node_environment(spec))
             proc = Proc(spec, popen)
         else:
             popen = subprocess.Popen(
                 cmd,
                 stdout=subprocess.PIPE,
                 stderr=subprocess.STDOUT,
-                env=node_environment(),
+                env=node_environment(spec),
                 text=True,
                 bufsize=1,
                 start_new_session=True,

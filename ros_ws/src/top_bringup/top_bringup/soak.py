@@ -1,5 +1,6 @@
 """`top soak`: a long realtime run of the control graph; reports the control loop's missed
-deadlines and every node's memory over time (flat memory = no leak).
+deadlines, the state-to-command latency (measured by the sim, ``SimStatus.answer_latency``)
+and every node's memory over time (flat memory = no leak).
 
     top soak --minutes 10 [--graph pipeline|teleop] [--controller top] [--control-period 0.01] [--out docs/soak.md]
 
@@ -33,6 +34,7 @@ def run(
 ) -> dict:
     from top_bringup.graph import load_graph
     from top_bringup.graph_eval import with_control_period
+    from top_bringup.latency import answer_latency_summary
     from top_bringup.launcher import Launcher
     from top_bringup.monitor import GraphMonitor
     from top_ros.runtime_options import RuntimeOptions
@@ -92,6 +94,7 @@ def run(
         "control_ticks": ticks,
         "deadline_misses": misses,
         "miss_share": misses / max(ticks, 1),
+        "latency": answer_latency_summary(monitor.status),
         "fallen": bool(status.fallen) if status else None,
         "memory": mem,
         "launcher_exit": code.get("rc"),
@@ -103,6 +106,12 @@ def run(
         f"at {1 / control_period:.0f} Hz "
         f"(executor: {executor}): {ticks} control ticks, {misses} missed deadlines "
         f"({100 * result['miss_share']:.2f}%), fallen: {result['fallen']}.",
+        "",
+        "State-to-command latency, measured by the sim where the loop closes (publishing a state to the "
+        "arrival of the command that completes its answer, `SimStatus.answer_latency`): "
+        f"p50 {result['latency']['p50_ms']:.2f} ms, p99 {result['latency']['p99_ms']:.2f} ms, "
+        f"max {result['latency']['max_ms']:.2f} ms over {result['latency']['samples']} answered ticks; "
+        f"{result['latency']['unanswered']} ticks not answered in full before the next.",
         "",
         "| node | RSS start (MB) | end (MB) | max (MB) | slope, second half (MB/min) |",
         "|---|---|---|---|---|",

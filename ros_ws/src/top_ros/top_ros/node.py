@@ -15,7 +15,7 @@ from rclpy.node import Node
 from top_msgs.msg import NodeStatus
 from top_ros import qos
 from top_ros.lifetime import exit_with_launcher
-from top_ros.runtime_options import RuntimeOptions
+from top_ros.runtime_options import RuntimeOptions, apply_scheduling
 
 
 class TopNode(Node):
@@ -90,6 +90,8 @@ def run_group(factories: Sequence[Callable[[], Node]], args=None) -> int:
     """Build the nodes, spin them on one executor until each is done (or the context shuts down),
     clean up on any exit; the exit code is the first non-zero one of the nodes."""
     options = RuntimeOptions.from_env()
+    for warning in apply_scheduling(options):  # before rclpy.init: its threads inherit the policy
+        print(f"[{getattr(factories[0], '__name__', 'node')}] warning: {warning}", file=sys.stderr, flush=True)
     rclpy.init(args=args if args is not None else sys.argv)
     exit_with_launcher()  # started by the launcher: end with it, even if it is killed outright
     nodes: list[Node] = []

@@ -148,6 +148,10 @@ class SimBridge(TopNode):
         self._lockstep_timeouts = 0  # ticks stepped without every awaited command: not reproducible
         self._early_events = 0  # realtime timer events before the next tick was due (skipped)
         self._late_commands = 0  # answers to an older state, dropped (see _late)
+        # wall s from publishing a state to the command that completed its answer (-1: not yet):
+        # the graph's state-to-command latency, measured where the loop closes
+        self._answer_latency = -1.0
+        self._previous_answer_latency = -1.0
         self._cmd_ns: dict[str, int] = {}  # realtime, per joint: the stamp of the command applied last
         self._ticks = 0
         self._start_wall = time.monotonic()
@@ -194,6 +198,8 @@ class SimBridge(TopNode):
             self._cmd_ns.update(dict.fromkeys(msg.joint_names, ns))
         if ns == self._state_ns:
             self.answered.update(msg.joint_names)
+            if self._answer_latency < 0 and self.required and self.required <= self.answered:
+                self._answer_latency = time.monotonic() - self._state_wall
             if self.params.mode == "lockstep" and self.required and self.required <= self.answered:
                 self._graph_answered = True
                 self.advance()
@@ -276,6 +282,7 @@ class SimBridge(TopNode):
         if self.viewer is not None:
             self.viewer.maybe_sync(time.monotonic())
         self.answered = set()
+        self._previous_answer_latency, self._answer_latency = self._answer_latency, -1.0
         self.publish_state()
         if self.params.duration > 0 and self.sim.time >= self.params.duration - 1e-9:
             self.finish()
@@ -397,6 +404,7 @@ class SimBridge(TopNode):
         msg.deadline_misses = self._deadline_misses
         msg.lockstep_timeouts = self._lockstep_timeouts
         msg.late_commands = self._late_commands
+        msg.answer_latency = self._previous_answer_latency
         msg.fault = sim.fault
         msg.fault_reason = sim.fault_reason
         msg.state_hash = sim.state_hash()[:16]
