@@ -221,3 +221,20 @@ def test_a_lockstep_start_that_never_completes_fails_naming_the_joints():
     text = "\n".join(lines)
     assert code != 0 and time.monotonic() - t0 < 45.0, text
     assert "the lockstep run never started" in text and "sim_bridge" in text, text
+
+
+def test_realtime_answer_latency_counts_only_complete_answers():
+    """SimStatus.answer_latency: -1 while a state is answered for the legs alone; once every
+    joint is answered, the wall time from the state to the completing command (under a period)."""
+    with LegsOnly() as cmd:
+        with running(graph(sim_node(mode="realtime", controller="external"))):
+            cmd.wait(lambda: len(cmd.status) >= 20, timeout=60, what="realtime statuses")
+            half = list(cmd.status)
+            cmd.upper_too = True
+            n = len(cmd.status)
+            cmd.wait(
+                lambda: sum(0.0 <= s.answer_latency < 0.02 for s in list(cmd.status)[n:]) >= 10,
+                timeout=60,
+                what="complete answers measured",
+            )
+    assert all(s.answer_latency == -1.0 for s in half)

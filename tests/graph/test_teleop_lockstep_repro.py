@@ -41,8 +41,20 @@ def test_five_lockstep_sessions_of_one_file_end_in_the_same_state(tmp_path):
             assert r.returncode == 0, r.stdout[-3000:] + r.stderr[-3000:]
             with open(bag / "session.json", encoding="utf-8") as f:  # every top teleop run writes one
                 summaries.append(json.load(f))
-    keys = ("state_hash_at_end_of_motion", "motion_executed_at_sim_time", "ticks", "dt_mean", "lag_max")
+    keys = (
+        "state_hash_at_end_of_motion",
+        "motion_executed_at_sim_time",
+        "ticks",
+        "dt_mean",
+        "lag_max",
+        "fastest_2s_operator_window",
+        "dt_fastest_2s_mean",
+    )
     first = {k: summaries[0][k] for k in keys}
     assert first["state_hash_at_end_of_motion"] and first["motion_executed_at_sim_time"] is not None
+    # the summary's own view of the session: the fast wave found in the reference, and calibration
+    window = first["fastest_2s_operator_window"]
+    assert 3.5 <= window["from"] <= 4.5 and window["to"] == pytest.approx(window["from"] + 2.0)
+    assert summaries[0]["calibration"]["calibrated"] is True and "upper" in summaries[0]["calibration"]["note"]
     for s in summaries[1:]:
         assert {k: s[k] for k in keys} == first

@@ -24,7 +24,17 @@ from top_ros.conversions import ns_to_stamp
 pytestmark = pytest.mark.graph
 ROBOT = get_robot()
 URL = re.compile(r"ws://127\.0\.0\.1:(\d+)")
-CHANNELS = ("/tf", "/robot/scene", "/reference/hands", "/plots/target", "/plots/stability", "/plots/base", "/plots/sim")
+CHANNELS = (
+    "/tf",
+    "/robot/scene",
+    "/reference/hands",
+    "/plots/target",
+    "/plots/stability",
+    "/plots/base",
+    "/plots/sim",
+    "/operator/status",
+)
+OPERATOR = "udp: calibrating (3/10 poses): operator in the neutral pose, arms hanging"
 BASE_POS = np.array([0.4, -0.3, 0.76])
 BASE_QUAT = np.array([np.cos(0.35), 0.05, 0.0, np.sin(0.35)]) / np.linalg.norm([np.cos(0.35), 0.05, 0.0, np.sin(0.35)])
 RNG = np.random.default_rng(3)
@@ -73,6 +83,7 @@ class Source:
             "/reference/motion": n.create_publisher(MotionFrame, "/reference/motion", qos.REFERENCE),
             "/sim/stability": n.create_publisher(StabilityState, "/sim/stability", qos.CONTROL),
             "/sim/status": n.create_publisher(SimStatus, "/sim/status", qos.CONTROL),
+            "/teleop/status": n.create_publisher(NodeStatus, "/teleop/status", qos.STATUS),
         }
 
     def matched(self) -> bool:
@@ -117,6 +128,9 @@ class Source:
         status = SimStatus(deadline_misses=3)
         status.header.stamp = stamp
         self.pubs["/sim/status"].publish(status)
+        operator = NodeStatus(node_name="teleop", state=OPERATOR)
+        operator.header.stamp = stamp
+        self.pubs["/teleop/status"].publish(operator)
 
 
 def base_from_ground_truth(tf) -> bool:
@@ -198,6 +212,10 @@ def test_viz_streams_links_scene_reference_hands_and_plots():
     assert base["tilt"] == pytest.approx(tilt_angle(BASE_QUAT)) and base["height"] == pytest.approx(BASE_POS[2])
     sim = client.messages["/plots/sim"][-1]
     assert (sim["fallen"], sim["deadline_misses"]) == (False, 3)
+
+    # the operator's status, logged once per change: calibrating is a warning (foxglove.Log level 3)
+    logs = client.messages["/operator/status"]
+    assert [(m.message, m.name, m.level) for m in logs] == [(OPERATOR, "teleop", 3)]
 
     # the Foxglove server and DDS stay on loopback
     listening = [c for c in conns if c.status == psutil.CONN_LISTEN]

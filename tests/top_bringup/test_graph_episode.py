@@ -103,7 +103,9 @@ def _decisions(complete_from: int, fall_at: float | None, ticks: int = 160, max_
     from top_bringup.graph_eval import EpisodeOutcome
 
     targets = {i * P: i >= complete_from for i in range(ticks)}
-    statuses = [(round((i + 1) * 0.02, 2), fall_at is not None and (i + 1) * 0.02 >= fall_at - 1e-9) for i in range(ticks)]
+    statuses = [
+        (round((i + 1) * 0.02, 2), fall_at is not None and (i + 1) * 0.02 >= fall_at - 1e-9) for i in range(ticks)
+    ]
     decided = set()
     for k in range(0, ticks + 1, 3):
         for m in range(0, ticks + 1, 3):

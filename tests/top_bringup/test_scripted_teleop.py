@@ -7,11 +7,43 @@ from top_bringup.scripted_teleop import analyze, session_summary
 from top_motion.bag import AtomicBagWriter, ensure_type
 
 
-def write_session(path, dts, lags, fallen_at=None, repeated=()):
+def fast_from_4_to_6(t):
+    return 3.0 if 4.0 <= t <= 6.0 else 0.5
+
+
+def write_reference(w, speed, duration, source_id="teleop/live"):
+    """/reference/motion frames 0.01 s apart whose fastest joint moves at ``speed(t)`` rad/s."""
+    store = w.store
+    ensure_type(store, "top_msgs/msg/MotionFrame")
+    ref = w.add_topic("/reference/motion", "top_msgs/msg/MotionFrame")
+    F = store.types["top_msgs/msg/MotionFrame"]
+    Header = store.types["std_msgs/msg/Header"]
+    Time = store.types["builtin_interfaces/msg/Time"]
+    for k in range(int(round(duration / 0.01)) + 1):
+        t = k * 0.01
+        ns = k * 10_000_000
+        m = F(
+            header=Header(stamp=Time(sec=ns // 10**9, nanosec=ns % 10**9), frame_id="pelvis"),
+            source_id=source_id,
+            frame_index=k,
+            source_time=t,
+            live=True,
+            last_frame=False,
+            joint_names=["a", "b"],
+            position=np.zeros(2),
+            velocity=np.array([0.1, -speed(t)]),
+            base_orientation_6d=np.array([1.0, 0, 0, 0, 1, 0]),
+            root_position=np.zeros(3),
+        )
+        w.write(ref, ns, store.serialize_cdr(m, F.__msgtype__))
+
+
+def write_session(path, dts, lags, fallen_at=None, repeated=(), speed=fast_from_4_to_6):
     with AtomicBagWriter(path) as w:
         store = w.store
         for t in ("top_msgs/msg/MotionTarget", "top_msgs/msg/SimStatus"):
             ensure_type(store, t)
+        write_reference(w, speed, 0.02 * 0.01 / min(dts) * len(dts))
         tgt = w.add_topic("/top/target", "top_msgs/msg/MotionTarget")
         st = w.add_topic("/sim/status", "top_msgs/msg/SimStatus")
         T = store.types["top_msgs/msg/MotionTarget"]
@@ -67,6 +99,7 @@ def test_analysis_finds_the_slowdown_in_the_fast_part(tmp_path):
     lags = list(np.linspace(0.0, 0.8, len(dts)))
     write_session(tmp_path / "bag", dts, lags)
     r = analyze(str(tmp_path / "bag"), max_lag=1.0)
+    assert r["fast_part"] == pytest.approx([4.0, 6.0])  # found from the reference's speed, not given
     assert r["dt_fast_mean"] == pytest.approx(0.03, abs=1e-3) and r["dt_slow_mean"] == pytest.approx(0.01, abs=1e-3)
     assert r["share_dt_above_0.01_fast"] > 0.95 and r["stood_throughout"] and r["lag_within_bound"]
     assert r["lag_max"] == pytest.approx(0.8)
@@ -111,3 +144,47 @@ def test_a_fall_before_the_motion_is_tabled_by_its_sim_time(tmp_path):
     r = {**r, "fell_at_operator_time": None}  # no target of the motion had played before the fall
     table = ts.write_tables(str(tmp_path / "out"), {"top": r})
     assert f"no (at sim time {r['fell_at_sim_time']:.2f} s, before the motion)" in table
+
+
+def test_the_fastest_window_is_found_in_any_clip_and_a_short_clip_is_one_window():
+    from types import SimpleNamespace
+
+    from top_bringup.scripted_teleop import fastest_window
+
+    def frames(sid, speed, duration):
+        return [
+            SimpleNamespace(source_id=sid, source_time=k * 0.01, velocity=[speed(k * 0.01)])
+            for k in range(int(round(duration / 0.01)) + 1)
+        ]
+
+    slow = frames("op", lambda t: 0.5, 10.0)
+    fast_later = frames("op/1", lambda t: 2.0 if 7.5 <= t <= 9.5 else 0.2, 12.0)
+    assert fastest_window(slow + fast_later) == pytest.approx(("op/1", 7.5, 9.5))  # a restart's clip
+    assert fastest_window(frames("short", lambda t: 1.0, 1.0)) == ("short", 0.0, 2.0)
+    assert fastest_window([]) is None
+
+
+def test_the_session_summary_reports_the_fastest_two_seconds_and_the_calibration(tmp_path):
+    dts, play = [], 0.0
+    while play < 10.0:
+        dts.append(0.04 if 4.0 <= play <= 6.0 else 0.01)
+        play += 0.02 * 0.01 / dts[-1]
+    write_session(tmp_path / "bag", dts, [0.1] * len(dts))
+    r = session_summary(str(tmp_path / "bag"), 1.0)
+    assert r["fastest_2s_operator_window"] == {
+        "clip": "teleop/live",
+        "from": pytest.approx(4.0),
+        "to": pytest.approx(6.0),
+    }
+    assert r["dt_fastest_2s_mean"] == pytest.approx(0.04, abs=2e-3) and r["dt_fastest_2s_max"] == 0.04
+    assert r["dt_mean"] < r["dt_fastest_2s_mean"] and r["reference_reached_robot"]
+    assert r["calibration"] == {"calibrated": None, "note": "/teleop/status was not recorded"}
+
+
+def test_a_session_that_never_reached_the_robot_still_has_its_record(tmp_path):
+    from top_bringup.scripted_teleop import failed_session_summary
+
+    write_session(tmp_path / "bag", [0.01] * 5, [0.0] * 5)
+    r = failed_session_summary(str(tmp_path / "bag"), "no /top/target followed the operator")
+    assert r["reference_reached_robot"] is False and r["error"].startswith("no /top/target")
+    assert r["stood_throughout"] is True and r["control_ticks"] == 5

@@ -106,3 +106,22 @@ def test_apply_scheduling_sets_fifo_and_affinity_in_the_process_and_warns_where_
     assert apply_scheduling(RuntimeOptions(cpus=(999,))) == [
         f"cpus [999]: none is available (this process may use {sorted(os.sched_getaffinity(0))}); ignored"
     ]
+
+
+def test_a_graph_runtime_sets_its_nodes_options_unless_the_environment_does(monkeypatch):
+    from top_bringup.graph import load_graph
+    from top_bringup.launcher import node_environment
+
+    for var in ("TOP_GC", "TOP_ROS_SERVICES", "TOP_EXECUTOR"):
+        monkeypatch.delenv(var, raising=False)
+    g = GraphSpec("g", (NodeSpec("a", "x"),), runtime={"gc": "freeze", "ros_services": False})
+    env = node_environment(g.nodes[0], g.runtime)
+    assert RuntimeOptions.from_env(env) == RuntimeOptions("events", "freeze", False)
+    monkeypatch.setenv("TOP_GC", "auto")  # a lever compared by hand on the same graph file
+    assert node_environment(g.nodes[0], g.runtime)["TOP_GC"] == "auto"
+    with pytest.raises(ConfigError, match="unknown runtime key\\(s\\) \\['threads'\\]. Valid keys"):
+        GraphSpec("g", (NodeSpec("a", "x"),), runtime={"threads": 2})
+    with pytest.raises(UnknownNameError, match="TOP_GC 'never' does not exist"):
+        GraphSpec("g", (NodeSpec("a", "x"),), runtime={"gc": "never"})
+    teleop = load_graph("teleop", controller="fixed:0.01")  # the rebuilt spec keeps its runtime
+    assert teleop.runtime == {"gc": "freeze", "ros_services": False} and teleop.controller == "fixed:0.01"

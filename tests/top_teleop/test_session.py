@@ -141,3 +141,35 @@ def test_calibration_refuses_a_raised_or_moving_arm_and_names_the_side(kin):
     assert not rt.calibrated
     rt.calibrate([neutral] * 3)  # the neutral pose itself is accepted
     assert rt.calibrated
+
+
+def _starting_raised(rec, raised_for: float):
+    """``rec`` with ``raised_for`` s of the left forearm raised forward put before it."""
+    from top_teleop.recording import PoseRecording
+
+    names = list(rec.names)
+    k = int(round(raised_for / P))
+    lead = np.repeat(rec.positions[:1], k, axis=0)
+    elbow, wrist = names.index("left_elbow"), names.index("left_wrist")
+    lead[:, wrist] = lead[:, elbow] + [0.2, 0.0, 0.05]
+    times = np.concatenate([np.arange(k) * P, rec.times - rec.times[0] + k * P])
+    return PoseRecording.create(times, names, np.concatenate([lead, rec.positions]), source="raised_start")
+
+
+def test_a_recording_that_starts_in_motion_calibrates_from_its_first_neutral_stretch(kin):
+    rec = _starting_raised(fast_wave(duration=1.0), 0.25)
+    s = TeleopSession(FilePlayer(rec), Retargeter(kinematics=kin), period=P, sampled=True, max_burst=200)
+    assert s.calibrated
+    # the first neutral window of 10 poses starts at 0.30 s (0.25 s raised; windows of 0.10 s)
+    assert "from the recording's poses at 0.30-0.40 s: its start is not neutral" in s.calibration_note
+    assert "left forearm" in s.calibration_note
+    frames = s.tick(0.0).frames + s.tick(2.0).frames
+    assert frames[0].index == 0 and frames[-1].last  # the whole recording is played, its start included
+
+
+def test_a_recording_with_no_neutral_stretch_is_refused_by_name(kin):
+    rec = _starting_raised(fast_wave(duration=0.05), 0.5)  # raised, then 0.05 s: too short a window
+    s = TeleopSession(FilePlayer(rec), Retargeter(kinematics=kin), period=P, sampled=True)
+    assert not s.calibrated
+    assert "the left forearm is" in s.calibration_note
+    assert "no later stretch of 0.10 s is neutral either" in s.calibration_note

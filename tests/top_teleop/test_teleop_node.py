@@ -187,6 +187,20 @@ def test_clock_pacing_refuses_a_live_source(ctx):
         teleop(ctx, source="udp", udp_port=0, pace="clock")
 
 
+def test_a_recording_without_a_neutral_stretch_is_refused_at_start_naming_the_file(ctx, tmp_path):
+    from top_core.errors import InvalidInputError
+    from top_teleop.recording import PoseRecording
+
+    rec = fast_wave(duration=0.3)
+    pos = rec.positions.copy()
+    names = list(rec.names)
+    pos[:, names.index("left_wrist")] = pos[:, names.index("left_elbow")] + [0.2, 0.0, 0.05]  # raised throughout
+    path = tmp_path / "raised.npz"
+    PoseRecording.create(rec.times, names, pos).save_npz(str(path))
+    with pytest.raises(InvalidInputError, match=f"teleop source file:{path}: calibration failed: .*left forearm"):
+        teleop(ctx, source=f"file:{path}")
+
+
 def test_bad_source_parameter_names_the_options(ctx):
     with pytest.raises(ConfigError, match="file:PATH"):
         teleop(ctx, source="webcam")

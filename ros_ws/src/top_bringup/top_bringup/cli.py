@@ -118,6 +118,7 @@ def cmd_bench(args) -> int:
 
 def cmd_teleop(args) -> int:
     """A teleop session: the teleop graph with this source, recorded to a bag."""
+    import dataclasses
     import datetime
     import os
 
@@ -157,16 +158,7 @@ def cmd_teleop(args) -> int:
                 **{**n.__dict__, "terminal": args.source == "keyboard", "ends_graph": args.source.startswith("file:")}
             )
         nodes.append(n)
-    graph = _maybe_viz(
-        type(graph)(
-            name=graph.name,
-            nodes=tuple(nodes),
-            ready_timeout=graph.ready_timeout,
-            grace_period=graph.grace_period,
-            controller=graph.controller,
-        ),
-        args,
-    )
+    graph = _maybe_viz(dataclasses.replace(graph, nodes=tuple(nodes)), args)
     print(
         f"[teleop] source {args.source}, controller {args.controller}, "
         f"{'lockstep sim, frames on /clock' if args.lockstep else 'realtime sim'}, recording to {out}"
@@ -178,22 +170,24 @@ def cmd_teleop(args) -> int:
 def _teleop_summary(bag: str, max_lag: float, code: int) -> int:
     """Print what the session did (final sim state hash included); a session whose reference
     never reached the robot is an error, whatever the graph's exit code."""
-    from top_bringup.scripted_teleop import session_summary
+    from top_bringup.scripted_teleop import failed_session_summary, session_summary
     from top_policies.model_metadata import write_json
 
     if not os.path.exists(os.path.join(bag, "metadata.yaml")):
         print(f"[teleop] error: no finished bag at {bag}", file=sys.stderr)
         return code or 1
     try:
-        summary = session_summary(bag, max_lag)
-    except ValueError as e:  # no target ever followed the operator
-        print(f"[teleop] error: {e}", file=sys.stderr)
-        return code or 1
+        summary, failed = session_summary(bag, max_lag), False
+    except ValueError as e:  # no target ever followed the operator: an error, with its record
+        summary, failed = failed_session_summary(bag, str(e)), True
     path = os.path.join(bag, "session.json")
     write_json(path, {**summary, "graph_exit_code": code}, indent=1)
     for k, v in summary.items():
         print(f"[teleop] {k:30s} {v}")
     print(f"[teleop] written to {path}")
+    if failed:
+        print(f"[teleop] error: {summary['error']}", file=sys.stderr)
+        return code or 1
     return code
 
 

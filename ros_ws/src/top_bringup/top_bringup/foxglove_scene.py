@@ -17,6 +17,8 @@ from foxglove.messages import (
     CylinderPrimitive,
     FrameTransform,
     FrameTransforms,
+    Log,
+    LogLevel,
     ModelPrimitive,
     Pose,
     Quaternion,
@@ -34,6 +36,7 @@ from top_core.visual_model import VisualGeom
 TF_TOPIC = "/tf"
 SCENE_TOPIC = "/robot/scene"
 HANDS_TOPIC = "/reference/hands"
+OPERATOR_TOPIC = "/operator/status"  # the teleop node's status: calibration, rate, staleness
 SCENE_PREFIX = "robot/"  # entity id of a link's geometry: SCENE_PREFIX + link name
 HAND_RADIUS = 0.03  # m, the reference hand spheres
 HAND_COLORS = {"target": (0.1, 0.8, 0.2, 0.9), "source": (0.9, 0.6, 0.1, 0.6)}
@@ -111,6 +114,18 @@ def plot_row(topic: str, stamp_ns: int, **values) -> dict:
         else:
             row[name] = str(v)
     return row
+
+
+def operator_log(state: str, node: str, stamp_ns: int) -> Log:
+    """A Foxglove Log line of the teleop node's status text: a warning while the operator must
+    stand neutral (calibrating, a refused calibration) or the stream is stale, else info."""
+    waiting = "calibrating" in state or "calibration failed" in state or "stale: yes" in state
+    return Log(
+        timestamp=timestamp(stamp_ns),
+        level=LogLevel.Warning if waiting else LogLevel.Info,
+        message=state,
+        name=node,
+    )
 
 
 def timestamp(stamp_ns: int) -> Timestamp:

@@ -18,7 +18,7 @@ command line's overrides go on top.
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import yaml
 
@@ -79,8 +79,16 @@ class GraphSpec:
     ready_timeout: float = 60.0  # s to wait for every node's ready status
     grace_period: float = 5.0  # s between SIGINT, SIGTERM and SIGKILL
     controller: str = ""  # controller text for time_optimizer and lower_body_policy ("" none)
+    # How every node process of the graph runs (top_ros.runtime_options): ``executor`` (events |
+    # single), ``gc`` (auto | freeze), ``ros_services`` (on | off). The environment's
+    # TOP_EXECUTOR / TOP_GC / TOP_ROS_SERVICES, when set, win (to compare a lever on one graph).
+    runtime: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
+        env = runtime_environment(self.runtime, where=f"graph {self.name!r}")
+        from top_ros.runtime_options import RuntimeOptions
+
+        RuntimeOptions.from_env(env)  # an unknown value is refused by name, before anything starts
         names = [n.name for n in self.nodes]
         dup = sorted({n for n in names if names.count(n) > 1})
         if dup:
@@ -109,6 +117,23 @@ class GraphSpec:
         for n in self.nodes:
             out.setdefault(n.process or n.name, []).append(n)
         return {k: tuple(v) for k, v in out.items()}
+
+
+RUNTIME_KEYS = {"executor": "TOP_EXECUTOR", "gc": "TOP_GC", "ros_services": "TOP_ROS_SERVICES"}
+
+
+def runtime_environment(runtime: dict, where: str = "graph") -> dict[str, str]:
+    """The environment variables of a graph's ``runtime`` mapping (YAML's on/off booleans read as
+    "on"/"off")."""
+    unknown = sorted(set(runtime) - set(RUNTIME_KEYS))
+    if unknown:
+        raise ConfigError(f"{where}: unknown runtime key(s) {unknown}. Valid keys: {sorted(RUNTIME_KEYS)}")
+    env = {}
+    for key, value in runtime.items():
+        if isinstance(value, bool):
+            value = "on" if value else "off"
+        env[RUNTIME_KEYS[key]] = str(value)
+    return env
 
 
 GRAPH_DIR = os.path.join(os.path.dirname(__file__), "graphs")
@@ -165,13 +190,7 @@ def load_graph(path_or_name: str, overrides: dict[str, dict] | None = None, cont
     for n in spec.nodes:
         params = {**base.get(n.name, {}), **n.parameters, **overrides.get(n.name, {})}
         nodes.append(NodeSpec(**{**n.__dict__, "parameters": params}))
-    return GraphSpec(
-        name=spec.name,
-        nodes=tuple(nodes),
-        ready_timeout=spec.ready_timeout,
-        grace_period=spec.grace_period,
-        controller=controller,
-    )
+    return replace(spec, nodes=tuple(nodes), controller=controller)
 
 
 VIZ_NODE = "viz"
@@ -186,13 +205,7 @@ def with_viewer(spec: GraphSpec) -> GraphSpec:
         NodeSpec(**{**n.__dict__, "parameters": {**n.parameters, "viewer": True}}) if n in sims else n
         for n in spec.nodes
     )
-    return GraphSpec(
-        name=spec.name,
-        nodes=nodes,
-        ready_timeout=spec.ready_timeout,
-        grace_period=spec.grace_period,
-        controller=spec.controller,
-    )
+    return replace(spec, nodes=nodes)
 
 
 def with_viz(spec: GraphSpec, port: int) -> GraphSpec:
@@ -203,10 +216,4 @@ def with_viz(spec: GraphSpec, port: int) -> GraphSpec:
     if not 0 <= port <= 65535:
         raise ConfigError(f"viz port {port} is outside [0, 65535] (0: any free port)")
     node = NodeSpec(name=VIZ_NODE, executable="viz", required=False, parameters={"port": port})
-    return GraphSpec(
-        name=spec.name,
-        nodes=(*spec.nodes, node),
-        ready_timeout=spec.ready_timeout,
-        grace_period=spec.grace_period,
-        controller=spec.controller,
-    )
+    return replace(spec, nodes=(*spec.nodes, node))

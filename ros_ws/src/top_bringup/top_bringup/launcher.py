@@ -28,9 +28,14 @@ def repo_root() -> str:
     return os.environ.get("TOP_ROOT") or os.path.abspath(os.path.join(os.path.dirname(__file__), *[".."] * 4))
 
 
-def node_environment(spec: NodeSpec | None = None) -> dict[str, str]:
-    """The environment of a node process (``spec``: its scheduling, see top_ros.runtime_options)."""
+def node_environment(spec: NodeSpec | None = None, runtime: dict | None = None) -> dict[str, str]:
+    """The environment of a node process: ``spec``'s scheduling and the graph's ``runtime``
+    options (top_ros.runtime_options; a variable already set in the environment wins)."""
+    from top_bringup.graph import runtime_environment
+
     env = dict(os.environ)
+    for key, value in runtime_environment(runtime or {}).items():
+        env.setdefault(key, value)
     root = repo_root()
     env.setdefault("FASTRTPS_DEFAULT_PROFILES_FILE", os.path.join(root, "dds", "fastdds_localhost.xml"))
     env.setdefault("RMW_IMPLEMENTATION", "rmw_fastrtps_cpp")
@@ -129,14 +134,14 @@ class Launcher:
         cmd += ["--params-file", self._params_file(label, specs)]
         if spec.terminal:
             # Inherits the terminal (and its process group, to keep the controlling tty).
-            popen = subprocess.Popen(cmd, env=node_environment(spec))
+            popen = subprocess.Popen(cmd, env=node_environment(spec, self.graph.runtime))
             proc = Proc(spec, popen)
         else:
             popen = subprocess.Popen(
                 cmd,
                 stdout=subprocess.PIPE,
                 stderr=subprocess.STDOUT,
-                env=node_environment(spec),
+                env=node_environment(spec, self.graph.runtime),
                 text=True,
                 bufsize=1,
                 start_new_session=True,

@@ -107,11 +107,12 @@ def run(
         f"(executor: {executor}): {ticks} control ticks, {misses} missed deadlines "
         f"({100 * result['miss_share']:.2f}%), fallen: {result['fallen']}.",
         "",
-        "State-to-command latency, measured by the sim where the loop closes (publishing a state to the "
-        "arrival of the command that completes its answer, `SimStatus.answer_latency`): "
+        "State-to-command latency, measured by the sim where the loop closes (from publishing a state's "
+        "/joint_states to reading the command that completes its answer, `SimStatus.answer_latency`; it "
+        "includes the sim's own publishing of the rest of that state): "
         f"p50 {result['latency']['p50_ms']:.2f} ms, p99 {result['latency']['p99_ms']:.2f} ms, "
         f"max {result['latency']['max_ms']:.2f} ms over {result['latency']['samples']} answered ticks; "
-        f"{result['latency']['unanswered']} ticks not answered in full before the next.",
+        f"{result['latency']['unanswered']} ticks not answered in full before the next (start-up included).",
         "",
         "| node | RSS start (MB) | end (MB) | max (MB) | slope, second half (MB/min) |",
         "|---|---|---|---|---|",

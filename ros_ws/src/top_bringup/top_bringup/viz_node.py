@@ -9,7 +9,9 @@ Open Foxglove, connect to ws://127.0.0.1:<port> (Foxglove WebSocket). Channels:
 - ``/reference/hands`` (foxglove.SceneUpdate): the palms of /top/target (the re-timed target) and
   of /reference/motion (the source), in the base frame;
 - ``/plots/target``, ``/plots/stability``, ``/plots/base``, ``/plots/sim`` (JSON): applied dt, slow
-  factor, lag; ZML distance; base tilt and height; fall flag and deadline misses.
+  factor, lag; ZML distance; base tilt and height; fall flag and deadline misses;
+- ``/operator/status`` (foxglove.Log): the teleop node's status as it changes (calibration
+  progress and result, rate, staleness; a warning while the operator must stand neutral).
 
 Log times are the messages' stamps (sim time in a sim graph), and the server broadcasts the newest
 one as its time, so Foxglove's timeline is the graph's clock. Transforms and hands go out at most
@@ -24,7 +26,7 @@ from dataclasses import dataclass
 
 import foxglove
 import numpy as np
-from foxglove.channels import FrameTransformsChannel, SceneUpdateChannel
+from foxglove.channels import FrameTransformsChannel, LogChannel, SceneUpdateChannel
 from foxglove.websocket import ServerListener
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
@@ -37,7 +39,8 @@ from top_core.link_frames import BaseSync, LinkFrames, RobotState
 from top_core.robots import get_robot
 from top_core.rotations import tilt_angle
 from top_core.visual_model import visual_geoms
-from top_msgs.msg import MotionFrame, MotionTarget, SimStatus, StabilityState
+from top_msgs.msg import MotionFrame, MotionTarget, NodeStatus, SimStatus, StabilityState
+from top_ros import qos
 from top_ros.conversions import stamp_to_ns
 from top_ros.node import TopNode, run
 from top_ros.params import declare, param
@@ -102,6 +105,8 @@ class Viz(TopNode):
         self.ch_scene = SceneUpdateChannel(fx.SCENE_TOPIC, context=self.fox)
         self.ch_hands = SceneUpdateChannel(fx.HANDS_TOPIC, context=self.fox)
         self.ch_plots = {t: foxglove.Channel(t, schema=fx.plot_schema(t), context=self.fox) for t in fx.PLOTS}
+        self.ch_operator = LogChannel(fx.OPERATOR_TOPIC, context=self.fox)
+        self._operator_state = ""
         self.newest_ns = 0
         self._state: RobotState | None = None
         self._state_sent = True
@@ -115,6 +120,7 @@ class Viz(TopNode):
         self.create_subscription(MotionFrame, "/reference/motion", self.on_reference, VIEW)
         self.create_subscription(StabilityState, "/sim/stability", self.on_stability, VIEW)
         self.create_subscription(SimStatus, "/sim/status", self.on_status, VIEW)
+        self.create_subscription(NodeStatus, "/teleop/status", self.on_operator, qos.STATUS)
         # steady clock: a lockstep graph's sim time stands still until it starts
         self.create_timer(1.0 / p.rate, self.on_tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(f"Foxglove: connect to ws://{HOST}:{self.port}")
@@ -220,6 +226,14 @@ class Viz(TopNode):
             deadline_misses=msg.deadline_misses,
             watchdog_state=msg.watchdog_state,
         )
+        self.accept()
+
+    def on_operator(self, msg: NodeStatus) -> None:
+        if msg.state == self._operator_state:  # re-published once a second: log changes only
+            return
+        self._operator_state = msg.state
+        ns = self.newest_ns or stamp_to_ns(msg.header.stamp)
+        self.ch_operator.log(fx.operator_log(msg.state, msg.node_name, ns), log_time=ns)
         self.accept()
 
     # ------------------------------------------------------------ outputs

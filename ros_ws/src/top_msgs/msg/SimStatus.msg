@@ -29,8 +29,9 @@ uint64 control_ticks            # control periods stepped since the node started
 uint32 deadline_misses          # realtime mode: ticks that started more than one period late
 uint32 lockstep_timeouts        # lockstep mode: ticks stepped on lockstep_timeout, without every awaited command
 uint32 late_commands            # commands dropped as answers to an older state (duplicates, out of order)
-float64 answer_latency          # wall s from publishing the previous state to the command that completed
-                                # its answer (every commanded joint); -1: not answered in full in time
+float64 answer_latency          # wall s from publishing the previous state's /joint_states to reading the
+                                # command that completed its answer (every commanded joint; includes the
+                                # sim's own publishing of the rest of that state); -1: not answered in full
 bool fault                      # non-finite physics state: the sim stopped stepping
 string fault_reason
 string state_hash                # first 16 hex chars of sha256(qpos, qvel, act, ctrl, time): determinism checks

@@ -148,8 +148,11 @@ class SimBridge(TopNode):
         self._lockstep_timeouts = 0  # ticks stepped without every awaited command: not reproducible
         self._early_events = 0  # realtime timer events before the next tick was due (skipped)
         self._late_commands = 0  # answers to an older state, dropped (see _late)
-        # wall s from publishing a state to the command that completed its answer (-1: not yet):
-        # the graph's state-to-command latency, measured where the loop closes
+        # wall s from publishing a state's /joint_states to reading the command that completed its
+        # answer (-1: not yet): the graph's state-to-command latency, measured where the loop
+        # closes; it includes the rest of the sim's own publishing of that state (imu, ground
+        # truth, stability, status), before which the sim cannot read a command
+        self._state_sent = time.monotonic()
         self._answer_latency = -1.0
         self._previous_answer_latency = -1.0
         self._cmd_ns: dict[str, int] = {}  # realtime, per joint: the stamp of the command applied last
@@ -199,7 +202,7 @@ class SimBridge(TopNode):
         if ns == self._state_ns:
             self.answered.update(msg.joint_names)
             if self._answer_latency < 0 and self.required and self.required <= self.answered:
-                self._answer_latency = time.monotonic() - self._state_wall
+                self._answer_latency = time.monotonic() - self._state_sent
             if self.params.mode == "lockstep" and self.required and self.required <= self.answered:
                 self._graph_answered = True
                 self.advance()
@@ -318,12 +321,14 @@ class SimBridge(TopNode):
 
     # ------------------------------------------------------------ outputs
     def publish_state(self) -> None:
+        """The new state's messages, all built first and then published back to back: from the
+        /joint_states message on, the sim is free to read the answers within about a publish
+        call's time instead of after computing its stability messages (about 1 ms)."""
         sim = self.sim
         s = sim.state()
         self._state_ns = seconds_to_ns(s.time)
         self._state_wall = time.monotonic()
         stamp = seconds_to_stamp(s.time)
-        self.pub_clock.publish(Clock(clock=stamp))
 
         js = JointState()
         js.header.stamp = stamp
@@ -332,7 +337,6 @@ class SimBridge(TopNode):
         js.position = s.q.tolist()
         js.velocity = s.dq.tolist()
         js.effort = s.tau.tolist()
-        self.pub_js.publish(js)
 
         imu = Imu()
         imu.header.stamp = stamp
@@ -341,7 +345,6 @@ class SimBridge(TopNode):
         imu.orientation.w, imu.orientation.x, imu.orientation.y, imu.orientation.z = map(float, (w, x, y, z))
         imu.angular_velocity.x, imu.angular_velocity.y, imu.angular_velocity.z = map(float, s.base_ang_vel)
         imu.linear_acceleration.x, imu.linear_acceleration.y, imu.linear_acceleration.z = map(float, s.base_lin_acc)
-        self.pub_imu.publish(imu)
 
         gt = Odometry()
         gt.header.stamp = stamp
@@ -353,10 +356,15 @@ class SimBridge(TopNode):
         tw = gt.twist.twist
         tw.linear.x, tw.linear.y, tw.linear.z = map(float, s.base_lin_vel)
         tw.angular.x, tw.angular.y, tw.angular.z = map(float, s.base_ang_vel_world)
-        self.pub_gt.publish(gt)
+        stab, status = self._stability_msg(stamp), self._status_msg(stamp)
 
-        self.pub_stab.publish(self._stability_msg(stamp))
-        self.pub_status.publish(self._status_msg(stamp))
+        self.pub_clock.publish(Clock(clock=stamp))
+        self.pub_js.publish(js)
+        self._state_sent = time.monotonic()  # the answer latency runs from here (see _answer_latency)
+        self.pub_imu.publish(imu)
+        self.pub_gt.publish(gt)
+        self.pub_stab.publish(stab)
+        self.pub_status.publish(status)
 
     def _stability_msg(self, stamp) -> StabilityState:
         from geometry_msgs.msg import Point

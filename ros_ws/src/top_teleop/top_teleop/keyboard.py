@@ -95,7 +95,7 @@ class KeyboardJog:
         forward = {s: unit([1.0, 0.0, 0.0]) for s in SIDES}
         return self.skeleton.pose_from_wrists(self.targets, forward, yaw=self.yaw, time=time)
 
-    def calibration_poses(self, n: int = 1, period: float = 0.01) -> list[Pose]:
+    def calibration_poses(self, n: int = 1, period: float = 0.01, start: float = 0.0) -> list[Pose]:
         return [self.skeleton.neutral()]
 
     def poll(self, now: float) -> PoseSample:

@@ -267,9 +267,14 @@ class FilePlayer:
         # NOTE: the frame that reaches the end is the last one (within rounding of t = k * period).
         return (t, False) if t < d - 1e-9 else (d, True)
 
-    def calibration_poses(self, n: int, period: float) -> list[Pose]:
-        """The first ``n`` frames ``period`` s apart: recordings start in the neutral pose."""
-        return [self.recording.pose_at(k * period) for k in range(n)]
+    @property
+    def duration(self) -> float:
+        return self.recording.duration
+
+    def calibration_poses(self, n: int, period: float, start: float = 0.0) -> list[Pose]:
+        """``n`` frames ``period`` s apart from recording time ``start`` (a recording should
+        start in the neutral pose; the session looks further when it does not)."""
+        return [self.recording.pose_at(start + k * period) for k in range(n)]
 
     def poll(self, now: float) -> PoseSample:
         t, finished = self.playhead(now)

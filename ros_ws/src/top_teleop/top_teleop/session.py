@@ -96,11 +96,32 @@ class TeleopSession:
         self._q = self._dq = None
         self._times: deque[float] = deque()
         self._errors: deque[float] = deque()
-        own = getattr(source, "calibration_poses", None)
-        if callable(own):
-            self._calibrate(list(own(self.calibration_frames, self.period)))
+        if callable(getattr(source, "calibration_poses", None)):
+            self._calibrate_from_source()
 
     # ------------------------------------------------------------ calibration
+    def _calibrate_from_source(self) -> None:
+        """A source with poses of its own (a recording, the keyboard's skeleton) calibrates from
+        its first neutral stretch: its first ``calibration_frames`` poses, else the first later
+        window of that length that the retargeter accepts as neutral (a recording that starts in
+        motion is played with the calibration of its first quiet moment, and the note says so)."""
+        window = self.calibration_frames * self.period
+        duration = float(getattr(self.source, "duration", 0.0))
+        start, first_refusal = 0.0, ""
+        while True:
+            if self._calibrate(list(self.source.calibration_poses(self.calibration_frames, self.period, start))):
+                if start > 0.0:
+                    self.calibration_note += (
+                        f" (from the recording's poses at {start:.2f}-{start + window:.2f} s: its start is not "
+                        f"neutral, {first_refusal.removeprefix('calibration failed: ')})"
+                    )
+                return
+            first_refusal = first_refusal or self.calibration_note
+            start += window
+            if start + window > duration + 1e-9:
+                self.calibration_note = f"{first_refusal}; no later stretch of {window:.2f} s is neutral either"
+                return
+
     @property
     def calibrated(self) -> bool:
         return self.rt.calibrated
@@ -243,5 +264,5 @@ class TeleopSession:
         recal = " | recalibrating" if self._gather is not None else ""
         return (
             f"{label}{self.rate(now):.0f} Hz | ik {ik:.1f} mm | stale: {'yes (holding)' if stale else 'no'} | "
-            f"frames {self.sent} | overruns {self.overruns}{recal}{extra}"
+            f"frames {self.sent} | overruns {self.overruns}{recal}{extra} | calibrated: {self.calibration_note}"
         )

@@ -172,6 +172,13 @@ class Teleop(TopNode):
             label=label,
             recalibrate_on_restart=p.recalibrate_on_restart,
         )
+        if self.kind == "file" and not self.session.calibrated:
+            # a recording is calibrated once, from its own poses: without a neutral stretch the
+            # session could never send a frame, and the graph would wait for it forever
+            raise InvalidInputError(
+                f"teleop source {p.source}: {self.session.calibration_note}; a recording must hold "
+                f"{p.calibration_frames} neutral poses in a row (arms hanging, still), best at its start"
+            )
         self.session_id = p.session_id or f"teleop/{self.kind}/{int(time.time())}"
         self.pub = self.create_publisher(MotionFrame, p.motion_topic, qos.REFERENCE)
         self.pub_pose = (

@@ -162,7 +162,8 @@ class UdpPoseBridge:
             self.sock.close()
             raise ConfigError(
                 f"UDP bridge cannot bind {cfg.host}:{cfg.port}: {e.strerror}; "
-                "choose another port (udp_port) or stop the other listener"
+                "choose another port (`top teleop --port N`, or the teleop node's udp_port parameter) "
+                "or stop the other listener"
             ) from None
         self.sock.setblocking(False)
         # the kernel's receive time of each datagram (Linux: SO_TIMESTAMPNS), for the rate limit

@@ -10,6 +10,12 @@
 name: teleop
 ready_timeout: 120.0
 controller: default
+# every node process: the collector frozen after load and run between callbacks only, no parameter
+# services or /rosout (parameters are read at start-up); with SCHED_FIFO below, the sim-measured
+# p50 state-to-command latency drops from 6.4 to 4.1 ms (docs/bench_levers.md)
+runtime:
+  gc: freeze
+  ros_services: false
 nodes:
   - name: sim_bridge
     executable: sim_bridge
@@ -49,5 +55,5 @@ nodes:
     executable: bag_recorder
     required: false
     parameters:
-      topics: [/teleop/human_pose, /reference/motion, /top/target, /sim/status, /sim/stability, /joint_states]
+      topics: [/teleop/human_pose, /teleop/status, /reference/motion, /top/target, /sim/status, /sim/stability, /joint_states]
       output: ""
