@@ -38,7 +38,7 @@ def write_reference(w, speed, duration, source_id="teleop/live"):
         w.write(ref, ns, store.serialize_cdr(m, F.__msgtype__))
 
 
-def write_session(path, dts, lags, fallen_at=None, repeated=(), speed=fast_from_4_to_6):
+def write_session(path, dts, lags, fallen_at=None, repeated=(), speed=fast_from_4_to_6, complete_at=None):
     with AtomicBagWriter(path) as w:
         store = w.store
         for t in ("top_msgs/msg/MotionTarget", "top_msgs/msg/SimStatus"):
@@ -71,7 +71,7 @@ def write_session(path, dts, lags, fallen_at=None, repeated=(), speed=fast_from_
                 lag=lag,
                 holding=False,
                 hold_reason="",
-                motion_complete=False,
+                motion_complete=complete_at is not None and i >= complete_at,
             )
             w.write(tgt, ns, store.serialize_cdr(m, T.__msgtype__))
             if i in repeated:  # the same answer again, for a state the sim repeated
@@ -188,3 +188,11 @@ def test_a_session_that_never_reached_the_robot_still_has_its_record(tmp_path):
     r = failed_session_summary(str(tmp_path / "bag"), "no /top/target followed the operator")
     assert r["reference_reached_robot"] is False and r["error"].startswith("no /top/target")
     assert r["stood_throughout"] is True and r["control_ticks"] == 5
+
+
+def test_the_analysis_ends_where_the_motion_is_executed_not_where_the_graph_stopped(tmp_path):
+    # the graph is stopped some ticks after the motion is executed, how many depends on the load
+    write_session(tmp_path / "short", [0.01] * 60, [0.1] * 60, complete_at=40)
+    write_session(tmp_path / "long", [0.01] * 90, [0.1] * 90, complete_at=40)
+    short, long = analyze(str(tmp_path / "short"), 1.0), analyze(str(tmp_path / "long"), 1.0)
+    assert short["ticks"] == long["ticks"] == 41

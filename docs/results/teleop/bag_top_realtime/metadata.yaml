@@ -3,15 +3,15 @@ rosbag2_bagfile_information:
   compression_mode: ''
   custom_data: null
   duration:
-    nanoseconds: 12740000000
+    nanoseconds: 13060000000
   files:
   - duration:
-      nanoseconds: 12740000000
-    message_count: 4999
+      nanoseconds: 13060000000
+    message_count: 4942
     path: bag_top_realtime.new.mcap
     starting_time:
       nanoseconds_since_epoch: 0
-  message_count: 4999
+  message_count: 4942
   relative_file_paths:
   - bag_top_realtime.new.mcap
   ros_distro: rosbags
@@ -19,7 +19,30 @@ rosbag2_bagfile_information:
     nanoseconds_since_epoch: 0
   storage_identifier: mcap
   topics_with_message_count:
-  - message_count: 555
+  - message_count: 25
+    topic_metadata:
+      name: /teleop/status
+      offered_qos_profiles:
+      - avoid_ros_namespace_conventions: false
+        deadline:
+          nsec: 0
+          sec: 0
+        depth: 500
+        durability: volatile
+        history: keep_last
+        lifespan:
+          nsec: 0
+          sec: 0
+        liveliness: automatic
+        liveliness_lease_duration:
+          nsec: 0
+          sec: 0
+        reliability: reliable
+      serialization_format: cdr
+      type: top_msgs/msg/NodeStatus
+      type_description_hash: 
+        RIHS01_3d8311bd0c8cc29c0b0c9fe15842fb75e0ae1d2c5d10af0d07f476e5a83151be
+  - message_count: 529
     topic_metadata:
       name: /top/target
       offered_qos_profiles:
@@ -42,7 +65,7 @@ rosbag2_bagfile_information:
       type: top_msgs/msg/MotionTarget
       type_description_hash: 
         RIHS01_2570c61a22fca8c2687aec67a9901930b1fdd23f35fc329bd80779d5df899a80
-  - message_count: 611
+  - message_count: 597
     topic_metadata:
       name: /sim/status
       offered_qos_profiles:
@@ -64,8 +87,8 @@ rosbag2_bagfile_information:
       serialization_format: cdr
       type: top_msgs/msg/SimStatus
       type_description_hash: 
-        RIHS01_f7f2c12f45828d9967fb8dfe207dc0ef14df4fdd75bd9743690b04956adf0463
-  - message_count: 610
+        RIHS01_e5fd09f1b11442456426c601c79bac7515ec86be2c23c44a1d082228537df199
+  - message_count: 596
     topic_metadata:
       name: /sim/stability
       offered_qos_profiles:
@@ -88,7 +111,7 @@ rosbag2_bagfile_information:
       type: top_msgs/msg/StabilityState
       type_description_hash: 
         RIHS01_c300ec6d89b99b4c5bff8a2fd85f274219a23d1562ff68de2c90b0f98f3d5f40
-  - message_count: 610
+  - message_count: 596
     topic_metadata:
       name: /joint_states
       offered_qos_profiles:
@@ -134,7 +157,7 @@ rosbag2_bagfile_information:
       type: std_msgs/msg/String
       type_description_hash: 
         RIHS01_df668c740482bbd48fb39d76a70dfd4bd59db1288021743503259e948f6b1a18
-  - message_count: 610
+  - message_count: 596
     topic_metadata:
       name: /tf
       offered_qos_profiles:

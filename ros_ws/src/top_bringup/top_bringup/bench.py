@@ -468,19 +468,27 @@ def bench_viewer(seconds: float = 10.0, repeats: int = 3) -> dict:
     if not os.environ.get("DISPLAY") and xvfb_problem():
         return {"unavailable": f"no display: {xvfb_problem()}"}
     out: dict[str, list[float]] = {"without": [], "with": []}
+
+    def run(sim, viewer) -> float:
+        t0 = time.perf_counter()
+        for _ in range(int(seconds / sim.config.control_period)):
+            sim.step_control_period()
+            if viewer is not None:
+                viewer.maybe_sync(time.monotonic())
+        return seconds / (time.perf_counter() - t0)
+
     with any_display() as name, _environ({"DISPLAY": name}):
         for _ in range(repeats):
-            for kind in ("without", "with"):
-                sim = Simulator(SimConfig(controller="hold"))
-                viewer = LiveViewer(sim.model, sim.data, 30.0, sim.robot.base_body) if kind == "with" else None
-                t0 = time.perf_counter()
-                for _ in range(int(seconds / sim.config.control_period)):
-                    sim.step_control_period()
-                    if viewer is not None:
-                        viewer.maybe_sync(time.monotonic())
-                out[kind].append(seconds / (time.perf_counter() - t0))
-                if viewer is not None:
-                    viewer.close()
+            out["without"].append(run(Simulator(SimConfig(controller="hold")), None))
+        # one window for every repeat: GLFW cannot be started again in a process once a passive
+        # viewer has closed it
+        sim = Simulator(SimConfig(controller="hold"))
+        viewer = LiveViewer(sim.model, sim.data, 30.0, sim.robot.base_body)
+        try:
+            for _ in range(repeats):
+                out["with"].append(run(sim, viewer))
+        finally:
+            viewer.close()
     return {"rtf_without": _stats(out["without"]), "rtf_with": _stats(out["with"])}
 
 

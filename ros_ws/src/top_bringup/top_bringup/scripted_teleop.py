@@ -70,12 +70,22 @@ def live_ticks(targets: list) -> list:
     return out
 
 
+def until_motion_executed(live: list) -> tuple[list, int | None]:
+    """The ticks up to the one that reports the motion executed, and its stamp (ns; None when no
+    tick does). The session ends there: a point every rerun of a lockstep session reaches on the
+    same tick, unlike the graph's stop some ticks after it."""
+    done_ns = next((stamp_to_ns(m.header.stamp) for m in live if m.motion_complete), None)
+    if done_ns is None:
+        return live, None
+    return [m for m in live if stamp_to_ns(m.header.stamp) <= done_ns], done_ns
+
+
 def analyze(bag: str, max_lag: float, fast_part: tuple[float, float] | None = None) -> dict:
     """Figures of one recorded session (see the module docstring). ``fast_part``: the operator
     time of the fast part (default: the fastest 2 s of the recorded reference, fastest_window)."""
     targets = read_topic(bag, "/top/target")
     status = read_topic(bag, "/sim/status")
-    live = live_ticks(targets)
+    live, _ = until_motion_executed(live_ticks(targets))
     if not live:
         raise ValueError(f"bag {bag}: no /top/target that follows the operator (the session never started)")
     if fast_part is None:
@@ -163,11 +173,7 @@ def session_summary(bag: str, max_lag: float) -> dict:
     live = live_ticks(targets)
     if not live:
         raise ValueError(f"bag {bag}: no /top/target followed the operator: the reference never reached the robot")
-    # the session ends when the motion has been executed (or at the fall): a point every rerun of
-    # a lockstep session reaches on the same tick, unlike the graph's stop some ticks after it
-    done_ns = next((stamp_to_ns(m.header.stamp) for m in live if m.motion_complete), None)
-    if done_ns is not None:
-        live = [m for m in live if stamp_to_ns(m.header.stamp) <= done_ns]
+    live, done_ns = until_motion_executed(live)
     dt = np.array([m.applied_dt for m in live])
     lag = np.array([m.lag for m in live])
     fell_at = next((s.sim_time for s in status if s.fallen), None)

@@ -21,6 +21,8 @@ import time
 import numpy as np
 import psutil
 
+OBSERVER_PRIORITY = 30  # below the teleop graph's control nodes (40) and sim (50)
+
 
 def run(
     minutes: float = 10.0,
@@ -34,9 +36,12 @@ def run(
 ) -> dict:
     from top_bringup.graph import load_graph
     from top_bringup.graph_eval import with_control_period
-    from top_bringup.latency import answer_latency_summary
+    from top_bringup.latency import StateToCommandLatency, answer_latency_summary
     from top_bringup.launcher import Launcher
     from top_bringup.monitor import GraphMonitor
+    from top_core.robots import get_robot
+    from top_core.scheduling import fifo_scheduling
+    from top_ros.probe import Probe
     from top_ros.runtime_options import RuntimeOptions
 
     executor = RuntimeOptions.from_env().executor
@@ -50,6 +55,13 @@ def run(
     graph = with_control_period(graph, control_period)
     launcher = Launcher(graph, quiet_nodes=True)
     monitor = GraphMonitor("soak_monitor")
+    # the observer's view of the latency (a /joint_states message to the leg command answering
+    # it), from a probe whose threads run under SCHED_FIFO below the graph's control nodes, so
+    # that its own scheduling is not in the figure (where permitted; the record says)
+    with fifo_scheduling(OBSERVER_PRIORITY) as observer_fifo:
+        probe = Probe("soak_latency")
+        with probe.lock:
+            observer = StateToCommandLatency(probe.node, get_robot().leg_joint_names)
     samples: dict[str, list[tuple[float, float]]] = {}
     code = {}
     launcher.start()
@@ -71,6 +83,7 @@ def run(
         time.sleep(0.2)
         status = monitor.status[-1] if monitor.status else None
         monitor.close()
+        probe.close()
     mem = {}
     for name, pts in samples.items():
         t = np.array([p[0] for p in pts]) / 60.0
@@ -95,6 +108,7 @@ def run(
         "deadline_misses": misses,
         "miss_share": misses / max(ticks, 1),
         "latency": answer_latency_summary(monitor.status),
+        "observer_latency": {**observer.summary(), "observer_sched_fifo": observer_fifo},
         "fallen": bool(status.fallen) if status else None,
         "memory": mem,
         "launcher_exit": code.get("rc"),
@@ -112,7 +126,11 @@ def run(
         "includes the sim's own publishing of the rest of that state): "
         f"p50 {result['latency']['p50_ms']:.2f} ms, p99 {result['latency']['p99_ms']:.2f} ms, "
         f"max {result['latency']['max_ms']:.2f} ms over {result['latency']['samples']} answered ticks; "
-        f"{result['latency']['unanswered']} ticks not answered in full before the next (start-up included).",
+        f"{result['latency']['unanswered']} ticks not answered in full before the next (start-up included). "
+        "Seen by an observer (a /joint_states message to the leg command answering it, at a probe "
+        f"{'under SCHED_FIFO ' + str(OBSERVER_PRIORITY) if observer_fifo else 'on the normal scheduler'}): "
+        f"p50 {result['observer_latency']['p50_ms']:.2f} ms, p99 {result['observer_latency']['p99_ms']:.2f} ms, "
+        f"max {result['observer_latency']['max_ms']:.2f} ms over {result['observer_latency']['samples']} ticks.",
         "",
         "| node | RSS start (MB) | end (MB) | max (MB) | slope, second half (MB/min) |",
         "|---|---|---|---|---|",

@@ -3,9 +3,10 @@ can switch a lever for every node it starts without touching a graph file (no rc
 
 - ``TOP_EXECUTOR``: ``events`` (the default: ``rclpy.experimental.EventsExecutor``, callbacks
   dispatched from rcl events instead of a wait-set rebuilt every spin) or ``single`` (rclpy's
-  SingleThreadedExecutor). On the full realtime TOP graph ``events`` roughly halves the
-  state-to-command latency (docs/bench_levers.md), and the scripted realtime teleop session
-  stands in both modes with no missed deadline, where ``single`` misses 24-41 and falls. (The
+  SingleThreadedExecutor). On the full realtime TOP graph ``events`` lowers the
+  state-to-command latency (docs/bench_levers.md); before real-time scheduling it was what let
+  the scripted realtime teleop session stand in both modes, where ``single`` missed 24-41
+  deadlines and fell. (The
   EventsExecutor queues one timer event per period that elapsed during an overrunning callback;
   the realtime sim skips those, see top_sim_bridge.pacing.)
 - ``TOP_GC``: ``auto`` (Python's collector as it comes, the default) or ``freeze``: after the

@@ -20,6 +20,7 @@ import time
 
 from top_core.config import check_range
 from top_core.errors import ConfigError
+from top_core.scheduling import normal_scheduling
 
 TRACK_SETTLE_S = 3.0  # s after the first frame during which the tracking camera is (re)applied
 
@@ -62,17 +63,21 @@ class LiveViewer:
         self._pending = threading.Event()
         self._closing = threading.Event()
         before = set(threading.enumerate())
-        try:
-            self.handle = mujoco.viewer.launch_passive(model, self._shadow, show_left_ui=False, show_right_ui=False)
-        except Exception as e:  # GLFW cannot open a window on this display
-            raise ConfigError(f"the viewer could not open a window ({type(e).__name__}: {e})") from None
+        # the window's threads run on the normal scheduler even in a SCHED_FIFO sim process: a
+        # software renderer drawing at real-time priority would take the cores the control loop needs
+        with normal_scheduling():
+            try:
+                self.handle = mujoco.viewer.launch_passive(model, self._shadow, show_left_ui=False, show_right_ui=False)
+            except Exception as e:  # GLFW cannot open a window on this display
+                raise ConfigError(f"the viewer could not open a window ({type(e).__name__}: {e})") from None
         # the window's render thread (launch_passive does not return it): close() joins it, so
         # nothing is left talking to the display once the viewer is closed
         self._threads = [t for t in threading.enumerate() if t not in before]
         self._track_id = model.body(track_body).id if track_body is not None else None
         self._track_deadline = float("inf")  # set at the first frame, when the viewer starts drawing
         self._syncer = threading.Thread(target=self._sync_loop, name="viewer_sync", daemon=True)
-        self._syncer.start()
+        with normal_scheduling():
+            self._syncer.start()
         self._threads.append(self._syncer)
 
     def _stage(self) -> None:
