@@ -47,14 +47,18 @@ def test_five_lockstep_sessions_of_one_file_end_in_the_same_state(tmp_path):
         "ticks",
         "dt_mean",
         "lag_max",
-        "fastest_2s_operator_window",
         "dt_fastest_2s_mean",
     )
-    first = {k: summaries[0][k] for k in keys}
+
+    def figures(s: dict) -> dict:
+        window = s["fastest_2s_operator_window"]  # its clip id names the session's start time
+        return {**{k: s[k] for k in keys}, "window": (window["from"], window["to"])}
+
+    first = figures(summaries[0])
     assert first["state_hash_at_end_of_motion"] and first["motion_executed_at_sim_time"] is not None
     # the summary's own view of the session: the fast wave found in the reference, and calibration
-    window = first["fastest_2s_operator_window"]
-    assert 3.5 <= window["from"] <= 4.5 and window["to"] == pytest.approx(window["from"] + 2.0)
+    start, end = first["window"]
+    assert 3.5 <= start <= 4.5 and end == pytest.approx(start + 2.0)
     assert summaries[0]["calibration"]["calibrated"] is True and "upper" in summaries[0]["calibration"]["note"]
     for s in summaries[1:]:
-        assert {k: s[k] for k in keys} == first
+        assert figures(s) == first

@@ -160,7 +160,7 @@ def test_out_of_order_datagrams_are_rejected(bridge, sender):
 
 
 def test_busy_port_and_bad_config_are_config_errors(bridge):
-    with pytest.raises(ConfigError, match="cannot bind .*choose another port \(`top teleop --port N`"):
+    with pytest.raises(ConfigError, match=r"cannot bind .*choose another port \(`top teleop --port N`"):
         UdpPoseBridge(UdpBridgeConfig(port=bridge.address[1]))
     with pytest.raises(ConfigError):
         UdpBridgeConfig(max_datagram=10)

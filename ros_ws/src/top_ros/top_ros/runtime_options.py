@@ -85,9 +85,7 @@ def apply_scheduling(options: RuntimeOptions, pid: int = 0) -> list[str]:
         have = sorted(os.sched_getaffinity(pid))
         cores = sorted(set(options.cpus) & set(have))
         if not cores:
-            warnings.append(
-                f"cpus {list(options.cpus)}: none is available (this process may use {have}); ignored"
-            )
+            warnings.append(f"cpus {list(options.cpus)}: none is available (this process may use {have}); ignored")
         else:
             if len(cores) < len(set(options.cpus)):
                 warnings.append(f"cpus {list(options.cpus)}: only {cores} of them are available; using those")
