@@ -1,0 +1,40 @@
+"""`top eval --bag PATH`: any motion bag without --set, and the console says how many clips ran
+when the bag holds fewer than --episodes asks for."""
+
+import os
+import subprocess
+import sys
+
+import pytest
+
+from top_bringup.cli import build_parser
+from top_core.errors import ConfigError
+
+ROOT = os.path.join(os.path.dirname(__file__), "..", "..")
+
+
+def test_eval_on_a_bag_needs_no_set_and_says_how_many_clips_ran(tmp_path):
+    from top_bringup.demo import first_seconds
+    from top_motion.bag import load_clips, write_clips
+
+    clip = first_seconds(load_clips(os.path.join(ROOT, "bags", "demo_T"))[0], 1.0)  # one clip of 1 s
+    bag = tmp_path / "one_clip"
+    write_clips(str(bag), [clip], dataset={"purpose": "test"})
+    out = tmp_path / "eval"
+    top = os.path.join(os.path.dirname(sys.executable), "top")
+    r = subprocess.run(
+        [top, "eval", "--bag", str(bag), "--controller", "fixed:0.01", "--episodes", "10", "--out", str(out)],
+        capture_output=True,
+        text=True,
+        timeout=600,
+        cwd=ROOT,
+    )
+    assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
+    assert f"[eval] 1 clip(s) of {bag} ran (the bag has 1 clip(s); --episodes 10 asked for more)" in r.stdout
+    assert (out / "table.md").is_file()
+
+
+def test_eval_without_a_set_or_a_bag_is_refused_by_name():
+    args = build_parser().parse_args(["eval", "--controller", "fixed:0.01"])
+    with pytest.raises(ConfigError, match="give --set M\\|T .* or --bag PATH"):
+        args.func(args)
