@@ -22,6 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from top_bringup.graph import CONTROL_NODES
+
 
 def _stats(values) -> dict:
     v = np.asarray(values, dtype=float)
@@ -222,7 +224,6 @@ def bench_graph_latency(
 # of every node process (top_ros.runtime_options), the process layout, the sim's priority, the
 # real-time scheduling and CPU affinity of the control loop's processes, and the control period
 # (0.02 s; 0.01 s: the paper's 100 Hz, the networks at their own 0.02 s).
-CONTROL_NODES = ("motion_encoder", "time_optimizer", "upper_body_tracker", "lower_body_policy")
 # SCHED_FIFO: the sim (the graph's clock) above the nodes of a control tick; the bag player and
 # the benchmark's probe stay on the normal scheduler
 FIFO = {"sim_bridge": {"rt_priority": 50}, **{n: {"rt_priority": 40} for n in CONTROL_NODES}}

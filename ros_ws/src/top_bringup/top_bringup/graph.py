@@ -119,6 +119,9 @@ class GraphSpec:
         return {k: tuple(v) for k, v in out.items()}
 
 
+# the nodes of a control tick after the sim: what a graph may run in one process or at one priority
+CONTROL_NODES = ("motion_encoder", "time_optimizer", "upper_body_tracker", "lower_body_policy")
+
 RUNTIME_KEYS = {"executor": "TOP_EXECUTOR", "gc": "TOP_GC", "ros_services": "TOP_ROS_SERVICES"}
 
 

@@ -17,6 +17,7 @@ import numpy as np
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Imu, JointState
 
+from top_bringup.graph import CONTROL_NODES
 from top_core.robots import get_robot
 from top_msgs.msg import JointCommand, MotionFrame, MotionTarget, SimStatus, StabilityState
 from top_policies.evaluation.metrics import EpisodeLog
@@ -94,9 +95,7 @@ class _Collector:
 
 
 # one process for the nodes of a control tick (a `process:` group, see graph.NodeSpec)
-CONTROL_CHAIN = {
-    n: "control_chain" for n in ("motion_encoder", "time_optimizer", "upper_body_tracker", "lower_body_policy")
-}
+CONTROL_CHAIN = {n: "control_chain" for n in CONTROL_NODES}
 
 
 def control_graph(spec: ControllerSpec, bag: str, record: str | None = None, processes: dict | None = None):

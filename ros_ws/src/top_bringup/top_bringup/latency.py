@@ -56,14 +56,18 @@ class StateToCommandLatency:
 
     def summary(self) -> dict:
         """samples, p50_ms, p99_ms, max_ms (NaN without samples)."""
-        ms = np.array(self.latencies) * 1e3
-        pct = (lambda q: float(np.percentile(ms, q))) if ms.size else (lambda q: float("nan"))
-        return {
-            "samples": int(ms.size),
-            "p50_ms": pct(50),
-            "p99_ms": pct(99),
-            "max_ms": float(ms.max()) if ms.size else float("nan"),
-        }
+        return _ms_summary(np.array(self.latencies) * 1e3)
+
+
+def _ms_summary(ms: np.ndarray) -> dict:
+    """samples, p50_ms, p99_ms, max_ms of latencies ``ms`` (NaN without samples)."""
+    nan = float("nan")
+    return {
+        "samples": int(ms.size),
+        "p50_ms": float(np.percentile(ms, 50)) if ms.size else nan,
+        "p99_ms": float(np.percentile(ms, 99)) if ms.size else nan,
+        "max_ms": float(ms.max()) if ms.size else nan,
+    }
 
 
 def answer_latency_summary(statuses) -> dict:
@@ -72,11 +76,4 @@ def answer_latency_summary(statuses) -> dict:
     first one, of the state before any answer, is not counted)."""
     values = np.array([s.answer_latency for s in list(statuses)[1:]], dtype=float)
     answered = values[values >= 0.0] * 1e3
-    pct = (lambda q: float(np.percentile(answered, q))) if answered.size else (lambda q: float("nan"))
-    return {
-        "samples": int(answered.size),
-        "p50_ms": pct(50),
-        "p99_ms": pct(99),
-        "max_ms": float(answered.max()) if answered.size else float("nan"),
-        "unanswered": int(values.size - answered.size),
-    }
+    return {**_ms_summary(answered), "unanswered": int(values.size - answered.size)}

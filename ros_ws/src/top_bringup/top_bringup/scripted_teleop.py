@@ -57,6 +57,24 @@ def read_topic(bag: str, topic: str) -> list:
         return [store.deserialize_cdr(raw, c.msgtype) for c, _, raw in reader.messages(connections=conns)]
 
 
+def read_topic_or(bag: str, topic: str, default):
+    """``read_topic``, or ``default`` when the bag did not record ``topic`` (an older session)."""
+    from top_core.errors import BagError
+
+    try:
+        return read_topic(bag, topic)
+    except BagError:
+        return default
+
+
+def sim_counters(status: list) -> dict:
+    """deadline_misses and control_ticks of the sim's last status (-1 without one)."""
+    return {
+        "deadline_misses": int(status[-1].deadline_misses) if status else -1,
+        "control_ticks": int(status[-1].control_ticks) if status else -1,
+    }
+
+
 def live_ticks(targets: list) -> list:
     """The targets that followed the operator, one per tick: a target repeated for a repeated
     state (the lockstep tick protocol, when an answer reached the sim late) is the same tick, and
@@ -118,8 +136,7 @@ def analyze(bag: str, max_lag: float, fast_part: tuple[float, float] | None = No
         "fell_at_sim_time": fell_at,
         # operator time being executed when the robot fell (the playhead of the last target before it)
         "fell_at_operator_time": (float(play[before_fall][-1]) if fell and before_fall.any() else None),
-        "deadline_misses": int(status[-1].deadline_misses) if status else -1,
-        "control_ticks": int(status[-1].control_ticks) if status else -1,
+        **sim_counters(status),
     }
 
 
@@ -153,12 +170,10 @@ def fastest_window(frames: list, width: float = FASTEST_WINDOW) -> tuple[str, fl
 
 def calibration_result(bag: str) -> dict:
     """What the teleop node last said of its calibration (/teleop/status, when recorded)."""
-    from top_core.errors import BagError
-
-    try:
-        states = [m.state for m in read_topic(bag, "/teleop/status")]
-    except BagError:
+    recorded = read_topic_or(bag, "/teleop/status", None)
+    if recorded is None:
         return {"calibrated": None, "note": "/teleop/status was not recorded"}
+    states = [m.state for m in recorded]
     for state in reversed(states):
         if "calibrated: " in state:
             return {"calibrated": True, "note": state.split("calibrated: ", 1)[1]}
@@ -185,12 +200,7 @@ def session_summary(bag: str, max_lag: float) -> dict:
         ),
         status[-1] if status else None,
     )
-    from top_core.errors import BagError
-
-    try:
-        window = fastest_window(read_topic(bag, "/reference/motion"))
-    except BagError:
-        window = None
+    window = fastest_window(read_topic_or(bag, "/reference/motion", []))
     in_window = (
         np.array([m.source_id == window[0] and window[1] - 1e-9 <= m.playhead <= window[2] + 1e-9 for m in live])
         if window
@@ -216,8 +226,7 @@ def session_summary(bag: str, max_lag: float) -> dict:
         "dt_fastest_2s_max": float(dt[in_window].max()) if in_window.any() else None,
         "lag_max": float(lag.max()),
         "time_over_lag_bound_s": float(np.sum(lag > max_lag + 1e-9) * control_period(live)),
-        "deadline_misses": int(status[-1].deadline_misses) if status else -1,
-        "control_ticks": int(status[-1].control_ticks) if status else -1,
+        **sim_counters(status),
     }
 
 
@@ -232,20 +241,14 @@ def control_period(live: list) -> float:
 def failed_session_summary(bag: str, error: str) -> dict:
     """session.json of a session whose reference never reached the robot: why, and what the
     teleop node said of its calibration."""
-    from top_core.errors import BagError
-
-    try:
-        status = read_topic(bag, "/sim/status")
-    except BagError:
-        status = []
+    status = read_topic_or(bag, "/sim/status", [])
     return {
         "bag": bag,
         "reference_reached_robot": False,
         "error": error,
         "calibration": calibration_result(bag),
         "stood_throughout": not any(s.fallen for s in status) if status else None,
-        "deadline_misses": int(status[-1].deadline_misses) if status else -1,
-        "control_ticks": int(status[-1].control_ticks) if status else -1,
+        **sim_counters(status),
     }
 
 

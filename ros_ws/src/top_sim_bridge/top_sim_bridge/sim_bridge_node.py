@@ -201,11 +201,12 @@ class SimBridge(TopNode):
             self._cmd_ns.update(dict.fromkeys(msg.joint_names, ns))
         if ns == self._state_ns:
             self.answered.update(msg.joint_names)
-            if self._answer_latency < 0 and self.required and self.required <= self.answered:
-                self._answer_latency = time.monotonic() - self._state_sent
-            if self.params.mode == "lockstep" and self.required and self.required <= self.answered:
-                self._graph_answered = True
-                self.advance()
+            if self.required and self.required <= self.answered:  # every commanded joint answered
+                if self._answer_latency < 0:
+                    self._answer_latency = time.monotonic() - self._state_sent
+                if self.params.mode == "lockstep":
+                    self._graph_answered = True
+                    self.advance()
 
     def on_reset(self, request: Reset.Request, response: Reset.Response) -> Reset.Response:
         response.episode_id = self.sim.reset(clear_fault=request.clear_fault)
