@@ -1,4 +1,5 @@
-"""The graph parameters of a controller read the lower-body policy's metadata through the verified load."""
+"""The graph parameters of a controller read the lower-body policy's and TOP's metadata through
+the verified load: the time optimizer reads z when either takes it."""
 
 import json
 import os
@@ -13,8 +14,8 @@ from top_policies.evaluation.runner import ControllerSpec
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
-def spec(lower_dir: str) -> ControllerSpec:
-    return ControllerSpec("top", "top", lower_dir=lower_dir)
+def spec(lower_dir: str, mode: str = "fixed", top: str = "top") -> ControllerSpec:
+    return ControllerSpec(mode, mode, lower_dir=lower_dir, top_dir=os.path.join(ROOT, "models", top))
 
 
 def test_use_latent_follows_the_committed_lower_policies():
@@ -23,6 +24,14 @@ def test_use_latent_follows_the_committed_lower_policies():
         node_parameters(spec(os.path.join(ROOT, "models", "lower_body_no_prior")))["time_optimizer"]["use_latent"]
         is False
     )
+
+
+def test_use_latent_follows_the_committed_top_policies():
+    no_z_lower = os.path.join(ROOT, "models", "lower_body_no_prior")
+    # a TOP that takes z gets /reference/clip even when the legs do not read z ...
+    assert node_parameters(spec(no_z_lower, "top"))["time_optimizer"]["use_latent"] is True
+    # ... and one without z (the w/o motion prior ablation) does not
+    assert node_parameters(spec(no_z_lower, "top", "top_no_prior"))["time_optimizer"]["use_latent"] is False
 
 
 def test_a_tampered_lower_policy_is_refused(tmp_path):

@@ -83,8 +83,9 @@ def test_baseline_controller_names():
         False,
     )
     assert ControllerSpec.parse("stiff_stance+fixed:0.05", **dirs).time_optimizer_mode == "fixed"
-    st_top = ControllerSpec.parse("stiff_stance+top", **dirs)  # TOP trained on the stiff stance, without z
-    assert (st_top.top_dir, st_top.uses_latent, st_top.uses_lower_policy) == ("/m/top_stiff", False, False)
+    st_top = ControllerSpec.parse("stiff_stance+top", **dirs)  # TOP trained on the stiff stance
+    # z reaches TOP when its metadata takes it; the stiff legs never read it
+    assert (st_top.top_dir, st_top.uses_latent, st_top.uses_lower_policy) == ("/m/top_stiff", True, False)
     for bad, why in (
         ("speed_limit:fast", "not a number"),
         ("speed_limit:0", "outside"),

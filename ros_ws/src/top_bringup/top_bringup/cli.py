@@ -261,6 +261,9 @@ def _register_optional(sub) -> None:
     from top_bringup.static_sweep import register as register_static
 
     register_static(sub)
+    from top_bringup.label_cli import register as register_labels
+
+    register_labels(sub)
     try:
         from top_policies.vae.train import register as register_vae
     except ImportError as e:  # torch missing: the runtime set alone still runs the graph

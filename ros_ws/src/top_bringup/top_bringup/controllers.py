@@ -33,9 +33,20 @@ def _policy_uses_latent(lower_dir: str) -> bool:
     return bool(load_policy_metadata(lower_dir, {"kind": "lower_body_policy"})["use_latent"])
 
 
+def _top_uses_latent(top_dir: str) -> bool:
+    """Whether the TOP policy in ``top_dir`` takes the latent (its verified policy.json)."""
+    from top_policies.model_metadata import load_policy_metadata
+
+    return int(load_policy_metadata(top_dir, {"kind": "top_policy"})["latent_dim"]) > 0
+
+
 def node_parameters(spec) -> dict[str, dict]:
-    """Parameters of the time optimizer and the lower-body node that run ``spec`` in a graph."""
-    latent = spec.uses_latent and spec.uses_lower_policy and _policy_uses_latent(spec.lower_dir)
+    """Parameters of the time optimizer and the lower-body node that run ``spec`` in a graph.
+    The time optimizer reads /reference/clip (with z) when the lower-body policy or TOP takes z."""
+    latent = spec.uses_latent and (
+        (spec.uses_lower_policy and _policy_uses_latent(spec.lower_dir))
+        or (spec.uses_top_policy and _top_uses_latent(spec.top_dir))
+    )
     return {
         "time_optimizer": {
             "mode": spec.time_optimizer_mode,

@@ -63,7 +63,11 @@ class ControllerSpec:
 
     @property
     def uses_latent(self) -> bool:
-        return self.mode not in ("no_prior",) and self.lower != STIFF_STANCE
+        """Whether z reaches the controller's learned parts: the lower-body policy, or TOP (each
+        also decides by its own metadata whether it takes z; the stiff stance never does)."""
+        if self.mode == "no_prior":
+            return False
+        return self.lower != STIFF_STANCE or self.uses_top_policy
 
     @property
     def time_optimizer_mode(self) -> str:
@@ -153,11 +157,6 @@ class Evaluator:
 
             rt = LowerBodyRuntime(spec.lower_dir, self.robot, base.control_period)
             self.controller = LowerBodyController(rt, self.robot)
-        self.encoder = None
-        if spec.uses_latent and self.controller is not None and self.controller.uses_latent:
-            from top_policies.vae.runtime import EncoderRuntime
-
-            self.encoder = EncoderRuntime(spec.encoder_dir, self.robot)
         self.dt_source, self.top = make_dt_source(
             spec.time_optimizer_mode,
             self.robot,
@@ -168,6 +167,13 @@ class Evaluator:
             lookahead=spec.lookahead,
             zmp_margin=spec.zmp_margin,
         )
+        self.encoder = None
+        lower_z = self.controller is not None and self.controller.uses_latent
+        top_z = self.top is not None and self.top.latent_dim > 0
+        if spec.uses_latent and (lower_z or top_z):
+            from top_policies.vae.runtime import EncoderRuntime
+
+            self.encoder = EncoderRuntime(spec.encoder_dir, self.robot)
         # the legs' gains: the hold gains for the stiff stance (legs commanded to the default pose),
         # or those the lower-body policy was trained with; none given: the robot's defaults
         gains = (

@@ -83,6 +83,9 @@ class TopTrainConfig:
     supervised_masking: str = "episode"
     supervised_std_grad: bool = False
     supervised_replay: int = 30_000  # rows of standing-episode observations kept for L_sup
+    # L_sup's target: "" the guide's constant initial guess; else timing-label files (comma-
+    # separated, `top label-timing`): per tick, the speed-limit chunk at the clip's label
+    supervised_labels: str = ""
     dataset: str = "cache/datasets/M_train"  # one bag folder, or several joined by commas
     encoder: str = "models/vae"
     lower_policy: str = "models/lower_body"

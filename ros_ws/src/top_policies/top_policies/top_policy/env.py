@@ -66,7 +66,17 @@ class BatchChunkBlender:
 
 
 class TopEnv:
-    def __init__(self, cfg: TopEnvConfig, motions: MotionLibrary, lower_policy: Callable[[np.ndarray], np.ndarray]):
+    """``labels`` (optional, one speed limit V per clip of ``motions``, :mod:`top_policy.labels`):
+    the supervised term's target becomes, per tick, the speed-limit chunk at the clip's label
+    (``sup_target``, in action units); without labels it is the guide's constant guess."""
+
+    def __init__(
+        self,
+        cfg: TopEnvConfig,
+        motions: MotionLibrary,
+        lower_policy: Callable[[np.ndarray], np.ndarray],
+        labels: list[float] | None = None,
+    ):
         self.cfg = cfg
         lower_cfg = replace(cfg.lower, curriculum=Curriculum(enabled=False))  # full amplitude: alpha = 1
         self.lower = LowerBodyEnv(lower_cfg, motions)
@@ -82,6 +92,18 @@ class TopEnv:
         self.guide = None if v is None else BatchSpeedLimitGuide(motions, v, cfg.horizon, cfg.lower.control_period)
         self.guess_action = guess_action(cfg.guide)
         self.guide_chunk = np.full((self.num_envs, cfg.horizon), DT_MIN)
+        self.sup_target = np.full((self.num_envs, cfg.horizon), self.guess_action, dtype=np.float32)
+        self._label_guides: dict[float, BatchSpeedLimitGuide] = {}
+        if labels is not None:
+            if len(labels) != motions.num_clips:
+                from top_core.errors import ConfigError
+
+                raise ConfigError(f"TopEnv: {len(labels)} timing labels for {motions.num_clips} clips")
+            self.clip_label = np.asarray(labels, dtype=np.float64)
+            for v in np.unique(self.clip_label):
+                self._label_guides[float(v)] = BatchSpeedLimitGuide(
+                    motions, float(v), cfg.horizon, cfg.lower.control_period
+                )
         self.num_obs = 36 + self.latent_dim + 72 + cfg.horizon + 1 + (cfg.horizon if self.guide else 0)
         self.num_critic_obs = self.num_obs + 6
         self._lower_obs, _ = self.lower.observe()
@@ -118,6 +140,8 @@ class TopEnv:
         if self.guide is not None:  # the chunk this observation's action is a residual over
             self.guide_chunk = self.guide.chunk(lo.clip, lo.playhead)
             parts.append(dt_to_action(self.guide_chunk))
+        if self._label_guides:
+            self.sup_target = self._label_target(lo.clip, lo.playhead)
         obs = np.concatenate(parts, axis=1).astype(np.float32)
         priv = np.concatenate(
             [
@@ -131,6 +155,19 @@ class TopEnv:
             axis=1,
         ).astype(np.float32)
         return obs, np.concatenate([obs, priv], axis=1)
+
+    def _label_target(self, clips: np.ndarray, playhead: np.ndarray) -> np.ndarray:
+        """(num_envs, N) the label's speed-limit chunk as this env's actions: a log-residual over
+        the guide's chunk (clipped to the action range), or absolute without a guide."""
+        label = np.empty((len(clips), self.horizon))
+        per_env = self.clip_label[clips]
+        for v, g in self._label_guides.items():
+            rows = per_env == v
+            if rows.any():
+                label[rows] = g.chunk(clips[rows], playhead[rows])
+        if self.guide is None:
+            return dt_to_action(label).astype(np.float32)
+        return np.clip(np.log10(label / self.guide_chunk), -1.0, 1.0).astype(np.float32)
 
     def step(self, action: np.ndarray):
         lo = self.lower

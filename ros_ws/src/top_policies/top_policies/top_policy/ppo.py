@@ -3,8 +3,11 @@
     L_total = 0.1 L_sup + 0.5 L_RL,
 
 L_sup being the negative log-likelihood, under the current policy, of the initial guess (the
-original timing, dt = 0.01 for every chunk entry), dropped for transitions of episodes that end
-in a fall. Equivalently L_RL + (0.1 / 0.5) L_sup up to the overall scale, which Adam ignores.
+original timing, dt = 0.01 for every chunk entry, or the guide's own chunk), dropped for
+transitions of episodes that end in a fall. With ``target`` "labels" the guess is per tick: the
+speed-limit chunk at the training clip's timing label (:mod:`top_policies.top_policy.labels`),
+which the env hands over in its "sup_target" observation group. Equivalently
+L_RL + (0.1 / 0.5) L_sup up to the overall scale, which Adam ignores.
 
 NOTE: rsl_rl's PPO.update adds ``coeff * compute_loss(actor, batch, n)`` of its auxiliary-loss
 extension (the seam its symmetry extension uses) to the PPO loss inside the same backward pass.
@@ -42,6 +45,9 @@ from top_policies.top_policy.env import INITIAL_GUESS_ACTION  # the original-tim
 # "mean": NLL per predicted dt (the joint NLL of the chunk divided by N); "sum": the joint NLL.
 SUPERVISED_REDUCTIONS = ("mean", "sum")
 SUPERVISED_MASKINGS = ("rollout", "episode")
+# "guess": the constant initial guess of the guide; "labels": per tick, the speed-limit chunk at
+# the clip's timing label (top_policy/labels.py), carried by the env's "sup_target" group.
+SUPERVISED_TARGETS = ("guess", "labels")
 
 
 class StandingEpisodeReplay:
@@ -128,7 +134,13 @@ class SupervisedTimingTerm:
         replay: StandingEpisodeReplay | None = None,
         obs_groups: tuple[str, ...] = ("policy",),
         guess_action: float = INITIAL_GUESS_ACTION,
+        target: str = "guess",
     ):
+        if target not in SUPERVISED_TARGETS:
+            from top_core.errors import UnknownNameError
+
+            raise UnknownNameError("supervised_target", target, SUPERVISED_TARGETS)
+        self.target = target
         if reduction not in SUPERVISED_REDUCTIONS:
             from top_core.errors import UnknownNameError
 
@@ -152,11 +164,15 @@ class SupervisedTimingTerm:
             return
         parts = [observations[g] for g in self.obs_groups]
         self._group_dims = [p.shape[-1] for p in parts]
+        if self.target == "labels":  # the target travels with its observation, last
+            parts.append(observations["sup_target"])
         self.replay.record(torch.cat(parts, dim=-1), dones, fell)
 
-    def _guess_nll(self, actor, n: int) -> torch.Tensor:
-        """(n,) joint NLL of the initial guess under the actor's current output distribution."""
-        guess = torch.full((n, self.num_actions), self.guess_action, dtype=torch.float32)
+    def _guess_nll(self, actor, n: int, guess: torch.Tensor | None = None) -> torch.Tensor:
+        """(n,) joint NLL of the target actions (default: the constant initial guess) under the
+        actor's current output distribution."""
+        if guess is None:
+            guess = torch.full((n, self.num_actions), self.guess_action, dtype=torch.float32)
         if self.std_grad:
             return -actor.get_output_log_prob(guess)[:n]
         mean, std = actor.output_mean[:n], actor.output_std[:n].detach()
@@ -171,12 +187,16 @@ class SupervisedTimingTerm:
                 return torch.zeros(())
             from tensordict import TensorDict
 
+            target = None
+            if self.target == "labels":
+                x, target = x[:, : -self.num_actions], x[:, -self.num_actions :]
             groups = dict(zip(self.obs_groups, torch.split(x, self._group_dims, dim=-1), strict=True))
             actor(TensorDict(groups, batch_size=[n]), stochastic_output=True)  # sets the distribution
-            nll = self._guess_nll(actor, n)
+            nll = self._guess_nll(actor, n, target)
             mask = torch.ones(n)
         else:
-            nll = self._guess_nll(actor, n)  # PPO's forward on this minibatch
+            target = batch.observations["sup_target"][:n].float() if self.target == "labels" else None
+            nll = self._guess_nll(actor, n, target)  # PPO's forward on this minibatch
             mask = batch.observations["sup_mask"][:n].reshape(-1).float()
             self.last_mask_share = float(mask.mean())
         if self.reduction == "mean":
@@ -196,6 +216,7 @@ class SupervisedSettings:
     replay_capacity: int = 30_000
     max_episode_ticks: int = 751  # observations of one episode; the trainer sets episode_ticks + 1
     guess_action: float = INITIAL_GUESS_ACTION
+    target: str = "guess"
 
 
 class TopPPO(PPO):
@@ -219,6 +240,7 @@ class TopPPO(PPO):
             replay,
             tuple(getattr(actor, "obs_groups", ("policy",))),
             cfg.guess_action,
+            cfg.target,
         )
         self._fell: list[torch.Tensor] = []
 

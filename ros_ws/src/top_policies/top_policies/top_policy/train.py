@@ -43,6 +43,7 @@ def rsl_rl_config(cfg: TopTrainConfig) -> dict:
             replay_capacity=cfg.supervised_replay,
             max_episode_ticks=cfg.env.lower.episode_ticks + 1,
             guess_action=float(guess_action(cfg.env.guide)),
+            target="labels" if cfg.supervised_labels else "guess",
         )
     )
     return c
@@ -70,9 +71,10 @@ STIFF_STANCE = "stiff_stance"
 
 def stiff_stance_policy(cfg: TopTrainConfig):
     """The no-learning lower body as a "frozen policy": action 0 (the default leg pose) on the
-    hold gains, every tick; metadata like an exported policy's."""
+    hold gains, every tick; metadata like an exported policy's. It ignores its observation, so it
+    "takes" z exactly when this TOP run does (``use_latent``: TOP sees z, the legs never do)."""
     meta = {
-        "use_latent": False,
+        "use_latent": cfg.env.lower.use_latent,
         "history": cfg.env.lower.history,
         "action_scale": cfg.env.lower.action_scale,
         "leg_gains": "hold",
@@ -93,6 +95,18 @@ def with_lower_policy(cfg: TopTrainConfig, meta: dict) -> TopTrainConfig:
     return replace(cfg, env=replace(cfg.env, lower=lower))
 
 
+def training_labels(cfg: TopTrainConfig, motions) -> list[float] | None:
+    """One timing label per training clip from ``cfg.supervised_labels`` (None when unset)."""
+    if not cfg.supervised_labels:
+        return None
+    from top_policies.top_policy.labels import labels_for, load_labels
+
+    merged: dict[str, float] = {}
+    for path in cfg.supervised_labels.split(","):
+        merged.update(load_labels(path, cfg.lower_policy))
+    return labels_for(motions.names, merged, cfg.supervised_labels)
+
+
 def train(cfg: TopTrainConfig, out: str, motions, lower_policy, resume: bool = False, command: str = "") -> dict:
     import torch
     from rsl_rl.runners import OnPolicyRunner
@@ -109,7 +123,7 @@ def train(cfg: TopTrainConfig, out: str, motions, lower_policy, resume: bool = F
     torch.manual_seed(cfg.env.lower.seed)
     np.random.seed(cfg.env.lower.seed)
     torch.set_num_threads(1)
-    env = TopVecEnv(TopEnv(cfg.env, motions, lower_policy))
+    env = TopVecEnv(TopEnv(cfg.env, motions, lower_policy, training_labels(cfg, motions)))
     # TensorBoard events (one file per learn() chunk) and rsl_rl's own saves go to tb/ (not committed)
     runner = OnPolicyRunner(env, rsl_rl_config(cfg), log_dir=os.path.join(out, "tb"), device="cpu")
     ckpt = latest_checkpoint(out) if resume else None

@@ -10,7 +10,7 @@ from top_policies.lower_body.vecenv import LowerBodyVecEnv
 
 
 class TopVecEnv(LowerBodyVecEnv):
-    """Same adapter as the lower body's; adds the supervised term's mask group and TOP's logs."""
+    """Same adapter as the lower body's; adds the supervised term's mask and target groups and TOP's logs."""
 
     def _wrap(self, obs, critic) -> TensorDict:
         return TensorDict(
@@ -18,6 +18,8 @@ class TopVecEnv(LowerBodyVecEnv):
                 "policy": torch.from_numpy(obs),
                 "critic": torch.from_numpy(critic),
                 "sup_mask": torch.ones(self.num_envs, 1),
+                # the supervised term's target actions (the guess, or the clip's timing label)
+                "sup_target": torch.from_numpy(self.env.sup_target.copy()),
             },
             batch_size=[self.num_envs],
         )

@@ -1,0 +1,165 @@
+"""Timing labels for TOP's supervised term (top_policy/labels.py): the bisection over the ladder,
+the labels file, the env's per-tick target and the supervised term that pulls towards it."""
+
+import json
+
+import numpy as np
+import pytest
+import torch
+
+from tests.conftest import SynthClip
+from tests.top_policies.test_top_policy import GaussActor
+from top_core.errors import ConfigError, UnknownNameError
+from top_policies.top_policy.labels import LABELS_FORMAT, LabelSearch, bisect_label, labels_for, load_labels
+from top_policies.top_policy.ppo import StandingEpisodeReplay, SupervisedTimingTerm
+
+LADDER = (0.5, 0.8, 1.0, 1.2, 1.5, 2.0, 100.0)
+
+
+@pytest.mark.parametrize("limit", [0.3, 0.5, 0.8, 1.0, 1.2, 1.5, 2.0, 100.0])
+@pytest.mark.parametrize("start", [1.5, 100.0, 0.5])
+def test_bisection_finds_the_fastest_standing_rung(limit, start):
+    """A clip that stands at every V <= limit: the label is the largest rung <= limit."""
+    calls = []
+
+    def stands(v):
+        calls.append(v)
+        return v <= limit
+
+    label, stood, trials = bisect_label(stands, LabelSearch(LADDER, start))
+    expected = max((v for v in LADDER if v <= limit), default=None)
+    assert stood == (expected is not None)
+    assert label == (expected if expected is not None else LADDER[0])
+    assert trials == {v: v <= limit for v in calls} and len(calls) == len(set(calls))
+    assert len(calls) <= 4  # about log2(8) runs for 7 rungs, never a rung twice
+
+
+def test_label_search_refuses_a_bad_ladder_or_start():
+    for ladder, start, why in (
+        ((1.0,), 1.0, "at least 2"),
+        ((1.0, 0.8), 1.0, "ascending"),
+        ((0.8, 1.0), 1.2, "not a rung"),
+        ((0.8, float("nan")), 0.8, r"\[0.001, 100\]"),
+        ((0.8, 200.0), 0.8, r"\[0.001, 100\]"),
+    ):
+        with pytest.raises(ConfigError, match=why):
+            LabelSearch(ladder, start)
+
+
+def _write(path, doc):
+    path.write_text(json.dumps(doc))
+    return str(path)
+
+
+def test_labels_file_is_checked_and_every_training_clip_needs_a_label(tmp_path):
+    good = {"format": LABELS_FORMAT, "lower": "stiff_stance", "clips": {"a": {"label": 1.2}, "b": {"label": 100}}}
+    path = _write(tmp_path / "l.json", good)
+    assert load_labels(path, "stiff_stance") == {"a": 1.2, "b": 100.0}
+    assert labels_for(["b", "a"], load_labels(path), path) == [100.0, 1.2]
+    with pytest.raises(ConfigError, match=r"no label for 1 training clip.*'c'"):
+        labels_for(["a", "c"], load_labels(path), path)
+    with pytest.raises(ConfigError, match="made on lower body 'stiff_stance'.*models/lower_body"):
+        load_labels(path, "models/lower_body")
+    with pytest.raises(ConfigError, match="no such file"):
+        load_labels(str(tmp_path / "missing.json"))
+    (tmp_path / "bad.json").write_text("{not json")
+    with pytest.raises(ConfigError, match="not readable JSON"):
+        load_labels(str(tmp_path / "bad.json"))
+    with pytest.raises(ConfigError, match="expected format"):
+        load_labels(_write(tmp_path / "f.json", {"clips": {}}))
+    bad_v = dict(good, clips={"a": {"label": float("inf")}})
+    with pytest.raises(ConfigError, match="clip 'a' has label inf"):
+        load_labels(_write(tmp_path / "v.json", bad_v))
+
+
+def test_the_supervised_term_pulls_towards_each_samples_label_target():
+    rp = StandingEpisodeReplay(capacity=10, max_episode_ticks=5)
+    term = SupervisedTimingTerm(coeff=0.2, num_actions=2, std_grad=False, replay=rp, target="labels")
+    actor = GaussActor(2)  # mean 0 for every observation, std 1
+    target = torch.tensor([[0.3, -0.2]])
+    term.record({"policy": torch.ones(1, 1), "sup_target": target}, torch.tensor([True]), torch.tensor([False]))
+    loss = term.compute_loss(actor, None, 4)
+    # the NLL of the recorded target, not of the constant guess
+    assert float(loss.detach()) == pytest.approx(np.log(2 * np.pi) + 0.5 * (0.3**2 + 0.2**2), rel=1e-5)
+    loss.backward()
+    assert actor.w.grad[0, 0] < 0 < actor.w.grad[0, 1]  # mean pulled up on entry 0, down on entry 1
+    # rollout masking: the target comes with the minibatch's observations
+    roll = SupervisedTimingTerm(coeff=0.2, num_actions=2, std_grad=False, target="labels")
+
+    class B:
+        observations = {"sup_mask": torch.ones(1, 1), "sup_target": target}
+
+    actor({"policy": torch.ones(1, 1)})
+    assert float(roll.compute_loss(actor, B(), 1).detach()) == pytest.approx(float(loss.detach()), rel=1e-5)
+    with pytest.raises(UnknownNameError, match="supervised_target"):
+        SupervisedTimingTerm(coeff=0.2, num_actions=2, target="oracle")
+
+
+def test_the_env_target_is_the_label_chunk_as_a_residual_over_the_guide():
+    from top_policies.lower_body.config import LowerBodyEnvConfig
+    from top_policies.lower_body.env import MotionLibrary
+    from top_policies.top_policy.config import TopEnvConfig
+    from top_policies.top_policy.env import TopEnv
+    from top_policies.top_policy.guide import BatchSpeedLimitGuide
+
+    clips = [SynthClip(i, frames=300, amp=0.8) for i in range(2)]
+    lib = MotionLibrary.from_clips(clips)
+    cfg = TopEnvConfig(
+        lower=LowerBodyEnvConfig(num_envs=4, use_latent=False, episode_length=1.0), guide="speed_limit:1.2"
+    )
+
+    def still(obs):
+        return np.zeros((len(obs), 12), dtype=np.float32)
+
+    labels = [0.5, 1.2]  # clip 0 slower than the guide, clip 1 at the guide
+    env = TopEnv(cfg, lib, still, labels)
+    for _ in range(5):
+        env.observe()
+        lo = env.lower
+        expected = np.empty((4, 10))
+        for k, c in enumerate(lo.clip):
+            g = BatchSpeedLimitGuide(lib, labels[c], 10, 0.02)
+            expected[k] = np.clip(
+                np.log10(g.chunk(lo.clip[k : k + 1], lo.playhead[k : k + 1])[0] / env.guide_chunk[k]), -1, 1
+            )
+        assert env.sup_target == pytest.approx(expected.astype(np.float32), abs=1e-6)
+        assert np.all(env.sup_target[lo.clip == 1] == 0.0)  # the label is the guide: the guess a = 0
+        assert np.all(env.sup_target[lo.clip == 0] >= 0.0)  # a slower label: a residual towards larger dt
+        env.step(np.zeros((4, 10)))
+    with pytest.raises(ConfigError, match="1 timing labels for 2 clips"):
+        TopEnv(cfg, lib, still, [1.0])
+
+
+def test_training_with_labels_on_the_stiff_stance_with_z(tmp_path):
+    """A labelled TOP trains on the stiff stance with z (the legs ignore it) and exports a policy
+    that takes z; labels made on another lower body are refused."""
+    from top_policies.lower_body.config import LowerBodyEnvConfig, PPOConfig
+    from top_policies.lower_body.env import MotionLibrary
+    from top_policies.top_policy.config import TopEnvConfig, TopTrainConfig
+    from top_policies.top_policy.train import STIFF_STANCE, stiff_stance_policy, train, training_labels
+
+    clips = [SynthClip(i, frames=200) for i in range(2)]
+    latents = [np.random.default_rng(i).normal(size=(200, 64)).astype(np.float32) for i in range(2)]
+    lib = MotionLibrary.from_clips(clips, latents)
+    labels = _write(
+        tmp_path / "labels.json",
+        {"format": LABELS_FORMAT, "lower": STIFF_STANCE, "clips": {c.source_id: {"label": 0.8} for c in clips}},
+    )
+    cfg = TopTrainConfig(
+        env=TopEnvConfig(
+            lower=LowerBodyEnvConfig(num_envs=4, use_latent=True, episode_length=1.0), guide="speed_limit:1.2"
+        ),
+        ppo=PPOConfig(iterations=2, num_steps_per_env=8),
+        lower_policy=STIFF_STANCE,
+        supervised_labels=labels,
+    )
+    assert training_labels(cfg, lib) == [0.8, 0.8]
+    policy, meta = stiff_stance_policy(cfg)
+    assert meta["use_latent"] is True and meta["leg_gains"] == "hold"
+    out = train(cfg, str(tmp_path / "top"), lib, policy)
+    assert out["latent_dim"] == 64 and out["guide"] == "speed_limit:1.2"
+    assert "supervised_labels: " + labels in (tmp_path / "top" / "config.yaml").read_text()
+    import dataclasses
+
+    with pytest.raises(ConfigError, match="made on lower body"):
+        training_labels(dataclasses.replace(cfg, lower_policy="models/lower_body"), lib)
