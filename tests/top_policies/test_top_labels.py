@@ -100,7 +100,8 @@ def test_the_env_target_is_the_label_chunk_as_a_residual_over_the_guide():
     from top_policies.lower_body.env import MotionLibrary
     from top_policies.top_policy.config import TopEnvConfig
     from top_policies.top_policy.env import TopEnv
-    from top_policies.top_policy.guide import BatchSpeedLimitGuide
+    from top_policies.top_policy.env import LABEL_FLOOR_MARGIN
+    from top_policies.top_policy.guide import BatchSpeedLimitGuide, residual_to_dt
 
     clips = [SynthClip(i, frames=300, amp=0.8) for i in range(2)]
     lib = MotionLibrary.from_clips(clips)
@@ -113,19 +114,23 @@ def test_the_env_target_is_the_label_chunk_as_a_residual_over_the_guide():
 
     labels = [0.5, 1.2]  # clip 0 slower than the guide, clip 1 at the guide
     env = TopEnv(cfg, lib, still, labels)
+    floors = 0
     for _ in range(5):
         env.observe()
         lo = env.lower
-        expected = np.empty((4, 10))
         for k, c in enumerate(lo.clip):
-            g = BatchSpeedLimitGuide(lib, labels[c], 10, 0.02)
-            expected[k] = np.clip(
-                np.log10(g.chunk(lo.clip[k : k + 1], lo.playhead[k : k + 1])[0] / env.guide_chunk[k]), -1, 1
-            )
-        assert env.sup_target == pytest.approx(expected.astype(np.float32), abs=1e-6)
-        assert np.all(env.sup_target[lo.clip == 1] == 0.0)  # the label is the guide: the guess a = 0
-        assert np.all(env.sup_target[lo.clip == 0] >= 0.0)  # a slower label: a residual towards larger dt
+            label = BatchSpeedLimitGuide(lib, labels[c], 10, 0.02).chunk(lo.clip[k : k + 1], lo.playhead[k : k + 1])[0]
+            a, g = env.sup_target[k], env.guide_chunk[k]
+            assert residual_to_dt(a, g) == pytest.approx(label, rel=1e-5)  # the target plays the label
+            floor = label <= 0.01 + 1e-12
+            floors += int(floor.sum())
+            # at the original timing the target sits 0.2 decades inside the saturated side
+            assert a[floor] == pytest.approx(np.log10(0.01 / g[floor]) - LABEL_FLOOR_MARGIN, abs=1e-6)
+            assert a[~floor] == pytest.approx(np.log10(label[~floor] / g[~floor]), abs=1e-6)
+            if c == 1:
+                assert np.all(a[~floor] == pytest.approx(0.0, abs=1e-6))  # label = guide: the guess a = 0
         env.step(np.zeros((4, 10)))
+    assert 0 < floors < 5 * 4 * 10  # both kinds of entries were checked
     with pytest.raises(ConfigError, match="1 timing labels for 2 clips"):
         TopEnv(cfg, lib, still, [1.0])
 

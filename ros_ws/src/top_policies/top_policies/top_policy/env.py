@@ -28,6 +28,11 @@ from top_policies.top_policy.config import TopEnvConfig
 from top_policies.top_policy.guide import BatchSpeedLimitGuide, guess_action, parse_guide, residual_to_dt
 
 INITIAL_GUESS_ACTION = -1.0
+# Where a label's chunk entry is the original timing (dt = 0.01), every action at or below the
+# one that maps to 0.01 plays 0.01 (the mapping saturates). The target is set this many decades
+# inside the saturated side, so that the policy's small errors around it still play 0.01
+# instead of slowing an easy motion half of the time.
+LABEL_FLOOR_MARGIN = 0.2
 
 
 def action_to_dt(a: np.ndarray) -> np.ndarray:
@@ -158,16 +163,21 @@ class TopEnv:
 
     def _label_target(self, clips: np.ndarray, playhead: np.ndarray) -> np.ndarray:
         """(num_envs, N) the label's speed-limit chunk as this env's actions: a log-residual over
-        the guide's chunk (clipped to the action range), or absolute without a guide."""
+        the guide's chunk, or absolute without a guide; entries at the original timing sit
+        ``LABEL_FLOOR_MARGIN`` inside the saturated side of the mapping."""
         label = np.empty((len(clips), self.horizon))
         per_env = self.clip_label[clips]
         for v, g in self._label_guides.items():
             rows = per_env == v
             if rows.any():
                 label[rows] = g.chunk(clips[rows], playhead[rows])
+        floor = label <= DT_MIN * (1.0 + 1e-9)
         if self.guide is None:
-            return dt_to_action(label).astype(np.float32)
-        return np.clip(np.log10(label / self.guide_chunk), -1.0, 1.0).astype(np.float32)
+            a = np.where(floor, -1.0 - LABEL_FLOOR_MARGIN, dt_to_action(label))
+        else:
+            a = np.log10(label / self.guide_chunk)
+            a = np.where(floor, np.log10(DT_MIN / self.guide_chunk) - LABEL_FLOOR_MARGIN, a)
+        return np.clip(a, -1.0 - LABEL_FLOOR_MARGIN, 1.0).astype(np.float32)
 
     def step(self, action: np.ndarray):
         lo = self.lower
