@@ -25,7 +25,7 @@ rl_coef: 0.5
 supervised_masking: episode
 supervised_std_grad: false
 supervised_replay: 200000
-supervised_labels: models/timing_labels/M_train.json,models/timing_labels/T_train.json
+supervised_labels: models/timing_labels/M_train100.json,models/timing_labels/T_train.json
 encoder: models/vae_mtr
 ppo:
   init_std: 0.1

@@ -49,3 +49,24 @@ def test_a_tampered_lower_policy_is_refused(tmp_path):
     (d / "policy.onnx").write_bytes((d / "policy.onnx").read_bytes() + b"x")
     with pytest.raises(ModelIntegrityError, match="policy.onnx: sha256 .* does not match"):
         node_parameters(spec(str(d)))
+
+
+def test_the_controllers_encoder_replaces_the_graph_files(monkeypatch):
+    """A controller whose TOP takes z runs its own encoder: the controller's parameters replace
+    the graph file's (pipeline.yaml names models/vae)."""
+    import top_bringup.controllers as controllers
+    from top_bringup.graph import load_graph
+
+    spec = ControllerSpec("top", "top", top_dir=os.path.join(ROOT, "models", "top"), encoder_dir="/elsewhere/vae_x")
+    params = node_parameters(spec)
+    assert params["motion_encoder"] == {"model_dir": "/elsewhere/vae_x"}
+    monkeypatch.setattr(controllers, "node_parameters", lambda _spec: params)
+    graph = load_graph("pipeline", controller="top")
+    nodes = {n.name: n for n in graph.nodes}
+    assert nodes["motion_encoder"].parameters["model_dir"] == "/elsewhere/vae_x"
+    assert nodes["time_optimizer"].parameters["mode"] == "top"
+    # without z anywhere, the encoder keeps the file's folder
+    fixed = node_parameters(
+        ControllerSpec("fixed", "fixed", lower_dir=os.path.join(ROOT, "models", "lower_body_no_prior"))
+    )
+    assert "motion_encoder" not in fixed

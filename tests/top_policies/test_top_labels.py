@@ -2,6 +2,7 @@
 the labels file, the env's per-tick target and the supervised term that pulls towards it."""
 
 import json
+import os
 
 import numpy as np
 import pytest
@@ -13,6 +14,7 @@ from top_core.errors import ConfigError, UnknownNameError
 from top_policies.top_policy.labels import LABELS_FORMAT, LabelSearch, bisect_label, labels_for, load_labels
 from top_policies.top_policy.ppo import StandingEpisodeReplay, SupervisedTimingTerm
 
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 LADDER = (0.5, 0.8, 1.0, 1.2, 1.5, 2.0, 100.0)
 
 
@@ -99,8 +101,7 @@ def test_the_env_target_is_the_label_chunk_as_a_residual_over_the_guide():
     from top_policies.lower_body.config import LowerBodyEnvConfig
     from top_policies.lower_body.env import MotionLibrary
     from top_policies.top_policy.config import TopEnvConfig
-    from top_policies.top_policy.env import TopEnv
-    from top_policies.top_policy.env import LABEL_FLOOR_MARGIN
+    from top_policies.top_policy.env import LABEL_FLOOR_MARGIN, TopEnv
     from top_policies.top_policy.guide import BatchSpeedLimitGuide, residual_to_dt
 
     clips = [SynthClip(i, frames=300, amp=0.8) for i in range(2)]
@@ -161,9 +162,26 @@ def test_training_with_labels_on_the_stiff_stance_with_z(tmp_path):
     assert training_labels(cfg, lib) == [0.8, 0.8]
     policy, meta = stiff_stance_policy(cfg)
     assert meta["use_latent"] is True and meta["leg_gains"] == "hold"
-    out = train(cfg, str(tmp_path / "top"), lib, policy)
+    out = train(cfg, str(tmp_path / "trained"), lib, policy)
     assert out["latent_dim"] == 64 and out["guide"] == "speed_limit:1.2"
-    assert "supervised_labels: " + labels in (tmp_path / "top" / "config.yaml").read_text()
+    assert "supervised_labels: " + labels in (tmp_path / "trained" / "config.yaml").read_text()
+    # the export names the encoder whose z it was trained on; an evaluator with another refuses
+    from top_core.errors import ModelMetadataError
+    from top_policies.evaluation.runner import ControllerSpec, Evaluator
+    from top_policies.model_metadata import sha256_file
+
+    assert out["encoder"] == "vae" and out["encoder_id"] == sha256_file(f"{ROOT}/models/vae/encoder.onnx")[:16]
+    spec = ControllerSpec.parse(
+        "stiff_stance+top", top_dir=str(tmp_path / "trained"), encoder_dir=f"{ROOT}/models/vae_mtr"
+    )
+    with pytest.raises(ModelMetadataError, match="trained on z of encoder .* \\(vae\\), but .*vae_mtr is encoder"):
+        Evaluator(spec)
+    ev = Evaluator(
+        ControllerSpec.parse("stiff_stance+top", top_dir=str(tmp_path / "trained"), encoder_dir=f"{ROOT}/models/vae")
+    )
+    assert ev.encoder is not None and ev.controller is None  # z reaches TOP; the legs have no policy
+    log = ev.run_clip(SynthClip(0, frames=100), max_time=3.0)
+    assert len(log.applied_dt) > 0 and np.all(np.asarray(log.applied_dt) >= 0.01)
     import dataclasses
 
     with pytest.raises(ConfigError, match="made on lower body"):

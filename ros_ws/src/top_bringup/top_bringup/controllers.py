@@ -42,12 +42,13 @@ def _top_uses_latent(top_dir: str) -> bool:
 
 def node_parameters(spec) -> dict[str, dict]:
     """Parameters of the time optimizer and the lower-body node that run ``spec`` in a graph.
-    The time optimizer reads /reference/clip (with z) when the lower-body policy or TOP takes z."""
+    The time optimizer reads /reference/clip (with z) when the lower-body policy or TOP takes z,
+    and the motion encoder then runs the controller's encoder (TOP's own, see ControllerSpec)."""
     latent = spec.uses_latent and (
         (spec.uses_lower_policy and _policy_uses_latent(spec.lower_dir))
         or (spec.uses_top_policy and _top_uses_latent(spec.top_dir))
     )
-    return {
+    out = {
         "time_optimizer": {
             "mode": spec.time_optimizer_mode,
             "fixed_dt": spec.fixed_dt,
@@ -62,3 +63,6 @@ def node_parameters(spec) -> dict[str, dict]:
         },
         "lower_body_policy": {"model_dir": spec.lower_dir, "controller": spec.lower},
     }
+    if latent:
+        out["motion_encoder"] = {"model_dir": spec.encoder_dir}
+    return out

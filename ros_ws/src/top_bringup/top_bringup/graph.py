@@ -191,7 +191,7 @@ def load_graph(path_or_name: str, overrides: dict[str, dict] | None = None, cont
         raise ConfigError(f"parameter overrides for unknown node(s) {unknown}; graph nodes: {sorted(known)}")
     nodes = []
     for n in spec.nodes:
-        params = {**base.get(n.name, {}), **n.parameters, **overrides.get(n.name, {})}
+        params = {**n.parameters, **base.get(n.name, {}), **overrides.get(n.name, {})}
         nodes.append(NodeSpec(**{**n.__dict__, "parameters": params}))
     return replace(spec, nodes=tuple(nodes), controller=controller)
 

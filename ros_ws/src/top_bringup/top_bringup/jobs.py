@@ -79,21 +79,14 @@ def controller_settings(spec) -> list:
 
 def needed_dirs(spec) -> list[str]:
     """The model folders the controller ``spec`` runs, in key order (lower body, TOP, VAE)."""
+    from top_policies.evaluation.runner import top_encoder
+
     out = [spec.lower_dir] if spec.uses_lower_policy else []
     if spec.uses_top_policy:
         out.append(spec.top_dir)
-    if spec.uses_latent and (spec.uses_lower_policy or _top_takes_z(spec.top_dir)):
+    if spec.uses_latent and (spec.uses_lower_policy or (spec.uses_top_policy and top_encoder(spec.top_dir))):
         out.append(spec.encoder_dir)
     return out
-
-
-def _top_takes_z(top_dir: str) -> bool:
-    """Whether the TOP in ``top_dir`` takes z (a missing or unreadable folder: no)."""
-    try:
-        with open(os.path.join(top_dir, "policy.json"), encoding="utf-8") as f:
-            return int(json.load(f).get("latent_dim", 0)) > 0
-    except (OSError, ValueError, TypeError):
-        return False
 
 
 def same_controller(a: str, b: str) -> bool:

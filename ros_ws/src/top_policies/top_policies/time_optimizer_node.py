@@ -120,6 +120,15 @@ class TimeOptimizer(TopNode):
         if not np.all(np.isfinite(z)):
             self.reject("/reference/clip", "non_finite", "z contains NaN or inf")
             return
+        want = getattr(self.policy, "encoder_id", "") if self.policy is not None else ""
+        if want and msg.encoder_id and msg.encoder_id != want:
+            self.reject(
+                "/reference/clip",
+                "encoder_mismatch",
+                f"z from encoder {msg.encoder_id}, TOP was trained on encoder {want} "
+                f"({self.policy.meta.get('encoder') or 'unnamed'}): run that motion encoder",
+            )
+            return
         self._add(msg.frame, z, "/reference/clip")
 
     def on_frame(self, msg: MotionFrame) -> None:

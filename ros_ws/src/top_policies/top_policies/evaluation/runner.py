@@ -78,8 +78,10 @@ class ControllerSpec:
     def parse(cls, text: str, **dirs) -> ControllerSpec:
         if text.startswith(f"{STIFF_STANCE}+"):
             rest = text[len(STIFF_STANCE) + 1 :]
-            if rest == "top":  # TOP trained on the stiff stance (models/top_stiff), without z
-                return cls(text, "top", lower=STIFF_STANCE, **_siblings(dirs, "_stiff", ("top_dir", "top")))
+            if rest == "top":  # TOP trained on the stiff stance (models/top_stiff)
+                return cls(
+                    text, "top", lower=STIFF_STANCE, **_paired_encoder(_siblings(dirs, "_stiff", ("top_dir", "top")))
+                )
             inner = cls.parse(rest, **dirs)
             if inner.mode not in ("fixed", *RETIMER_MODES):
                 raise ConfigError(
@@ -132,6 +134,29 @@ def _number(text: str, value: str, lo: float, hi: float) -> float:
     return x
 
 
+def top_encoder(top_dir: str) -> str:
+    """The folder name of the encoder a TOP in ``top_dir`` was trained with when it takes z
+    (its policy.json's "encoder"); "" when it takes no z, or the folder holds no readable model."""
+    import json
+
+    try:
+        with open(os.path.join(top_dir, "policy.json"), encoding="utf-8") as f:
+            meta = json.load(f)
+        return str(meta.get("encoder", "")) if int(meta.get("latent_dim", 0)) > 0 else ""
+    except (OSError, ValueError, TypeError):
+        return ""
+
+
+def _paired_encoder(d: dict) -> dict:
+    """``d`` with the default encoder folder (models/vae) replaced by the sibling the TOP in
+    ``d["top_dir"]`` was trained with (e.g. models/vae_mtr); an explicit other folder stays."""
+    enc = top_encoder(d.get("top_dir", os.path.join("models", "top")))
+    path = d.get("encoder_dir", os.path.join("models", "vae"))
+    if enc and os.path.basename(os.path.normpath(path)) == "vae":
+        d = {**d, "encoder_dir": os.path.join(os.path.dirname(os.path.normpath(path)), enc)}
+    return d
+
+
 def _siblings(dirs: dict, suffix: str, *keys: tuple[str, str]) -> dict:
     """The ablation's model folders: <folder><suffix> beside each default-named folder."""
     d = dict(dirs)
@@ -174,6 +199,14 @@ class Evaluator:
             from top_policies.vae.runtime import EncoderRuntime
 
             self.encoder = EncoderRuntime(spec.encoder_dir, self.robot)
+            if top_z and self.top.encoder_id and self.top.encoder_id != self.encoder.id:
+                from top_core.errors import ModelMetadataError
+
+                raise ModelMetadataError(
+                    f"{spec.top_dir}: TOP was trained on z of encoder {self.top.encoder_id} "
+                    f"({self.top.meta.get('encoder') or 'unnamed'}), but {spec.encoder_dir} is encoder "
+                    f"{self.encoder.id}; pass its encoder folder (--encoder)"
+                )
         # the legs' gains: the hold gains for the stiff stance (legs commanded to the default pose),
         # or those the lower-body policy was trained with; none given: the robot's defaults
         gains = (

@@ -16,6 +16,9 @@ def export(runner, env, cfg, out_dir: str) -> dict:
     path = os.path.join(out_dir, POLICY_FILE)
     robot = env.lower.robot
     lower_onnx = os.path.join(cfg.lower_policy, POLICY_FILE)
+    encoder_onnx = os.path.join(cfg.encoder, "encoder.onnx")
+    # the encoder whose z this TOP was trained on: runtimes refuse z from another one
+    encoder_id = sha256_file(encoder_onnx)[:16] if env.latent_dim and os.path.exists(encoder_onnx) else ""
     meta = {
         "kind": "top_policy",
         "robot": robot.name,
@@ -45,6 +48,8 @@ def export(runner, env, cfg, out_dir: str) -> dict:
         "guide_lookahead": GUIDE_LOOKAHEAD,
         "lower_policy_id": sha256_file(lower_onnx)[:16] if os.path.exists(lower_onnx) else cfg.lower_policy,
         "leg_gains": cfg.env.lower.leg_gains,
+        "encoder_id": encoder_id,
+        "encoder": os.path.basename(os.path.normpath(cfg.encoder)) if env.latent_dim else "",
         "iteration": runner.current_learning_iteration,
         "config": to_dict(cfg),
     }

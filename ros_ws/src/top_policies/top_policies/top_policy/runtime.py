@@ -31,6 +31,8 @@ class TopPolicyRuntime:
         self.robot = robot
         self.horizon = int(self.meta["horizon"])
         self.latent_dim = int(self.meta["latent_dim"])
+        # the id of the encoder whose z it was trained on ("" in models exported before the key)
+        self.encoder_id = str(self.meta.get("encoder_id", ""))
         # a guided TOP (metadata "guide": "speed_limit:<V>") acts as a residual over the speed-limit
         # chunk of the reference ahead; models without the key use the original timing
         v = parse_guide(self.meta.get("guide", "original"))
