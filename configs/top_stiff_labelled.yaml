@@ -6,6 +6,10 @@
 #   speed-limit chunk at the fastest V of a ladder at which that training clip stands
 #   (`top label-timing`, models/timing_labels/). Only training clips are labelled.
 # - TOP sees z from the prior trained on M + T + R (models/vae_mtr); the stiff legs ignore it.
+# - an episode ends 0.5 s after its clip's last frame (the evaluator's settle), instead of
+#   standing at the last frame until 60 s: a T clip at the guide's timing takes ~47 s, an M clip
+#   ~12.5 s, so most of r15's env steps were spent after the motion, and its first episodes ended
+#   (and fed L_sup's replay) only at iteration ~125.
 # The replay of standing episodes holds 200,000 ticks (the default 30,000 is ten 60 s episodes).
 env:
   guide: speed_limit:1.2
@@ -16,6 +20,7 @@ env:
     physics_dt: 0.002
     random_start: 0.0
     episode_length: 60.0
+    end_after_clip: 0.5
     curriculum:
       enabled: false
     randomization:

@@ -288,3 +288,36 @@ def test_randomization_level_travels_with_the_checkpoint(tmp_path):
     assert ckpt["infos"]["randomization_level"] == pytest.approx(0.4)
     with open(tmp_path / "train_log.csv") as f:
         assert "dr_level" in f.readline()
+
+
+def test_an_episode_may_end_a_set_time_after_its_clip_does():
+    """end_after_clip: the episode ends (as a timeout, not a fall) once the robot has stood that
+    long past the clip's last frame; negative keeps the full episode length."""
+    from tests.conftest import SynthClip
+    from top_policies.lower_body.config import Curriculum, DomainRandomization, LowerBodyEnvConfig
+    from top_policies.lower_body.env import LowerBodyEnv, MotionLibrary
+
+    lib = MotionLibrary.from_clips([SynthClip(0, frames=41, amp=0.05)])  # 0.4 s: 20 ticks at dt 0.01
+    ends = {}
+    for after in (0.1, -1.0):
+        cfg = LowerBodyEnvConfig(
+            num_envs=2,
+            use_latent=False,
+            episode_length=2.0,
+            random_start=0.0,
+            dt_range=(0.01, 0.01),
+            end_after_clip=after,
+            curriculum=Curriculum(enabled=False),
+            randomization=DomainRandomization(enabled=False),
+            leg_gains="hold",
+        )
+        env = LowerBodyEnv(cfg, lib)
+        for tick in range(1, 101):
+            _, _, _, done, info = env.step(np.zeros((2, 12)))
+            if done.any():
+                assert done.all() and not info["fallen"].any() and info["timeout"].all()
+                ends[after] = tick
+                break
+    # the 20th tick reaches the last frame and counts as the first of 5 (as the evaluator counts
+    # its settle ticks); without the option the episode runs its 2 s
+    assert ends == {0.1: 24, -1.0: 100}

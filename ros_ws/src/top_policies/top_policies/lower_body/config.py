@@ -174,6 +174,9 @@ class LowerBodyEnvConfig:
     physics_dt: float = 0.005  # s; the graph validates at 0.002
     control_period: float = 0.02  # s (50 Hz policy)
     episode_length: float = 10.0  # s
+    # s the robot stands past the clip's last frame before the episode ends (as a timeout, like
+    # the evaluator's settle of 0.5 s); negative: the episode runs to episode_length
+    end_after_clip: float = -1.0
     random_start: float = 0.7  # episodes start at a random point in the first 70% of the clip
     action_scale: float = 0.25  # rad per unit action
     leg_gains: str = "policy"  # the legs' PD gains: policy (kp/kd, unitree_rl_gym) | hold (the stiff hold gains)

@@ -135,6 +135,7 @@ class LowerBodyEnv:
         # per-env episode state
         self.clip = np.zeros(n, dtype=np.int64)
         self.playhead = np.zeros(n)
+        self.ticks_past_end = np.zeros(n, dtype=np.int64)
         self.dt = np.full(n, 0.01)
         self.ticks = np.zeros(n, dtype=np.int64)
         self.action = np.zeros((n, 12))
@@ -190,6 +191,7 @@ class LowerBodyEnv:
         dur = (self.motions.lengths[self.clip[ids]] - 1) * FRAME_PERIOD
         self.playhead[ids] = np.floor(rng.uniform(0.0, cfg.random_start, ids.size) * dur / FRAME_PERIOD) * FRAME_PERIOD
         self.ticks[ids] = 0
+        self.ticks_past_end[ids] = 0
         self.action[ids] = 0.0
         self.last_action[ids] = 0.0
         self.prev_action[ids] = 0.0
@@ -291,6 +293,8 @@ class LowerBodyEnv:
         # advance the playhead (control_period * 0.01 / dt of source time per tick)
         L = self.motions.lengths[self.clip]
         self.playhead = np.minimum(self.playhead + cfg.control_period * FRAME_PERIOD / self.dt, (L - 1) * FRAME_PERIOD)
+        at_end = self.playhead >= (L - 1) * FRAME_PERIOD - 1e-12
+        self.ticks_past_end = np.where(at_end, self.ticks_past_end + 1, 0)
         q_up, dq_up, _ = self._reference()
         leg_t = leg_targets(robot, action, cfg.action_scale)
         q_des = np.zeros((n, 27))
@@ -340,6 +344,8 @@ class LowerBodyEnv:
         tilt = np.arccos(np.clip(-pg[:, 2], -1.0, 1.0))
         fallen = ~finite | (height < robot.fall_min_base_height) | (tilt > robot.fall_max_tilt)
         timeout = self.ticks >= self.max_ticks
+        if cfg.end_after_clip >= 0.0:
+            timeout |= self.ticks_past_end * cfg.control_period >= cfg.end_after_clip - 1e-9
         dq = s[:, self._qvel0 + self._didx]
 
         def sens(name):
