@@ -86,11 +86,24 @@ def test_baseline_controller_names():
     st_top = ControllerSpec.parse("stiff_stance+top", **dirs)  # TOP trained on the stiff stance
     # z reaches TOP when its metadata takes it; the stiff legs never read it
     assert (st_top.top_dir, st_top.uses_latent, st_top.uses_lower_policy) == ("/m/top_stiff", True, False)
+    # its ablations and k settings sit beside it
+    st_k = ControllerSpec.parse("stiff_stance+top:k=0.2:newest_first", **dirs)
+    assert (st_k.top_dir, st_k.k, st_k.weight_order, st_k.lower) == (
+        "/m/top_stiff",
+        0.2,
+        "newest_first",
+        "stiff_stance",
+    )
+    st_nc = ControllerSpec.parse("stiff_stance+no_chunk", **dirs)
+    assert (st_nc.top_dir, st_nc.horizon, st_nc.mode) == ("/m/top_stiff_no_chunk", 1, "no_chunk")
+    st_np = ControllerSpec.parse("stiff_stance+no_prior", **dirs)
+    assert (st_np.top_dir, st_np.uses_latent, st_np.uses_lower_policy) == ("/m/top_stiff_no_prior", False, False)
     for bad, why in (
         ("speed_limit:fast", "not a number"),
         ("speed_limit:0", "outside"),
         ("zmp_preview:1", "outside"),
-        ("stiff_stance+no_chunk", "pairs with"),
+        ("stiff_stance+fixed_root", "pairs with"),
+        ("stiff_stance+top:k=x", "not a number|expected top:k"),
         ("fixed:0.5", "outside"),
         ("speed", "is not one of"),
     ):

@@ -50,12 +50,17 @@ class Plan:
     robust_rows: list[str]  # rows of the payload study ([]: no study)
     robust_episodes: int  # clips per set of the payload study
     k_set: str  # set of the k study
-    k_rows: list[str]  # settings of the k study, ``top:k=<k>:<order>`` ([]: no study)
+    k_rows: list[str]  # settings of the k study, ``<k_base>:k=<k>:<order>`` ([]: no study)
     k_clips: list  # clips of the k study (the first of k_set's bag)
+    k_base: str = "top"  # the TOP row whose chunk weights the k study varies
 
     @property
     def k_tag(self) -> str:
-        return f"k{self.k_set}"
+        return f"k{self.k_set}" if self.k_base == "top" else f"k{self.k_set}_{self.k_base.split('+')[0]}"
+
+    @property
+    def k_folder(self) -> str:
+        return f"k_sensitivity_{self.k_set}" + ("" if self.k_base == "top" else f"_{self.k_base.split('+')[0]}")
 
 
 # ------------------------------------------------------------------ pure pieces
@@ -78,10 +83,10 @@ def graph_clip_indices(top_rows: list[dict], n: int, n_clips: int) -> list[int]:
 
 
 def best_k(results: dict) -> tuple[float, str] | None:
-    """Highest success, then lowest time cost, over the ``top:k=<k>:<order>`` rows."""
+    """Highest success, then lowest time cost, over the ``[<lower>+]top:k=<k>:<order>`` rows."""
     scored = []
     for text, agg in results.items():
-        m = re.fullmatch(r"top:k=([0-9.]+):(\w+)", text)
+        m = re.fullmatch(r"(?:\w+\+)?top:k=([0-9.]+):(\w+)", text)
         if m:
             scored.append((-agg["success"], agg["time_cost"], float(m.group(1)), m.group(2)))
     if not scored:
@@ -183,6 +188,7 @@ def plan_report(
     robust_episodes: int,
     k_set: str,
     k_episodes: int,
+    k_base: str = "top",
 ) -> Plan:
     """The rows of ``candidates`` that ``only`` keeps (all when empty) and whose models are
     trained, the clips of each set, and the rows and clips of the payload and k studies."""
@@ -201,9 +207,11 @@ def plan_report(
     all_clips = {s: load_clips(eval_bag(s)) for s in sets}
     clips = {s: all_clips[s][: episodes or None] for s in sets}
     robust_rows = robustness_rows(rows, picks) if robust_episodes else []
-    k_rows = [f"top:k={k}:{o}" for o in ORDERS for k in K_VALUES] if "top" in rows and k_episodes else []
+    k_rows = [f"{k_base}:k={k}:{o}" for o in ORDERS for k in K_VALUES] if k_base in rows and k_episodes else []
     k_clips = (all_clips.get(k_set) or load_clips(eval_bag(k_set)))[:k_episodes] if k_rows else []
-    return Plan(out, dirs, sets, rows, notes, all_clips, clips, robust_rows, robust_episodes, k_set, k_rows, k_clips)
+    return Plan(
+        out, dirs, sets, rows, notes, all_clips, clips, robust_rows, robust_episodes, k_set, k_rows, k_clips, k_base
+    )
 
 
 def evaluation_jobs(plan: Plan) -> list[jobs.Job]:
@@ -232,7 +240,8 @@ def evaluation_jobs(plan: Plan) -> list[jobs.Job]:
 def k_study_jobs(plan: Plan) -> tuple[list[jobs.Job], dict[str, str]]:
     """The jobs of the k study and {setting: earlier setting} for the settings that run the same
     controller as an earlier one and so are not run twice (at k = 0 both orderings weigh
-    uniformly). The default setting, the "top" row, starts from the first rows of its cached job."""
+    uniformly). The default setting, the k study's base row, starts from the first rows of its
+    cached job."""
     from top_bringup.eval_cli import eval_bag
 
     k_jobs, same = [], {}
@@ -242,9 +251,11 @@ def k_study_jobs(plan: Plan) -> tuple[list[jobs.Job], dict[str, str]]:
             same[text] = twin
             continue
         full_cache = None
-        if jobs.same_controller(text, "top") and plan.k_set in plan.sets:
+        if jobs.same_controller(text, plan.k_base) and plan.k_set in plan.sets:
             top_ids = [c.source_id for c in plan.clips[plan.k_set]]
-            full_cache = jobs.job_path(plan.out, plan.k_set, jobs.cache_key(plan.k_set, "top", top_ids, plan.dirs))
+            full_cache = jobs.job_path(
+                plan.out, plan.k_set, jobs.cache_key(plan.k_set, plan.k_base, top_ids, plan.dirs)
+            )
         k_jobs.append(
             jobs.plan_job(
                 plan.out,
@@ -389,10 +400,12 @@ def k_section(plan: Plan, done: dict, fig_dir: str) -> tuple[list[str], tuple[st
 
     tag, k_set, k_clips = plan.k_tag, plan.k_set, plan.k_clips
     kres = {t: done[(tag, t)][0] for t in plan.k_rows}
-    folder = os.path.join(plan.out, f"k_sensitivity_{k_set}")
+    folder = os.path.join(plan.out, plan.k_folder)
     write_results(folder, k_set, eval_bag(k_set), k_clips, kres, {t: done[(tag, t)][1] for t in plan.k_rows}, plan.dirs)
     title = f"k sensitivity on set {k_set} ({len(k_clips)} clips, {source_minutes(k_clips):.1f} min)"
-    figure = (title, plots.k_sensitivity(kres, K_VALUES, ORDERS, os.path.join(fig_dir, "k_sensitivity.png"), title))
+    title += f", `{plan.k_base}`"
+    png = os.path.join(fig_dir, "k_sensitivity.png")
+    figure = (title, plots.k_sensitivity(kres, K_VALUES, ORDERS, png, title, plan.k_base))
     with open(os.path.join(folder, "table.md"), encoding="utf-8") as f:
         md = ["**k sensitivity: TOP with chunk weights w_i = exp(-k i), both orderings of i**\n\n" + f.read()]
     best = best_k(kres)
@@ -518,6 +531,7 @@ def report(
     sweep_episodes: int = 16,
     oracle: bool = True,
     robust_episodes: int = 16,
+    k_base: str = "top",
 ) -> dict:
     """Every table and figure into ``out`` and the generated section of ``readme`` ('' for none);
     returns {"results": set -> row -> aggregate, "notes": rows left out}."""
@@ -533,7 +547,7 @@ def report(
     if sweep_episodes:
         picked, picks, sweep_md = sweep_baselines(out, sweep_episodes, workers, dirs)
         candidates += [t for t in picked if t not in candidates]
-    plan = plan_report(out, dirs, sets, episodes, candidates, picks, only, robust_episodes, k_set, k_episodes)
+    plan = plan_report(out, dirs, sets, episodes, candidates, picks, only, robust_episodes, k_set, k_episodes, k_base)
     done = jobs.run_jobs(evaluation_jobs(plan), workers)
     done.update(run_k_study(plan, workers))
     if jobs_only:  # fill the cache (e.g. while other policies still train); no tables or figures
@@ -580,6 +594,12 @@ def register(subparsers) -> None:
         choices=("M", "T"),
         help="set of the k study (T: where TOP has something to slow; on M every k stands)",
     )
+    p.add_argument(
+        "--k-top",
+        default="top",
+        choices=("top", "stiff_stance+top"),
+        help="the TOP row whose chunk weights the k study varies",
+    )
     p.add_argument("--graph-clips", type=int, default=2, help="clips of T re-run through the ROS graph (0: skip)")
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="worker processes")
     p.add_argument(
@@ -617,6 +637,7 @@ def register(subparsers) -> None:
                 sweep_episodes=a.sweep_episodes,
                 oracle=not a.no_oracle,
                 robust_episodes=a.robust_episodes,
+                k_base=a.k_top,
             )
             and 0
         )

@@ -143,13 +143,18 @@ def timeseries(logs: dict[str, EpisodeLog], upper_idx: np.ndarray, png: str, tit
 
 
 def k_sensitivity(
-    results: dict[str, dict], ks: tuple[float, ...], orders: tuple[str, ...], png: str, title: str = ""
+    results: dict[str, dict],
+    ks: tuple[float, ...],
+    orders: tuple[str, ...],
+    png: str,
+    title: str = "",
+    base: str = "top",
 ) -> str:
-    """Success and time cost against k, one curve per weight ordering (``top:k=<k>:<order>`` rows)."""
+    """Success and time cost against k, one curve per weight ordering (``<base>:k=<k>:<order>`` rows)."""
     plt = _plt()
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.8))
     for order in orders:
-        rows = [results.get(f"top:k={k}:{order}") for k in ks]
+        rows = [results.get(f"{base}:k={k}:{order}") for k in ks]
         xs = [k for k, r in zip(ks, rows, strict=True) if r]
         for ax, key in zip(axes, ("success", "time_cost"), strict=True):
             ax.plot(xs, [r[key] for r in rows if r], marker="o", label=order)

@@ -78,15 +78,25 @@ class ControllerSpec:
     def parse(cls, text: str, **dirs) -> ControllerSpec:
         if text.startswith(f"{STIFF_STANCE}+"):
             rest = text[len(STIFF_STANCE) + 1 :]
-            if rest == "top":  # TOP trained on the stiff stance (models/top_stiff)
-                return cls(
-                    text, "top", lower=STIFF_STANCE, **_paired_encoder(_siblings(dirs, "_stiff", ("top_dir", "top")))
+            if rest in STIFF_TOPS or rest.startswith("top:"):
+                # a TOP trained on the stiff stance (models/top_stiff, its ablations beside it),
+                # with the k settings of top:k=... and the encoder named in its policy.json
+                inner = cls.parse(rest, **{k: v for k, v in dirs.items() if k != "top_dir"})
+                d = _siblings(dirs, "_stiff" + STIFF_TOPS.get(rest, ""), ("top_dir", "top"))
+                d = _paired_encoder(d) if inner.mode != "no_prior" else d
+                return replace(
+                    inner,
+                    name=text,
+                    lower=STIFF_STANCE,
+                    top_dir=d["top_dir"],
+                    encoder_dir=d.get("encoder_dir", inner.encoder_dir),
                 )
             inner = cls.parse(rest, **dirs)
             if inner.mode not in ("fixed", *RETIMER_MODES):
                 raise ConfigError(
                     f"controller {text!r}: {STIFF_STANCE} pairs with fixed:<dt>, speed_limit:<V>, "
-                    f"zmp_preview[:<margin>] or top (the TOP trained on it, models/top_stiff)"
+                    f"zmp_preview[:<margin>], or a TOP trained on it: {', '.join(STIFF_TOPS)}, "
+                    "top:k=<k>[:<order>] (models/top_stiff and its ablations)"
                 )
             return replace(inner, name=text, lower=STIFF_STANCE)
         if text.startswith("fixed:"):
@@ -102,7 +112,10 @@ class ControllerSpec:
             parts = text.split(":")[1:]
             if not parts[0].startswith("k=") or len(parts) > 2 or (len(parts) == 2 and parts[1] not in WEIGHT_ORDERS):
                 raise ConfigError(f"controller {text!r}: expected top:k=<k>[:{'|'.join(WEIGHT_ORDERS)}]")
-            k = float(parts[0][2:])
+            try:
+                k = float(parts[0][2:])
+            except ValueError:
+                raise ConfigError(f"controller {text!r}: k {parts[0][2:]!r} is not a number") from None
             if not (np.isfinite(k) and k >= 0.0):
                 raise ConfigError(f"controller {text!r}: k must be a finite number >= 0")
             return cls(text, "top", k=k, weight_order=parts[1] if len(parts) == 2 else "oldest_first", **dirs)
@@ -118,9 +131,13 @@ class ControllerSpec:
 
 
 STIFF_STANCE = "stiff_stance"
+# the TOPs trained on the stiff stance: controller text after "stiff_stance+" -> folder suffix
+# after models/top_stiff
+STIFF_TOPS = {"top": "", "no_prior": "_no_prior", "no_chunk": "_no_chunk"}
 CONTROLLER_FORMS = (
     "fixed:<dt>, speed_limit:<V rad/s>, zmp_preview[:<margin m>], top, top:k=<k>[:<order>], "
-    f"no_chunk, no_prior, fixed_root, {STIFF_STANCE}+<fixed:..|speed_limit:..|zmp_preview..|top>"
+    f"no_chunk, no_prior, fixed_root, {STIFF_STANCE}+<fixed:..|speed_limit:..|zmp_preview..|top|top:k=..|"
+    "no_prior|no_chunk>"
 )
 
 
