@@ -61,3 +61,25 @@ def test_evaluation_bags_and_bad_arguments_are_refused(two_clip_bag, tmp_path):
     with pytest.raises(ConfigError, match="--lower 'models/none'"):
         _run(["--dataset", bag, "--lower", "models/none", "--out", out])
     assert not os.path.exists(out)  # nothing written on a refusal
+
+
+def test_analyse_prints_how_well_the_motion_predicts_the_labels(two_clip_bag, tmp_path, capsys):
+    from top_motion.bag import load_clips
+
+    clips = load_clips(os.path.join(ROOT, "bags", "eval_T"))[:6]
+    labels = {
+        "format": "top-timing-labels/1",
+        "lower": "stiff_stance",
+        "clips": {c.source_id: {"label": [1.0, 1.5, 100.0][i % 3]} for i, c in enumerate(clips)},
+    }
+    path = tmp_path / "labels.json"
+    path.write_text(json.dumps(labels))
+    ladder = ["--ladder", "1.0,1.5,100", "--start", "1.5"]
+    assert _run(["--dataset", os.path.join(ROOT, "bags", "eval_T"), *ladder, "--analyse", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "[label] 6 clips; label rung mean 1.00" in out and "| constant V = 1.5 | 66.7 % | 1 |" in out
+    bag, _ = two_clip_bag  # its clips carry no label
+    with pytest.raises(ConfigError, match="0 of the --dataset clips are labelled, need >= 3"):
+        _run(["--dataset", bag, *ladder, "--analyse", str(path)])
+    with pytest.raises(ConfigError, match="--out: required"):
+        _run(["--dataset", bag])

@@ -186,3 +186,25 @@ def test_training_with_labels_on_the_stiff_stance_with_z(tmp_path):
 
     with pytest.raises(ConfigError, match="made on lower body"):
         training_labels(dataclasses.replace(cfg, lower_policy="models/lower_body"), lib)
+
+
+def test_predictability_finds_a_label_that_follows_the_motion_and_not_a_random_one():
+    from top_policies.top_policy.labels import predictability
+
+    rng = np.random.default_rng(0)
+
+    class C:
+        def __init__(self, i, amp):
+            self.source_id, self.category = f"c{i}", "x"
+            t = np.arange(300) * 0.01
+            self.velocities = amp * np.cos(2 * np.pi * 0.5 * t)[:, None] * np.ones((1, 15))
+
+    amps = rng.uniform(0.2, 3.0, 60)
+    clips = [C(i, a) for i, a in enumerate(amps)]
+    ladder = (0.5, 1.0, 1.5, 2.0)
+    faster_when_slow = {c.source_id: ladder[int(np.clip(3 - a, 0, 3))] for c, a in zip(clips, amps, strict=True)}
+    r = predictability(clips, faster_when_slow, ladder)
+    assert r["corr"] > 0.9 and r["clips"] == 60
+    assert [row["V"] for row in r["constant"]] == list(ladder) and r["constant"][0]["stands"] == 1.0
+    shuffled = {c.source_id: ladder[rng.integers(4)] for c in clips}
+    assert predictability(clips, shuffled, ladder)["corr"] < 0.5

@@ -22,7 +22,13 @@ def add_arguments(ap: argparse.ArgumentParser) -> None:
     ap.add_argument("--start", type=float, default=1.5, help="the rung tried first")
     ap.add_argument("--clips", type=int, default=0, help="first N clips of each bag (0: all)")
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--out", required=True, help="labels JSON (written atomically)")
+    ap.add_argument("--out", help="labels JSON (written atomically)")
+    ap.add_argument(
+        "--analyse",
+        metavar="LABELS",
+        help="no labelling: how well the clips' motion statistics predict the labels in LABELS "
+        "(leave-one-out ridge regression; prints a table)",
+    )
 
 
 def register(subparsers) -> None:
@@ -48,6 +54,10 @@ def cmd(args) -> int:
     from top_policies.top_policy.labels import LABELS_FORMAT, LabelSearch, label_clips
 
     search = LabelSearch(_ladder(args.ladder), args.start)
+    if args.analyse:
+        return analyse(args, search)
+    if not args.out:
+        raise ConfigError("--out: required to write labels (or give --analyse LABELS)")
     if args.clips < 0 or args.workers < 1:
         raise ConfigError(f"--clips {args.clips} / --workers {args.workers}: expected >= 0 / >= 1")
     dirs = default_dirs()
@@ -94,4 +104,28 @@ def cmd(args) -> int:
         + ", ".join(f"V={v:g}: {n}" for v, n in sorted(counts.items()))
     )
     print(f"[label] wrote {args.out}")
+    return 0
+
+
+def analyse(args, search) -> int:
+    """Print how much of each clip's label the reference's statistics explain."""
+    from top_motion.bag import load_clips
+    from top_policies.top_policy.labels import load_labels, predictability
+
+    labels = load_labels(args.analyse)
+    clips = [c for path in args.dataset for c in load_clips(path) if c.source_id in labels]
+    if len(clips) < 3:
+        from top_core.errors import ConfigError
+
+        raise ConfigError(f"--analyse {args.analyse}: {len(clips)} of the --dataset clips are labelled, need >= 3")
+    r = predictability(clips, labels, search.ladder)
+    print(
+        f"[label] {r['clips']} clips; label rung mean {r['label_mean_rung']:.2f}, std {r['label_std']:.2f}; "
+        f"leave-one-out ridge prediction: corr {r['corr']:.2f}, rmse {r['rmse']:.2f} rungs"
+    )
+    print("| speed limit | clips that stand | mean rung |\n|---|---|---|")
+    for row in r["predicted"]:
+        print(f"| predicted rung - {row['offset']:g} | {100 * row['stands']:.1f} % | {row['mean_rung']:.2f} |")
+    for i, row in enumerate(r["constant"]):
+        print(f"| constant V = {row['V']:g} | {100 * row['stands']:.1f} % | {i} |")
     return 0

@@ -22,6 +22,8 @@ import math
 import os
 from dataclasses import dataclass
 
+import numpy as np
+
 from top_core.errors import ConfigError
 
 LABELS_FORMAT = "top-timing-labels/1"
@@ -142,3 +144,55 @@ def labels_for(motions_names: list[str], labels: dict[str, float], path: str) ->
             "label every bag of the dataset"
         )
     return [labels[n] for n in motions_names]
+
+
+# ------------------------------------------------------------------ how predictable are labels?
+def clip_features(clip, categories: list[str]) -> np.ndarray:
+    """What the reference alone says about a clip's difficulty: per joint the peak, 95th
+    percentile and mean speed; the peak and 95th-percentile acceleration; the duration; the
+    category; the peak summed and differential shoulder speeds of the two arms and the waist's."""
+    v = np.asarray(clip.velocities, dtype=np.float64)
+    dq = np.abs(v)
+    ddq = np.abs(np.diff(v, axis=0)) / 0.01 if len(v) > 1 else np.zeros((1, v.shape[1]))
+    left, right = v[:, 1:4], v[:, 8:11]
+    parts = [
+        dq.max(0),
+        np.percentile(dq, 95, axis=0),
+        dq.mean(0),
+        [ddq.max(), np.percentile(ddq, 95), len(v) * 0.01],
+        [clip.category == c for c in categories],
+        [np.abs(left + right).max(), np.abs(left - right).max(), dq[:, 0].max()],
+    ]
+    return np.concatenate([np.ravel(p).astype(np.float64) for p in parts])
+
+
+def predictability(clips, labels: dict[str, float], ladder: tuple[float, ...], ridge: float = 10.0) -> dict:
+    """Leave-one-out ridge regression of each clip's label rung (index in ``ladder``) on
+    :func:`clip_features`: how much of the label the reference's statistics explain. For each
+    downward offset of the prediction, the share of clips whose predicted rung stands (at or
+    below the label) and the mean predicted rung; and the same for every constant rung."""
+    cats = sorted({c.category for c in clips})
+    x = np.array([clip_features(c, cats) for c in clips])
+    x = (x - x.mean(0)) / (x.std(0) + 1e-9)
+    y = np.array([ladder.index(labels[c.source_id]) for c in clips], dtype=np.float64)
+    n = len(y)
+    a_all = np.c_[x, np.ones(n)]
+    pred = np.empty(n)
+    for i in range(n):
+        keep = np.arange(n) != i
+        a = a_all[keep]
+        w = np.linalg.solve(a.T @ a + ridge * np.eye(a.shape[1]), a.T @ y[keep])
+        pred[i] = a_all[i] @ w
+    rows = []
+    for off in (0.0, 0.5, 1.0):
+        p = np.clip(np.floor(pred - off), 0, len(ladder) - 1).astype(int)
+        rows.append({"offset": off, "stands": float(np.mean(p <= y)), "mean_rung": float(p.mean())})
+    return {
+        "clips": n,
+        "corr": float(np.corrcoef(pred, y)[0, 1]) if y.std() > 0 else float("nan"),
+        "rmse": float(np.sqrt(np.mean((pred - y) ** 2))),
+        "label_std": float(y.std()),
+        "label_mean_rung": float(y.mean()),
+        "predicted": rows,
+        "constant": [{"V": v, "stands": float(np.mean(r <= y))} for r, v in enumerate(ladder)],
+    }
