@@ -145,13 +145,15 @@ def run(
 
 
 def register(subparsers) -> None:
+    from top_policies.evaluation.runner import CONTROLLER_FORMS
+
     p = subparsers.add_parser("eval", help="evaluate controllers on the committed evaluation bags")
     p.add_argument("--set", choices=("M", "T"), help="evaluation bag bags/eval_<set> (with --bag: only a label)")
     p.add_argument(
         "--controller",
         action="append",
         required=True,
-        help="fixed:<dt> | top | no_chunk | no_prior | fixed_root (repeatable)",
+        help="one of: {} (repeatable)".format(CONTROLLER_FORMS.replace("%", "%%")),
     )
     p.add_argument("--episodes", type=int, default=40, help="clips (of up to 15 s) to run")
     p.add_argument("--out", default="")
