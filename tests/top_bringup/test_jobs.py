@@ -78,9 +78,9 @@ def test_a_longer_job_runs_only_the_clips_after_a_cached_job_on_its_first_ones(t
     clips = [Clip(i, seconds=15.0) for i in range(3)]
     evaluated, loads = [], []
 
-    def fake_evaluate(set_name, text, cl, dirs, payload_kg=0.0):
+    def fake_evaluate(set_name, text, cl, dirs, payload_kg=0.0, push_mps=0.0):
         evaluated.append([c.source_id for c in cl])
-        loads.append(payload_kg)
+        loads.append((payload_kg, push_mps))
         return {"wall_s": 7.0}, [row(int(c.source_id[-4:]), False, 1.0 + int(c.source_id[-4:])) for c in cl]
 
     monkeypatch.setattr(eval_cli, "evaluate", fake_evaluate)
@@ -98,9 +98,11 @@ def test_a_longer_job_runs_only_the_clips_after_a_cached_job_on_its_first_ones(t
     # a cached job on other clips is no prefix: everything runs
     prefix.write_text(json.dumps({"agg": {}, "rows": [row(1, True)]}))
     evaluated.clear()
-    jobs.run_job(jobs.Job("T", "top", "bag", 3, {}, str(tmp_path / "again.json"), str(prefix), payload_kg=1.0))
+    jobs.run_job(
+        jobs.Job("T", "top", "bag", 3, {}, str(tmp_path / "again.json"), str(prefix), payload_kg=1.0, push_mps=0.5)
+    )
     assert evaluated == [["T/x/test-0000", "T/x/test-0001", "T/x/test-0002"]]
-    assert loads == [0.0, 1.0]  # the job's payload reaches the evaluation
+    assert loads == [(0.0, 0.0), (1.0, 0.5)]  # the job's payload and push reach the evaluation
 
 
 def test_the_longest_cached_prefix_is_found_by_the_job_keys(tmp_path):
@@ -174,6 +176,10 @@ def test_a_payload_is_part_of_the_job_key_and_nominal_keys_are_unchanged():
     assert jobs.cache_key("T", "fixed:0.05", ids, dirs, 0.0) == nominal
     loaded = {jobs.cache_key("T", "fixed:0.05", ids, dirs, p) for p in (0.5, 1.0)}
     assert len(loaded) == 2 and nominal not in loaded
+    # a push is keyed apart from the nominal job, from each other and from a payload of the same number
+    pushed = {jobs.cache_key("T", "fixed:0.05", ids, dirs, push_mps=v) for v in (0.5, 1.0)}
+    assert jobs.cache_key("T", "fixed:0.05", ids, dirs, push_mps=0.0) == nominal
+    assert len(pushed) == 2 and not pushed & (loaded | {nominal})
 
 
 def test_baseline_job_keys_leave_the_cached_rows_keys_alone():

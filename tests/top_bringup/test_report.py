@@ -206,6 +206,14 @@ def test_the_robustness_table_sets_each_payload_beside_the_nominal_rows_on_the_s
     table = report.robustness_table(["fixed:0.05"], ("T",), clips, done, per)
     assert "| controller | T 0 kg | T 0.5 kg | T 1 kg |" in table
     assert "| `fixed:0.05` | 100.0 / 1.0 | 50.0 / 75.0 | 0.0 / 20.0 |" in table  # nominal: the first 2 clips only
+    done = {
+        ("T_push0.5", "fixed:0.05"): ({"success": 75.0, "time_cost": 75.0}, []),
+        ("T_push1", "fixed:0.05"): ({"success": 25.0, "time_cost": 30.0}, []),
+    }
+    pushes = report.robustness_table(["fixed:0.05"], ("T",), clips, done, per, "push")
+    assert pushes.startswith("**Push recovery**")
+    assert "| controller | T 0 m/s | T 0.5 m/s | T 1 m/s |" in pushes
+    assert "| `fixed:0.05` | 100.0 / 1.0 | 75.0 / 75.0 | 25.0 / 30.0 |" in pushes
 
 
 def test_the_robustness_rows_are_the_learned_stack_its_rivals_and_the_baseline_picks():

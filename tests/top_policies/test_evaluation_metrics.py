@@ -117,3 +117,27 @@ def test_the_stiff_stance_and_the_speed_limit_run_in_the_fast_evaluator():
     assert max(limited.applied_dt) > 0.04 and limited.completed  # about 5x slower at the peaks
     legs = np.asarray(limited.leg_command)
     assert legs == pytest.approx(np.tile(robot.default_positions[robot.leg_indices], (len(legs), 1)))
+
+
+def test_the_push_study_pushes_each_clip_once_the_same_way_for_every_controller():
+    from tests.conftest import SynthClip
+    from top_core.errors import ConfigError
+    from top_policies.evaluation.runner import ControllerSpec, Evaluator, push_of
+
+    t, dv = push_of("T/x/test-0003", 6.0, 1.0)
+    assert 1.0 <= t <= 6.0 and dv[2] == 0.0 and np.linalg.norm(dv) == pytest.approx(1.0)
+    assert push_of("T/x/test-0003", 6.0, 1.0)[0] == t  # drawn from the clip's id
+    assert push_of("T/x/test-0004", 6.0, 1.0)[0] != t
+    clip = SynthClip(3, frames=250, amp=0.05)
+    logs = {}
+    for v in (0.0, 0.3):
+        ev = Evaluator(ControllerSpec.parse("stiff_stance+fixed:0.01"), push_mps=v)
+        logs[v] = ev.run_clip(clip, max_time=4.0)
+    t_push, _ = push_of(clip.source_id, 2.49, 0.3)
+    assert logs[0.0].push_at is None
+    assert logs[0.3].push_at == pytest.approx(t_push, abs=0.021)  # at the first tick past the drawn time
+    i = int(np.searchsorted(logs[0.3].t, logs[0.3].push_at)) + 1
+    moved = np.linalg.norm(np.asarray(logs[0.3].gravity_xy[i : i + 25]) - np.asarray(logs[0.0].gravity_xy[i : i + 25]))
+    assert moved > 1e-3  # the push tilts the robot where the unpushed run does not
+    with pytest.raises(ConfigError, match="push 9.0 m/s"):
+        Evaluator(ControllerSpec.parse("fixed:0.01"), push_mps=9.0)

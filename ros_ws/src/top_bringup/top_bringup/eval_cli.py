@@ -31,9 +31,11 @@ def evaluate(
     graph: bool = False,
     progress: bool = True,
     payload_kg: float = 0.0,
+    push_mps: float = 0.0,
 ) -> tuple[dict, list[dict]]:
     """One controller over ``clips``: (aggregated metrics, per-episode metrics). ``payload_kg``:
-    a mass rigidly held at each hand (fast mode only), none of which any policy was told of."""
+    a mass rigidly held at each hand (fast mode only), none of which any policy was told of.
+    ``push_mps``: one base push of that speed per clip at a random time (fast mode only)."""
     from top_core.errors import ConfigError
     from top_core.robots import get_robot
     from top_policies.evaluation.runner import ControllerSpec, Evaluator
@@ -43,13 +45,15 @@ def evaluate(
     spec = ControllerSpec.parse(text, **dirs)
     if graph and payload_kg:
         raise ConfigError(f"payload {payload_kg} kg: payloads are evaluated in fast mode only (drop --graph)")
+    if graph and push_mps:
+        raise ConfigError(f"push {push_mps} m/s: pushes are evaluated in fast mode only (drop --graph)")
     if graph:
         from top_bringup.graph_eval import run_clip_graph
 
         def episode(clip):
             return run_clip_graph(spec, clip, max_time=max_time)
     else:
-        ev = Evaluator(spec, SimConfig(payload_kg=payload_kg))
+        ev = Evaluator(spec, SimConfig(payload_kg=payload_kg), push_mps=push_mps)
 
         def episode(clip):
             return ev.run_clip(clip, max_time=max_time)
@@ -92,6 +96,7 @@ def write_results(
     graph: bool = False,
     notes: tuple[str, ...] = (),
     payload_kg: float = 0.0,
+    push_mps: float = 0.0,
 ) -> dict:
     """``<out>/metrics.json`` (written atomically) and ``<out>/table.md``."""
     os.makedirs(out, exist_ok=True)
@@ -107,11 +112,14 @@ def write_results(
         "mode": "graph (ROS nodes, lockstep)" if graph else "fast (in-process)",
         "sim": "sim_bridge Simulator, 2 ms physics, torque PD",
         "payload_kg": payload_kg,
+        "push_mps": push_mps,
         "dirs": dirs,
         "notes": list(notes),
     }
     write_json(os.path.join(out, "metrics.json"), doc, indent=1)
-    load = f", {payload_kg:g} kg at each hand" if payload_kg else ""
+    load = (f", {payload_kg:g} kg at each hand" if payload_kg else "") + (
+        f", one {push_mps:g} m/s base push per clip" if push_mps else ""
+    )
     table = markdown_table(results, f"set {set_name}: {len(clips)} clips, {minutes:.1f} min of source motion{load}")
     if notes:
         table += "\n\n" + "\n".join(f"- {n}" for n in notes)
@@ -131,6 +139,7 @@ def run(
     progress: bool = True,
     graph: bool = False,
     payload_kg: float = 0.0,
+    push_mps: float = 0.0,
 ) -> dict:
     from top_motion.bag import load_clips
     from top_policies.evaluation.runner import default_dirs
@@ -140,8 +149,12 @@ def run(
     clips = load_clips(bag)[:episodes]
     results, per_episode = {}, {}
     for text in controllers:
-        results[text], per_episode[text] = evaluate(set_name, text, clips, dirs, max_time, graph, progress, payload_kg)
-    return write_results(out, set_name, bag, clips, results, per_episode, dirs, graph, payload_kg=payload_kg)
+        results[text], per_episode[text] = evaluate(
+            set_name, text, clips, dirs, max_time, graph, progress, payload_kg, push_mps
+        )
+    return write_results(
+        out, set_name, bag, clips, results, per_episode, dirs, graph, payload_kg=payload_kg, push_mps=push_mps
+    )
 
 
 def register(subparsers) -> None:
@@ -166,6 +179,13 @@ def register(subparsers) -> None:
         default=0.0,
         metavar="KG",
         help="mass held at each hand (0-10 kg; fast mode), unknown to every policy",
+    )
+    p.add_argument(
+        "--push",
+        type=float,
+        default=0.0,
+        metavar="MPS",
+        help="one base push of MPS m/s per clip, at a random time and heading drawn from its id (0-5; fast mode)",
     )
     p.add_argument("--lower", default=None, help="lower-body policy folder (default models/lower_body)")
     p.add_argument("--top", default=None, help="TOP policy folder (default models/top)")
@@ -195,6 +215,7 @@ def _cmd(a) -> int:
         bag=a.bag,
         graph=a.graph,
         payload_kg=a.payload,
+        push_mps=a.push,
     )
     note = (
         f" (the bag has {doc['episodes']} clip(s); --episodes {a.episodes} asked for more)"

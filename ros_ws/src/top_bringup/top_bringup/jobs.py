@@ -32,6 +32,7 @@ class Job:
     cache: str  # path of this job's file under <out>/jobs/
     prefix: str | None  # cached job of the same row on the first clips of these, whose rows are reused
     payload_kg: float = 0.0  # mass held at each hand, unknown to every policy
+    push_mps: float = 0.0  # one base push per clip (the push-recovery study)
 
     @property
     def key(self) -> tuple[str, str]:
@@ -106,7 +107,9 @@ def missing_models(text: str, dirs: dict) -> list[str]:
     return [d for d in needed_dirs(spec) if policy_hash(d) == "missing"]
 
 
-def cache_key(set_name: str, text: str, clip_ids: list[str], dirs: dict, payload_kg: float = 0.0) -> str:
+def cache_key(
+    set_name: str, text: str, clip_ids: list[str], dirs: dict, payload_kg: float = 0.0, push_mps: float = 0.0
+) -> str:
     """The cache key of row ``text`` on the clips ``clip_ids`` of ``set_name`` (20 hex digits).
 
     NOTE: the committed jobs under docs/results/jobs/ are found by these keys: any change to the
@@ -119,6 +122,8 @@ def cache_key(set_name: str, text: str, clip_ids: list[str], dirs: dict, payload
     key = [set_name, text, clip_ids, [policy_hash(d) for d in needed_dirs(spec)], controller_settings(spec)]
     if payload_kg:  # nominal jobs are keyed without a payload entry
         key.append(payload_kg)
+    if push_mps:  # ... and without a push entry
+        key.append(["push", push_mps])
     return hashlib.sha256(json.dumps(key).encode()).hexdigest()[:20]
 
 
@@ -170,11 +175,18 @@ def subset_of_cached(full_cache: str, cache: str, clips: list) -> bool:
 
 
 def longest_cached_prefix(
-    out: str, tag: str, set_name: str, text: str, ids: list[str], dirs: dict, payload_kg: float = 0.0
+    out: str,
+    tag: str,
+    set_name: str,
+    text: str,
+    ids: list[str],
+    dirs: dict,
+    payload_kg: float = 0.0,
+    push_mps: float = 0.0,
 ) -> str | None:
     """Path of the cached job of this row on the longest proper prefix of ``ids``, if any."""
     for n in range(len(ids) - 1, 0, -1):
-        path = job_path(out, tag, cache_key(set_name, text, ids[:n], dirs, payload_kg))
+        path = job_path(out, tag, cache_key(set_name, text, ids[:n], dirs, payload_kg, push_mps))
         if os.path.exists(path):
             return path
     return None
@@ -190,17 +202,22 @@ def plan_job(
     dirs: dict,
     payload_kg: float = 0.0,
     full_cache: str | None = None,
+    push_mps: float = 0.0,
 ) -> Job:
     """The job of row ``text`` on ``clips`` (the first clips of ``bag``). When it is not cached,
     it is first written from the first rows of the cached job at ``full_cache`` (the same
     controller on at least these clips), where there is one; failing that, its ``prefix`` is the
     cached job on its longest proper prefix of clips."""
     ids = [c.source_id for c in clips]
-    cache = job_path(out, tag, cache_key(set_name, text, ids, dirs, payload_kg))
+    cache = job_path(out, tag, cache_key(set_name, text, ids, dirs, payload_kg, push_mps))
     if full_cache and not os.path.exists(cache):
         subset_of_cached(full_cache, cache, clips)
-    prefix = None if os.path.exists(cache) else longest_cached_prefix(out, tag, set_name, text, ids, dirs, payload_kg)
-    return Job(tag, text, bag, len(ids), dirs, cache, prefix, payload_kg)
+    prefix = (
+        None
+        if os.path.exists(cache)
+        else longest_cached_prefix(out, tag, set_name, text, ids, dirs, payload_kg, push_mps)
+    )
+    return Job(tag, text, bag, len(ids), dirs, cache, prefix, payload_kg, push_mps)
 
 
 def plan_jobs(
@@ -213,6 +230,7 @@ def plan_jobs(
     all_clips: list,
     dirs: dict,
     payload_kg: float = 0.0,
+    push_mps: float = 0.0,
 ) -> list[Job]:
     """One job per row text on ``clips`` (the first clips of ``all_clips``, the clips of ``bag``),
     each reusing the job of its row on ``all_clips`` where that one is cached."""
@@ -228,7 +246,10 @@ def plan_jobs(
             clips,
             dirs,
             payload_kg,
-            full_cache=job_path(out, tag, cache_key(set_name, text, all_ids, dirs, payload_kg)) if shorter else None,
+            full_cache=job_path(out, tag, cache_key(set_name, text, all_ids, dirs, payload_kg, push_mps))
+            if shorter
+            else None,
+            push_mps=push_mps,
         )
         for text in texts
     ]
@@ -243,7 +264,9 @@ def run_job(job: Job) -> tuple[dict, list[dict]]:
     clips = load_clips(job.bag)[: job.episodes]
     reused = leading_rows(job.prefix, clips)
     agg, rows = (
-        evaluate(job.tag, job.controller, clips[len(reused) :], job.dirs, payload_kg=job.payload_kg)
+        evaluate(
+            job.tag, job.controller, clips[len(reused) :], job.dirs, payload_kg=job.payload_kg, push_mps=job.push_mps
+        )
         if len(reused) < len(clips)
         else ({}, [])
     )

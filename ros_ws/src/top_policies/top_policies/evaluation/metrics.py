@@ -49,6 +49,7 @@ class EpisodeLog:
     fell_at: float | None = None  # sim time of the fall
     completed: bool = False
     complete_at: float | None = None  # sim time at which the last source frame was reached
+    push_at: float | None = None  # sim time of the push-recovery study's base push (None: none)
 
 
 @dataclass

@@ -184,8 +184,25 @@ def _siblings(dirs: dict, suffix: str, *keys: tuple[str, str]) -> dict:
     return d
 
 
+def push_of(source_id: str, duration: float, speed: float) -> tuple[float, np.ndarray]:
+    """The push-recovery study's push of a clip: (sim time, base velocity change). One horizontal
+    impulse of ``speed`` m/s at a random time in [1 s, the clip's source duration] and a random
+    heading, both drawn from the clip's id, so every controller gets the same push."""
+    import zlib
+
+    rng = np.random.default_rng(zlib.crc32(source_id.encode()))
+    t = float(rng.uniform(1.0, max(duration, 1.0)))
+    heading = float(rng.uniform(0.0, 2.0 * np.pi))
+    return t, np.array([speed * np.cos(heading), speed * np.sin(heading), 0.0])
+
+
 class Evaluator:
-    def __init__(self, spec: ControllerSpec, sim_config: SimConfig | None = None):
+    """``push_mps`` > 0: the push-recovery study, one base push per clip (:func:`push_of`)."""
+
+    def __init__(self, spec: ControllerSpec, sim_config: SimConfig | None = None, push_mps: float = 0.0):
+        if not (np.isfinite(push_mps) and 0.0 <= push_mps <= 5.0):
+            raise ConfigError(f"push {push_mps} m/s: expected a speed in [0, 5] m/s")
+        self.push_mps = float(push_mps)
         self.spec = spec
         self.robot = get_robot()
         base = sim_config or SimConfig()
@@ -261,6 +278,7 @@ class Evaluator:
         for i in range(n):
             core.add_frame(clip.source_id, i, pos[i], vel[i], None, None if z is None else z[i], last=i == n - 1)
         rec = EpisodeRecorder(robot, clip.source_id, n, sim.config.control_period, self._base_start, self._ref_sim)
+        push_t, push_dv = push_of(clip.source_id, (n - 1) * 0.01, self.push_mps) if self.push_mps else (None, None)
         up, leg = robot.upper_indices, robot.leg_indices
         all_names = list(robot.joint_names)
         q_cmd = robot.default_positions.copy()
@@ -282,6 +300,9 @@ class Evaluator:
                     target.latent,
                 )
             sim.set_command(all_names, q_cmd, dq_cmd, **self._gains)
+            if push_t is not None and sim.time >= push_t and rec.log.push_at is None:
+                sim.push(delta_velocity=push_dv)
+                rec.log.push_at = sim.time
             sim.step_control_period()
             if on_tick is not None:
                 on_tick(sim)
