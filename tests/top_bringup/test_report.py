@@ -202,10 +202,12 @@ def test_the_robustness_table_sets_each_payload_beside_the_nominal_rows_on_the_s
     done = {
         ("T_payload0.5", "fixed:0.05"): ({"success": 50.0, "time_cost": 75.0}, []),
         ("T_payload1", "fixed:0.05"): ({"success": 0.0, "time_cost": 20.0}, []),
+        ("T_payload3", "fixed:0.05"): ({"success": 0.0, "time_cost": 5.0}, []),
     }
     table = report.robustness_table(["fixed:0.05"], ("T",), clips, done, per)
-    assert "| controller | T 0 kg | T 0.5 kg | T 1 kg |" in table
-    assert "| `fixed:0.05` | 100.0 / 1.0 | 50.0 / 75.0 | 0.0 / 20.0 |" in table  # nominal: the first 2 clips only
+    assert "| controller | T 0 kg | T 0.5 kg | T 1 kg | T 3 kg |" in table
+    # nominal: the first 2 clips only
+    assert "| `fixed:0.05` | 100.0 / 1.0 | 50.0 / 75.0 | 0.0 / 20.0 | 0.0 / 5.0 |" in table
     done = {
         ("T_push0.5", "fixed:0.05"): ({"success": 75.0, "time_cost": 75.0}, []),
         ("T_push1", "fixed:0.05"): ({"success": 25.0, "time_cost": 30.0}, []),
