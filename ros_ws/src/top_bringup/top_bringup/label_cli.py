@@ -13,6 +13,7 @@ from __future__ import annotations
 import argparse
 import os
 import time
+from collections import Counter
 
 
 def add_arguments(ap: argparse.ArgumentParser) -> None:
@@ -96,9 +97,7 @@ def cmd(args) -> int:
     }
     os.makedirs(os.path.dirname(os.path.abspath(args.out)), exist_ok=True)
     write_json(args.out, doc, indent=1)
-    counts: dict = {}
-    for r in rows.values():
-        counts[r["label"]] = counts.get(r["label"], 0) + 1
+    counts = Counter(r["label"] for r in rows.values())
     print(
         f"[label] {len(rows)} clips in {doc['wall_s']:.0f} s ({doc['runs']} runs): "
         + ", ".join(f"V={v:g}: {n}" for v, n in sorted(counts.items()))

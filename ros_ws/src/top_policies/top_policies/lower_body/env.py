@@ -171,13 +171,16 @@ class LowerBodyEnv:
         base = mo.offsets[self.clip]
         pos = (1 - a) * mo.positions[base + i] + a * mo.positions[base + j]
         vel = ((1 - a) * mo.velocities[base + i] + a * mo.velocities[base + j]) * (FRAME_PERIOD / self.dt)[:, None]
-        done = self.playhead >= (L - 1) * FRAME_PERIOD - 1e-12
-        vel[done] = 0.0
+        vel[self._at_clip_end()] = 0.0
         nearest = np.where(a[:, 0] < 0.5, i, j)
         z = mo.latents[base + nearest] if self.latent_dim else None
         alpha = self.alpha[self.clip][:, None]
         q0 = self.robot.default_positions[self._up]
         return q0 + alpha * (pos - q0), alpha * vel, z
+
+    def _at_clip_end(self) -> np.ndarray:
+        """(num_envs,) whether the playhead has reached its clip's last frame."""
+        return self.playhead >= (self.motions.lengths[self.clip] - 1) * FRAME_PERIOD - 1e-12
 
     # ------------------------------------------------------------------ reset
     def reset(self, ids: np.ndarray) -> None:
@@ -293,8 +296,7 @@ class LowerBodyEnv:
         # advance the playhead (control_period * 0.01 / dt of source time per tick)
         L = self.motions.lengths[self.clip]
         self.playhead = np.minimum(self.playhead + cfg.control_period * FRAME_PERIOD / self.dt, (L - 1) * FRAME_PERIOD)
-        at_end = self.playhead >= (L - 1) * FRAME_PERIOD - 1e-12
-        self.ticks_past_end = np.where(at_end, self.ticks_past_end + 1, 0)
+        self.ticks_past_end = np.where(self._at_clip_end(), self.ticks_past_end + 1, 0)
         q_up, dq_up, _ = self._reference()
         leg_t = leg_targets(robot, action, cfg.action_scale)
         q_des = np.zeros((n, 27))
