@@ -321,3 +321,46 @@ def test_an_episode_may_end_a_set_time_after_its_clip_does():
     # the 20th tick reaches the last frame and counts as the first of 5 (as the evaluator counts
     # its settle ticks); without the option the episode runs its 2 s
     assert ends == {0.1: 24, -1.0: 100}
+
+
+def test_actor_warmup_trains_only_the_critic(tmp_path):
+    """During ppo.actor_warmup_iterations the actor (mean and std) stays the initial policy while
+    the critic learns; after it the actor moves."""
+    import torch
+
+    from top_policies.lower_body.train import latest_checkpoint, train
+
+    def state(out):
+        return torch.load(latest_checkpoint(out), weights_only=False)
+
+    out = str(tmp_path / "warm")
+    env = LowerBodyEnvConfig(num_envs=4, use_latent=False)
+    ppo = PPOConfig(iterations=2, num_steps_per_env=8, save_interval=1, actor_warmup_iterations=2)
+    import dataclasses
+
+    first = {}
+
+    def run(iterations):
+        train(
+            LowerBodyTrainConfig(env=env, ppo=dataclasses.replace(ppo, iterations=iterations)),
+            out,
+            library(),
+            resume=bool(first),
+        )
+        return state(out)
+
+    torch.manual_seed(0)
+    ck0 = run(1)
+    first.update(ck0)
+    ck2 = run(2)
+    ck3 = run(3)
+    for key in ("actor_state_dict", "critic_state_dict"):
+        assert key in ck0, sorted(ck0)
+    a0, a2, a3 = (c["actor_state_dict"] for c in (ck0, ck2, ck3))
+    c0, c2 = ck0["critic_state_dict"], ck2["critic_state_dict"]
+    params = [k for k in a0 if "normalizer" not in k]
+    assert any("std" in k for k in params), params
+    for k in params:
+        torch.testing.assert_close(a2[k], a0[k], msg=f"actor {k} moved during the warm-up")
+    assert any(not torch.equal(c2[k], c0[k]) for k in c0 if "normalizer" not in k)
+    assert any(not torch.equal(a3[k], a2[k]) for k in params), "the actor did not learn after the warm-up"

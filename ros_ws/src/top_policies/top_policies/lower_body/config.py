@@ -214,6 +214,11 @@ class PPOConfig:
     # a fresh run's actor starts at mean action 0 (its output layer zeroed): with the hold gains
     # that is the stiff stance, a policy that already stands, and PPO explores around it
     zero_init_actions: bool = False
+    # the first iterations of a fresh run in which only the critic learns: the actor (its mean and
+    # its std) stays the initial policy while the value function learns that policy's returns, so
+    # the first actor updates follow advantages of a trained critic instead of a random one (with
+    # zero_init_actions and the hold gains, the stiff stance is kept until the critic knows it)
+    actor_warmup_iterations: int = 0
 
 
 @dataclass(frozen=True)

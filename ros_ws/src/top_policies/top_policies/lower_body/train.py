@@ -229,6 +229,10 @@ def train(cfg: LowerBodyTrainConfig, out: str, motions, resume: bool = False, co
     steps_per_it = cfg.ppo.num_steps_per_env * cfg.env.num_envs
     while remaining > 0:
         n = min(chunk, remaining)
+        warmup = cfg.ppo.actor_warmup_iterations - done_it
+        if warmup > 0:
+            n = min(n, warmup)  # a chunk never straddles the end of the warm-up
+        _set_actor_trainable(runner, warmup <= 0)
         t0 = time.time()
         stats = _learn_chunk(runner, env, n)
         wall = time.time() - t0
@@ -262,6 +266,14 @@ def train(cfg: LowerBodyTrainConfig, out: str, motions, resume: bool = False, co
 
         meta = load_policy_metadata(out, {"kind": "lower_body_policy"})
     return meta
+
+
+def _set_actor_trainable(runner, trainable: bool) -> None:
+    """Freeze or free the actor's parameters (its std included): frozen, PPO's update moves only
+    the critic, the surrogate loss carries no gradient and the KL stays 0 (so the adaptive
+    learning rate is left alone)."""
+    for p in runner.alg.actor.parameters():
+        p.requires_grad_(trainable)
 
 
 def _learn_chunk(runner, env, n: int) -> dict:
