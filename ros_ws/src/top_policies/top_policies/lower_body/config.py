@@ -219,6 +219,10 @@ class PPOConfig:
     # the first actor updates follow advantages of a trained critic instead of a random one (with
     # zero_init_actions and the hold gains, the stiff stance is kept until the critic knows it)
     actor_warmup_iterations: int = 0
+    # the actor reads its proprio history through an encoder in the spirit of the hybrid internal
+    # model (history_encoder.py: a base-velocity estimate and a contrastive embedding) instead of
+    # as raw stacked frames; the observation vector, and so the node, stay the same
+    history_encoder: bool = False
 
 
 @dataclass(frozen=True)

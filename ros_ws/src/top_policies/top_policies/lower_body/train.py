@@ -25,9 +25,30 @@ import yaml
 from top_core.config import from_dict, overlay, read_yaml_mapping, to_dict
 from top_policies.lower_body.config import LowerBodyTrainConfig
 
+HISTORY_ENCODER = "top_policies.lower_body.history_encoder:"
 
-def rsl_rl_config(cfg: LowerBodyTrainConfig) -> dict:
+
+def rsl_rl_config(cfg: LowerBodyTrainConfig, layout=None) -> dict:
+    """rsl_rl's runner config; ``layout`` (the env's ObservationLayout) is needed with
+    ``ppo.history_encoder``, whose actor slices the proprio frames out of the observation."""
     p = cfg.ppo
+    out = _ppo_config(p)
+    if p.history_encoder:
+        if layout is None:
+            raise ValueError("rsl_rl_config: ppo.history_encoder needs the environment's observation layout")
+        if cfg.env.history < 1:
+            from top_core.errors import ConfigError
+
+            raise ConfigError(f"ppo.history_encoder needs env.history >= 1 (got {cfg.env.history})")
+        out["actor"].update(
+            class_name=HISTORY_ENCODER + "HistoryEncoderModel", proprio_dim=layout.proprio_dim, history=layout.history
+        )
+        # the critic's observation is the actor's followed by the privileged state, base velocity first
+        out["algorithm"].update(class_name=HISTORY_ENCODER + "HistoryEstimatorPPO", velocity_index=layout.dim)
+    return out
+
+
+def _ppo_config(p) -> dict:
     return {
         "num_steps_per_env": p.num_steps_per_env,
         "save_interval": p.save_interval,
@@ -196,7 +217,9 @@ def train(cfg: LowerBodyTrainConfig, out: str, motions, resume: bool = False, co
     torch.set_num_threads(1)
     env = LowerBodyVecEnv(LowerBodyEnv(cfg.env, motions))
     # TensorBoard events (one file per learn() chunk) and rsl_rl's own saves go to tb/ (not committed)
-    runner = OnPolicyRunner(env, rsl_rl_config(cfg), log_dir=os.path.join(out, "tb"), device="cpu")
+    runner = OnPolicyRunner(
+        env, rsl_rl_config(cfg, env.env.obs_builder.layout), log_dir=os.path.join(out, "tb"), device="cpu"
+    )
     ckpt = latest_checkpoint(out) if resume else None
     if cfg.ppo.zero_init_actions and not ckpt:
         zero_output_layer(runner.alg.actor)
@@ -303,6 +326,10 @@ def _learn_chunk(runner, env, n: int) -> dict:
         "episodes": int(ended),
         "alpha_mean": float(e.alpha.mean()),
     }
+    est = getattr(runner.alg, "last_estimation", None)
+    if est is not None:  # the history encoder's losses on the chunk's last rollout
+        stats["estimator_velocity_mse"] = est["velocity"]
+        stats["estimator_swap"] = est["swap"]
     if e.cfg.randomization_curriculum.enabled:
         stats["dr_level"] = e.dr_level  # the randomisation ranges' scale at the chunk's end
     return stats
