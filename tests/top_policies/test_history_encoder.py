@@ -134,7 +134,8 @@ def test_training_with_the_history_encoder_exports_a_policy_the_node_runtime_mat
     out = str(tmp_path / "him")
     env_cfg = LowerBodyEnvConfig(num_envs=4, use_latent=False)
     cfg = LowerBodyTrainConfig(
-        env=env_cfg, ppo=PPOConfig(iterations=2, num_steps_per_env=8, save_interval=1, history_encoder=True)
+        env=env_cfg,
+        ppo=PPOConfig(iterations=2, num_steps_per_env=8, save_interval=1, history_encoder=True, zero_init_actions=True),
     )
     meta = train(cfg, out, library())
     assert meta["obs_dim"] == 72 * 5 + 36
@@ -171,3 +172,13 @@ def test_rsl_rl_config_needs_the_layout_and_a_history():
     no_hist = LowerBodyTrainConfig(env=LowerBodyEnvConfig(history=0), ppo=PPOConfig(history_encoder=True))
     with pytest.raises(ConfigError, match="env.history"):
         rsl_rl_config(no_hist, layout)
+
+
+def test_zero_init_zeroes_the_policy_head_not_the_prototypes():
+    from top_policies.lower_body.train import zero_output_layer
+
+    m = model(obs_of(torch.zeros(2, DIM)))
+    protos = m.prototypes.weight.clone()
+    zero_output_layer(m)
+    torch.testing.assert_close(m.mlp(m.encode(torch.randn(5, DIM))), torch.zeros(5, 2 * 1))
+    torch.testing.assert_close(m.prototypes.weight, protos)

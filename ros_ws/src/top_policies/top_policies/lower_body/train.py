@@ -128,7 +128,7 @@ def zero_output_layer(actor) -> None:
     """Zero the weights and bias of the actor MLP's last linear layer: mean action 0 everywhere."""
     import torch
 
-    last = [m for m in actor.modules() if isinstance(m, torch.nn.Linear)][-1]
+    last = [m for m in actor.mlp.modules() if isinstance(m, torch.nn.Linear)][-1]
     with torch.no_grad():
         last.weight.zero_()
         last.bias.zero_()
