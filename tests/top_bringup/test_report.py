@@ -270,3 +270,39 @@ def test_the_k_study_runs_each_controller_once_and_starts_the_default_from_the_t
     default = next(j for j in k_jobs if j.controller == "top:k=0.5:oldest_first")
     assert jobs.read_job(default.cache)[1] == [row(0), row(1)]  # the first rows of the "top" job
     assert sum(os.path.exists(j.cache) for j in k_jobs) == 1  # the others are still to run
+
+
+def test_the_lower_body_table_sets_each_lower_body_at_every_fixed_dt(tmp_path, monkeypatch):
+    """Rows: the stiff stance, the committed policy, each trained folder of LOWER_BODIES (its jobs
+    tagged by set and folder name); an untrained folder is named in a note, a missing job is '-'."""
+    (tmp_path / "models" / "lower_a").mkdir(parents=True)
+    (tmp_path / "models" / "lower_a" / "policy.json").write_text("{}")
+    monkeypatch.setenv("TOP_ROOT", str(tmp_path))
+    monkeypatch.setattr(report, "LOWER_BODIES", {"models/lower_a": "models/vae", "models/lower_b": "models/vae"})
+    dirs = {"lower_dir": str(tmp_path / "models/lower_body"), "top_dir": "t", "encoder_dir": "e"}
+    plan = report.Plan(str(tmp_path), dirs, ("T",), [], [], {}, {"T": [object()] * 4}, [], 0, "T", [], [])
+    variants, notes = report.lower_body_variants(plan)
+    assert list(variants) == ["models/lower_a"]
+    assert variants["models/lower_a"]["lower_dir"] == os.path.join(str(tmp_path), "models/lower_a")
+    assert variants["models/lower_a"]["encoder_dir"] == os.path.join(str(tmp_path), "models/vae")
+    assert notes == ["lower body `models/lower_b` left out of the lower-body table: not trained"]
+
+    def agg(x):
+        return ({"success": x, "time_cost": 1.0}, [])
+
+    done = {
+        ("T", "stiff_stance+fixed:0.01"): agg(12.5),
+        ("T", "stiff_stance+fixed:0.03"): agg(50.0),
+        ("T", "stiff_stance+fixed:0.05"): agg(100.0),
+        ("T", "fixed:0.01"): agg(25.0),
+        ("T", "fixed:0.05"): agg(75.0),
+        ("T_lower_a", "fixed:0.01"): agg(50.0),
+        ("T_lower_a", "fixed:0.03"): agg(75.0),
+        ("T_lower_a", "fixed:0.05"): agg(100.0),
+    }
+    table = report.lower_body_table(plan, done)
+    assert "| lower body | T dt 0.01 | T dt 0.03 | T dt 0.05 |" in table
+    assert "| stiff stance (no learning) | 12.5 | 50.0 | 100.0 |" in table
+    assert "(committed) | 25.0 | - | 75.0 |" in table
+    assert "| `models/lower_a` | 50.0 | 75.0 | 100.0 |" in table
+    assert "4 clips of T" in table and "`models/lower_b` left out" in table
