@@ -26,7 +26,9 @@ from top_policies.evaluation.runner import default_dirs
 
 def fastest_rate(model, clip) -> tuple[float, float]:
     """(r*, share of frames whose ZMP leaves the polygon at r = 1)."""
-    p, v = clip.positions, clip.velocities
+    names = list(clip.joint_names)
+    order = [names.index(n) for n in model.robot.upper_joint_names]
+    p, v = clip.positions[:, order], clip.velocities[:, order]
     a = np.gradient(v, clip.dt, axis=0)
     r2 = np.array([model.max_rate_squared(model.sample(p[i], v[i], a[i]), 0.0) for i in range(len(p))])
     return math.sqrt(max(float(r2.min()), 0.0)), float(np.mean(r2 < 1.0))
