@@ -141,3 +141,19 @@ def test_the_push_study_pushes_each_clip_once_the_same_way_for_every_controller(
     assert moved > 1e-3  # the push tilts the robot where the unpushed run does not
     with pytest.raises(ConfigError, match="push 9.0 m/s"):
         Evaluator(ControllerSpec.parse("fixed:0.01"), push_mps=9.0)
+
+
+def test_the_evaluator_refuses_a_lower_body_fed_another_encoders_z():
+    """models/lower_body_residual was trained on z of models/vae_mtr: run with models/vae it is
+    refused by name (the wrong z would only degrade it silently); with its own encoder it runs."""
+    import os
+
+    from top_core.errors import ModelMetadataError
+    from top_policies.evaluation.runner import ControllerSpec, Evaluator
+
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    dirs = {"lower_dir": f"{root}/models/lower_body_residual", "top_dir": f"{root}/models/top"}
+    with pytest.raises(ModelMetadataError, match=r"the lower body was trained on z of encoder \w+ \(models/vae_mtr\)"):
+        Evaluator(ControllerSpec.parse("fixed:0.05", encoder_dir=f"{root}/models/vae", **dirs))
+    ev = Evaluator(ControllerSpec.parse("fixed:0.05", encoder_dir=f"{root}/models/vae_mtr", **dirs))
+    assert ev.controller.runtime.leg_gains == "hold" and ev.encoder is not None

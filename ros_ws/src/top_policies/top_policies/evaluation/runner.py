@@ -233,14 +233,27 @@ class Evaluator:
             from top_policies.vae.runtime import EncoderRuntime
 
             self.encoder = EncoderRuntime(spec.encoder_dir, self.robot)
-            if top_z and self.top.encoder_id and self.top.encoder_id != self.encoder.id:
-                from top_core.errors import ModelMetadataError
-
-                raise ModelMetadataError(
-                    f"{spec.top_dir}: TOP was trained on z of encoder {self.top.encoder_id} "
-                    f"({self.top.meta.get('encoder') or 'unnamed'}), but {spec.encoder_dir} is encoder "
-                    f"{self.encoder.id}; pass its encoder folder (--encoder)"
+            trained_on = []
+            if top_z:
+                trained_on.append((spec.top_dir, "TOP", self.top.encoder_id, self.top.meta.get("encoder")))
+            if lower_z:
+                meta = self.controller.runtime.meta
+                trained_on.append(
+                    (
+                        spec.lower_dir,
+                        "the lower body",
+                        meta.get("encoder_id", ""),
+                        meta.get("config", {}).get("encoder"),
+                    )
                 )
+            for folder, what, want, name in trained_on:
+                if want and want != self.encoder.id:
+                    from top_core.errors import ModelMetadataError
+
+                    raise ModelMetadataError(
+                        f"{folder}: {what} was trained on z of encoder {want} ({name or 'unnamed'}), but "
+                        f"{spec.encoder_dir} is encoder {self.encoder.id}; pass its encoder folder (--encoder)"
+                    )
         # the legs' gains: the hold gains for the stiff stance (legs commanded to the default pose),
         # or those the lower-body policy was trained with; none given: the robot's defaults
         gains = (
