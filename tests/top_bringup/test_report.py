@@ -272,20 +272,11 @@ def test_the_k_study_runs_each_controller_once_and_starts_the_default_from_the_t
     assert sum(os.path.exists(j.cache) for j in k_jobs) == 1  # the others are still to run
 
 
-def test_the_lower_body_table_sets_each_lower_body_at_every_fixed_dt(tmp_path, monkeypatch):
-    """Rows: the stiff stance, the committed policy, each trained folder of LOWER_BODIES (its jobs
-    tagged by set and folder name); an untrained folder is named in a note, a missing job is '-'."""
-    (tmp_path / "models" / "lower_a").mkdir(parents=True)
-    (tmp_path / "models" / "lower_a" / "policy.json").write_text("{}")
-    monkeypatch.setenv("TOP_ROOT", str(tmp_path))
-    monkeypatch.setattr(report, "LOWER_BODIES", {"models/lower_a": "models/vae", "models/lower_b": "models/vae"})
-    dirs = {"lower_dir": str(tmp_path / "models/lower_body"), "top_dir": "t", "encoder_dir": "e"}
-    plan = report.Plan(str(tmp_path), dirs, ("T",), [], [], {}, {"T": [object()] * 4}, [], 0, "T", [], [])
-    variants, notes = report.lower_body_variants(plan)
-    assert list(variants) == ["models/lower_a"]
-    assert variants["models/lower_a"]["lower_dir"] == os.path.join(str(tmp_path), "models/lower_a")
-    assert variants["models/lower_a"]["encoder_dir"] == os.path.join(str(tmp_path), "models/vae")
-    assert notes == ["lower body `models/lower_b` left out of the lower-body table: not trained"]
+def test_the_lower_body_table_sets_each_lower_body_at_every_fixed_dt():
+    """Rows: the stiff stance, the committed policy and the residual, from the set tables' rows of
+    each prefix; a row not run is '-', a lower body with no row at all is left out."""
+    dirs = {"lower_dir": "/m/lower_body", "top_dir": "/m/top", "encoder_dir": "/m/vae"}
+    plan = report.Plan("/r", dirs, ("T",), [], [], {}, {"T": [object()] * 4}, [], 0, "T", [], [])
 
     def agg(x):
         return ({"success": x, "time_cost": 1.0}, [])
@@ -296,13 +287,12 @@ def test_the_lower_body_table_sets_each_lower_body_at_every_fixed_dt(tmp_path, m
         ("T", "stiff_stance+fixed:0.05"): agg(100.0),
         ("T", "fixed:0.01"): agg(25.0),
         ("T", "fixed:0.05"): agg(75.0),
-        ("T_lower_a", "fixed:0.01"): agg(50.0),
-        ("T_lower_a", "fixed:0.03"): agg(75.0),
-        ("T_lower_a", "fixed:0.05"): agg(100.0),
     }
     table = report.lower_body_table(plan, done)
     assert "| lower body | T dt 0.01 | T dt 0.03 | T dt 0.05 |" in table
     assert "| stiff stance (no learning) | 12.5 | 50.0 | 100.0 |" in table
-    assert "(committed) | 25.0 | - | 75.0 |" in table
-    assert "| `models/lower_a` | 50.0 | 75.0 | 100.0 |" in table
-    assert "4 clips of T" in table and "`models/lower_b` left out" in table
+    assert "| committed policy (" + os.path.relpath("/m/lower_body") + ") | 25.0 | - | 75.0 |" in table
+    assert "residual" not in table.split("\n", 1)[1] and "4 clips of T" in table
+    done.update({("T", f"residual+fixed:{dt}"): agg(x) for dt, x in ((0.01, 50.0), (0.03, 75.0), (0.05, 100.0))})
+    table = report.lower_body_table(plan, done)
+    assert f"| residual (`residual+...`, {os.path.relpath('/m/lower_body_residual')}) | 50.0 | 75.0 | 100.0 |" in table

@@ -157,3 +157,40 @@ def test_the_evaluator_refuses_a_lower_body_fed_another_encoders_z():
         Evaluator(ControllerSpec.parse("fixed:0.05", encoder_dir=f"{root}/models/vae", **dirs))
     ev = Evaluator(ControllerSpec.parse("fixed:0.05", encoder_dir=f"{root}/models/vae_mtr", **dirs))
     assert ev.controller.runtime.leg_gains == "hold" and ev.encoder is not None
+
+
+def test_residual_controllers_run_the_residual_lower_body_on_its_own_encoder(tmp_path):
+    """residual+<re-timer or top>: models/lower_body_residual beside the default lower body, the
+    encoder named in its policy.json (vae_mtr) in place of the default one, models/top_residual
+    for its TOP; other pairings are refused by name."""
+    import json
+    import os
+
+    from top_core.errors import ConfigError
+    from top_policies.evaluation.runner import ControllerSpec
+
+    lower = tmp_path / "lower_body_residual"
+    lower.mkdir()
+    (lower / "policy.json").write_text(json.dumps({"use_latent": True, "config": {"encoder": "models/vae_mtr"}}))
+    dirs = {
+        "lower_dir": str(tmp_path / "lower_body"),
+        "top_dir": str(tmp_path / "top"),
+        "encoder_dir": str(tmp_path / "vae"),
+    }
+    s = ControllerSpec.parse("residual+speed_limit:2.0", **dirs)
+    assert (s.name, s.mode, s.speed_limit, s.lower) == ("residual+speed_limit:2.0", "speed_limit", 2.0, "policy")
+    assert s.lower_dir == str(lower) and s.encoder_dir == str(tmp_path / "vae_mtr")
+    assert ControllerSpec.parse("residual+top:k=0.2", **dirs).top_dir == str(tmp_path / "top_residual")
+    # an explicit encoder stays; a residual without z leaves the default
+    assert ControllerSpec.parse("residual+fixed:0.01", **{**dirs, "encoder_dir": "/x/enc"}).encoder_dir == "/x/enc"
+    (lower / "policy.json").write_text(json.dumps({"use_latent": False, "config": {"encoder": "models/vae_mtr"}}))
+    assert ControllerSpec.parse("residual+fixed:0.01", **dirs).encoder_dir == str(tmp_path / "vae")
+    for bad in (
+        "residual+stiff_stance+fixed:0.01",
+        "residual+no_prior",
+        "residual+fixed_root",
+        "residual+residual+top",
+    ):
+        with pytest.raises(ConfigError, match="residual pairs with fixed"):
+            ControllerSpec.parse(bad, **dirs)
+    assert os.path.basename(ControllerSpec.parse("residual+zmp_preview", **dirs).lower_dir) == "lower_body_residual"

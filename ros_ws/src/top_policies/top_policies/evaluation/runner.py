@@ -99,6 +99,17 @@ class ControllerSpec:
                     "top:k=<k>[:<order>] (models/top_stiff and its ablations)"
                 )
             return replace(inner, name=text, lower=STIFF_STANCE)
+        if text.startswith(f"{RESIDUAL}+"):
+            # the learned residual over the stiff stance (models/lower_body_residual beside the
+            # default lower body) on the encoder it was trained with, and its TOP when trained
+            rest = text[len(RESIDUAL) + 1 :]
+            if rest.split("+")[0] in (STIFF_STANCE, RESIDUAL) or rest in ("fixed_root", "no_prior", "no_chunk"):
+                raise ConfigError(
+                    f"controller {text!r}: {RESIDUAL} pairs with fixed:<dt>, speed_limit:<V>, "
+                    "zmp_preview[:<margin>], top or top:k=<k>[:<order>] (models/top_residual)"
+                )
+            d = _lower_encoder(_siblings(dirs, "_residual", ("lower_dir", "lower_body"), ("top_dir", "top")))
+            return replace(cls.parse(rest, **d), name=text)
         if text.startswith("fixed:"):
             return cls(text, "fixed", fixed_dt=_number(text, text.split(":", 1)[1], 0.01, 0.1), **dirs)
         if text.startswith("speed_limit:"):
@@ -131,13 +142,14 @@ class ControllerSpec:
 
 
 STIFF_STANCE = "stiff_stance"
+RESIDUAL = "residual"
 # the TOPs trained on the stiff stance: controller text after "stiff_stance+" -> folder suffix
 # after models/top_stiff
 STIFF_TOPS = {"top": "", "no_prior": "_no_prior", "no_chunk": "_no_chunk"}
 CONTROLLER_FORMS = (
     "fixed:<dt>, speed_limit:<V rad/s>, zmp_preview[:<margin m>], top, top:k=<k>[:<order>], "
     f"no_chunk, no_prior, fixed_root, {STIFF_STANCE}+<fixed:..|speed_limit:..|zmp_preview..|top|top:k=..|"
-    "no_prior|no_chunk>"
+    f"no_prior|no_chunk>, {RESIDUAL}+<fixed:..|speed_limit:..|zmp_preview..|top|top:k=..>"
 )
 
 
@@ -162,6 +174,24 @@ def top_encoder(top_dir: str) -> str:
         return str(meta.get("encoder", "")) if int(meta.get("latent_dim", 0)) > 0 else ""
     except (OSError, ValueError, TypeError):
         return ""
+
+
+def _lower_encoder(d: dict) -> dict:
+    """``d`` with the default encoder folder (models/vae) replaced by the sibling the lower-body
+    policy in ``d["lower_dir"]`` was trained with (its policy.json's config.encoder, when it takes
+    z); an explicit other folder stays."""
+    import json
+
+    try:
+        with open(os.path.join(d["lower_dir"], "policy.json"), encoding="utf-8") as f:
+            meta = json.load(f)
+        enc = os.path.basename(os.path.normpath(meta["config"]["encoder"])) if meta.get("use_latent") else ""
+    except (OSError, ValueError, TypeError, KeyError):
+        enc = ""
+    path = d.get("encoder_dir", os.path.join("models", "vae"))
+    if enc and os.path.basename(os.path.normpath(path)) == "vae":
+        d = {**d, "encoder_dir": os.path.join(os.path.dirname(os.path.normpath(path)), enc)}
+    return d
 
 
 def _paired_encoder(d: dict) -> dict:
