@@ -103,6 +103,10 @@ def test_a_longer_job_runs_only_the_clips_after_a_cached_job_on_its_first_ones(t
     )
     assert evaluated == [["T/x/test-0000", "T/x/test-0001", "T/x/test-0002"]]
     assert loads == [(0.0, 0.0), (1.0, 0.5)]  # the job's payload and push reach the evaluation
+    # a job cached since it was planned (another report run finished it) is read, not run again
+    evaluated.clear()
+    assert jobs.run_job(jobs.Job("T", "top", "bag", 3, {}, str(cache), None)) == jobs.read_job(str(cache))
+    assert evaluated == []
 
 
 def test_the_longest_cached_prefix_is_found_by_the_job_keys(tmp_path):

@@ -261,6 +261,8 @@ def run_job(job: Job) -> tuple[dict, list[dict]]:
     from top_bringup.eval_cli import evaluate
     from top_motion.bag import load_clips
 
+    if os.path.exists(job.cache):  # cached since it was planned (e.g. by another report run)
+        return read_job(job.cache)
     clips = load_clips(job.bag)[: job.episodes]
     reused = leading_rows(job.prefix, clips)
     agg, rows = (
