@@ -9,12 +9,14 @@ from __future__ import annotations
 
 # The best controller of the committed results on the nominal model (docs/results.md), by this
 # rule: the most clips of T standing among the controllers that play M within 10 % of its
-# original duration, then the lower time cost on T. Today that is the no-learning stack: the legs
-# held stiff at the stance and the joint speed limit at 1.0 rad/s (T: 96.4 % in 57.8 s per 15 s
-# of source; M: 100 % in 16.3 s). It needs the model to be right: with an unmodelled 0.5 kg in
-# each hand it stands on 18.8 % of T where TOP on the learned lower body stands on 62.5 % (the
-# payload study), so --controller top is the choice for a robot whose masses are uncertain.
-DEFAULT_CONTROLLER = "stiff_stance+speed_limit:1.0"
+# original duration, then the lower time cost on T. Today that is the learned residual over the
+# stiff stance (models/lower_body_residual) with the joint speed limit at 2.0 rad/s (T: 100 % in
+# 30.0 s per 15 s of source; M: 100 % in 15.0 s); the no-learning stiff stance with the speed
+# limit at 1.0 stands 96.4 % of T in 57.8 s, TOP on the residual (residual+top) plays as its
+# initial guess does. Trained on the nominal model, the residual needs the model to be right:
+# under an unmodelled payload see the payload study, where TOP on the soft-gain lower body
+# (--controller top) was the most robust.
+DEFAULT_CONTROLLER = "residual+speed_limit:2.0"
 
 
 def parse(text: str, root: str | None = None):

@@ -60,7 +60,7 @@ def run(out_root: str = "runs/demo", clip_index: int = 0, video: bool = False, s
         print(f"[demo] note: {notice}")
     print(
         f"[demo] clip {clip.source_id} ({(clip.positions.shape[0] - 1) * 0.01:.1f} s of source motion); "
-        f"lower-body policy {os.path.relpath(lower, root)}; outputs in {out}"
+        f"outputs in {out}"
     )
     logs, rows = {}, {}
     for text in controllers:
@@ -71,7 +71,8 @@ def run(out_root: str = "runs/demo", clip_index: int = 0, video: bool = False, s
             encoder_dir=os.path.join(root, "models", "vae"),
         )
         tag = text.replace(":", "_")
-        print(f"[demo] running the graph with {text} ...", flush=True)
+        legs = "the stiff stance" if spec.lower == "stiff_stance" else os.path.relpath(spec.lower_dir, root)
+        print(f"[demo] running the graph with {text} (lower body: {legs}) ...", flush=True)
         log = run_clip_graph(
             spec,
             clip,

@@ -28,7 +28,7 @@ ROWS = ("fixed_root", "fixed:0.01", "fixed:0.03", "fixed:0.05", "no_prior", "no_
 # the no-learning lower body at every fixed dt (a baseline the balance policy must beat), and the
 # learned residual over it (models/lower_body_residual)
 STIFF_ROWS = ("stiff_stance+fixed:0.01", "stiff_stance+fixed:0.03", "stiff_stance+fixed:0.05")
-RESIDUAL_ROWS = ("residual+fixed:0.01", "residual+fixed:0.03", "residual+fixed:0.05")
+RESIDUAL_ROWS = ("residual+fixed:0.01", "residual+fixed:0.03", "residual+fixed:0.05", "residual+top")
 TRAINING_BAGS = {"T": ("cache/datasets/T_train", 200), "M": ("cache/datasets/M_train", 300)}
 K_VALUES = (0.0, 0.2, 0.5, 0.8, 1.5, 3.0)
 ORDERS = ("oldest_first", "newest_first")
@@ -361,7 +361,11 @@ def dominance_lines(set_name: str, res: dict) -> list[str]:
 
     lines = []
     for name in [
-        t for t in dict.fromkeys(("top", "stiff_stance+top", DEFAULT_CONTROLLER, "stiff_stance+fixed:0.05")) if t in res
+        t
+        for t in dict.fromkeys(
+            ("top", "stiff_stance+top", "residual+top", DEFAULT_CONTROLLER, "stiff_stance+fixed:0.05")
+        )
+        if t in res
     ]:
         by = baselines.dominated_by(name, {t: a for t, a in res.items() if t != "fixed_root"})
         lines.append(
