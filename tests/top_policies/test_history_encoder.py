@@ -8,7 +8,7 @@ import pytest
 import torch
 from tensordict import TensorDict
 
-from tests.top_policies.test_lower_body import ROBOT, library
+from tests.top_policies.test_lower_body import assert_onnx_matches_torch, library
 from top_policies.lower_body.config import LowerBodyEnvConfig, LowerBodyTrainConfig, PPOConfig
 from top_policies.lower_body.history_encoder import HistoryEncoderModel, HistoryEstimatorPPO, sinkhorn
 
@@ -124,12 +124,7 @@ def test_training_with_the_history_encoder_exports_a_policy_the_node_runtime_mat
     """A two-iteration training with ppo.history_encoder: the ONNX (same observation vector as
     without it) gives the torch policy's actions; the training log carries the estimator losses;
     a resumed run continues."""
-    from rsl_rl.runners import OnPolicyRunner
-
-    from top_policies.lower_body.env import LowerBodyEnv
-    from top_policies.lower_body.runtime import LowerBodyRuntime
-    from top_policies.lower_body.train import latest_checkpoint, rsl_rl_config, train
-    from top_policies.lower_body.vecenv import LowerBodyVecEnv
+    from top_policies.lower_body.train import train
 
     out = str(tmp_path / "him")
     env_cfg = LowerBodyEnvConfig(num_envs=4, use_latent=False)
@@ -145,16 +140,7 @@ def test_training_with_the_history_encoder_exports_a_policy_the_node_runtime_mat
     cfg3 = LowerBodyTrainConfig(env=env_cfg, ppo=PPOConfig(iterations=3, num_steps_per_env=8, history_encoder=True))
     assert train(cfg3, out, library(), resume=True)["iteration"] == 3
 
-    venv = LowerBodyVecEnv(LowerBodyEnv(env_cfg, library()))
-    runner = OnPolicyRunner(venv, rsl_rl_config(cfg3, venv.env.obs_builder.layout), log_dir=None)
-    runner.load(latest_checkpoint(out))
-    assert isinstance(runner.alg.actor, HistoryEncoderModel)
-    policy = runner.get_inference_policy()
-    rt = LowerBodyRuntime(out, ROBOT, 0.02)
-    obs = venv.get_observations()
-    with torch.no_grad():
-        expected = policy(obs).numpy()[0]
-    np.testing.assert_allclose(rt.act(obs["policy"][0].numpy()), expected, atol=1e-5)
+    assert isinstance(assert_onnx_matches_torch(out, cfg3).alg.actor, HistoryEncoderModel)
 
 
 def test_rsl_rl_config_needs_the_layout_and_a_history():

@@ -169,7 +169,9 @@ def test_training_smoke_writes_everything_and_resumes(trained):
         assert [line.split(",")[0] for line in f.read().splitlines()[1:]] == ["1", "2", "3"]
 
 
-def test_onnx_matches_torch(trained):
+def assert_onnx_matches_torch(out, cfg):
+    """The newest checkpoint in ``out`` loaded into rsl_rl and the exported ONNX through the
+    node's runtime give the same action on the same observation; returns the rsl_rl runner."""
     import torch
     from rsl_rl.runners import OnPolicyRunner
 
@@ -177,10 +179,8 @@ def test_onnx_matches_torch(trained):
     from top_policies.lower_body.train import latest_checkpoint, rsl_rl_config
     from top_policies.lower_body.vecenv import LowerBodyVecEnv
 
-    out, cfg, _ = trained
-    cfg3 = LowerBodyTrainConfig(env=cfg.env, ppo=PPOConfig(iterations=3, num_steps_per_env=8))
-    venv = LowerBodyVecEnv(LowerBodyEnv(cfg3.env, library()))
-    runner = OnPolicyRunner(venv, rsl_rl_config(cfg3), log_dir=None)
+    venv = LowerBodyVecEnv(LowerBodyEnv(cfg.env, library()))
+    runner = OnPolicyRunner(venv, rsl_rl_config(cfg, venv.env.obs_builder.layout), log_dir=None)
     runner.load(latest_checkpoint(out))
     policy = runner.get_inference_policy()
     rt = LowerBodyRuntime(out, ROBOT, 0.02)
@@ -188,6 +188,12 @@ def test_onnx_matches_torch(trained):
     with torch.no_grad():
         expected = policy(obs).numpy()[0]
     np.testing.assert_allclose(rt.act(obs["policy"][0].numpy()), expected, atol=1e-5)
+    return runner
+
+
+def test_onnx_matches_torch(trained):
+    out, cfg, _ = trained
+    assert_onnx_matches_torch(out, LowerBodyTrainConfig(env=cfg.env, ppo=PPOConfig(iterations=3, num_steps_per_env=8)))
 
 
 def test_runtime_refuses_bad_metadata(trained, tmp_path):

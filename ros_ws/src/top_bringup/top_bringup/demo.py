@@ -46,7 +46,7 @@ def run(out_root: str = "runs/demo", clip_index: int = 0, video: bool = False, s
     from top_bringup.graph_eval import run_clip_graph
     from top_motion.bag import load_clips
     from top_policies.evaluation.metrics import COLUMNS, episode_metrics
-    from top_policies.evaluation.runner import ControllerSpec
+    from top_policies.evaluation.runner import STIFF_STANCE, ControllerSpec
 
     root = os.environ.get("TOP_ROOT", ".")
     robot = get_robot()
@@ -71,7 +71,7 @@ def run(out_root: str = "runs/demo", clip_index: int = 0, video: bool = False, s
             encoder_dir=os.path.join(root, "models", "vae"),
         )
         tag = text.replace(":", "_")
-        legs = "the stiff stance" if spec.lower == "stiff_stance" else os.path.relpath(spec.lower_dir, root)
+        legs = "the stiff stance" if spec.lower == STIFF_STANCE else os.path.relpath(spec.lower_dir, root)
         print(f"[demo] running the graph with {text} (lower body: {legs}) ...", flush=True)
         log = run_clip_graph(
             spec,

@@ -83,7 +83,7 @@ class ControllerSpec:
                 # with the k settings of top:k=... and the encoder named in its policy.json
                 inner = cls.parse(rest, **{k: v for k, v in dirs.items() if k != "top_dir"})
                 d = _siblings(dirs, "_stiff" + STIFF_TOPS.get(rest, ""), ("top_dir", "top"))
-                d = _paired_encoder(d) if inner.mode != "no_prior" else d
+                d = _paired_encoder(d, top_encoder(d.get("top_dir", ""))) if inner.mode != "no_prior" else d
                 return replace(
                     inner,
                     name=text,
@@ -108,7 +108,8 @@ class ControllerSpec:
                     f"controller {text!r}: {RESIDUAL} pairs with fixed:<dt>, speed_limit:<V>, "
                     "zmp_preview[:<margin>], top or top:k=<k>[:<order>] (models/top_residual)"
                 )
-            d = _lower_encoder(_siblings(dirs, "_residual", ("lower_dir", "lower_body"), ("top_dir", "top")))
+            d = _siblings(dirs, "_residual", ("lower_dir", "lower_body"), ("top_dir", "top"))
+            d = _paired_encoder(d, lower_encoder(d.get("lower_dir", "")))
             return replace(cls.parse(rest, **d), name=text)
         if text.startswith("fixed:"):
             return cls(text, "fixed", fixed_dt=_number(text, text.split(":", 1)[1], 0.01, 0.1), **dirs)
@@ -176,28 +177,24 @@ def top_encoder(top_dir: str) -> str:
         return ""
 
 
-def _lower_encoder(d: dict) -> dict:
-    """``d`` with the default encoder folder (models/vae) replaced by the sibling the lower-body
-    policy in ``d["lower_dir"]`` was trained with (its policy.json's config.encoder, when it takes
-    z); an explicit other folder stays."""
+def lower_encoder(lower_dir: str) -> str:
+    """The folder name of the encoder a lower-body policy in ``lower_dir`` was trained with when
+    it takes z (its policy.json's config.encoder); "" when it takes no z, or the folder holds no
+    readable model."""
     import json
 
     try:
-        with open(os.path.join(d["lower_dir"], "policy.json"), encoding="utf-8") as f:
+        with open(os.path.join(lower_dir, "policy.json"), encoding="utf-8") as f:
             meta = json.load(f)
-        enc = os.path.basename(os.path.normpath(meta["config"]["encoder"])) if meta.get("use_latent") else ""
+        return os.path.basename(os.path.normpath(meta["config"]["encoder"])) if meta.get("use_latent") else ""
     except (OSError, ValueError, TypeError, KeyError):
-        enc = ""
-    path = d.get("encoder_dir", os.path.join("models", "vae"))
-    if enc and os.path.basename(os.path.normpath(path)) == "vae":
-        d = {**d, "encoder_dir": os.path.join(os.path.dirname(os.path.normpath(path)), enc)}
-    return d
+        return ""
 
 
-def _paired_encoder(d: dict) -> dict:
-    """``d`` with the default encoder folder (models/vae) replaced by the sibling the TOP in
-    ``d["top_dir"]`` was trained with (e.g. models/vae_mtr); an explicit other folder stays."""
-    enc = top_encoder(d.get("top_dir", os.path.join("models", "top")))
+def _paired_encoder(d: dict, enc: str) -> dict:
+    """``d`` with the default encoder folder (models/vae) replaced by its sibling ``enc``, the
+    encoder a model of ``d`` was trained with (e.g. vae_mtr); an explicit other folder, or no
+    ``enc``, leaves it."""
     path = d.get("encoder_dir", os.path.join("models", "vae"))
     if enc and os.path.basename(os.path.normpath(path)) == "vae":
         d = {**d, "encoder_dir": os.path.join(os.path.dirname(os.path.normpath(path)), enc)}

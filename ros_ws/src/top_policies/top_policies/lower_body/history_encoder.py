@@ -91,8 +91,7 @@ class HistoryEncoderModel(MLPModel):
         return policy_input(self.history_encoder, x, self.cut, self.proprio_dim)
 
     def get_latent(self, obs: TensorDict, masks=None, hidden_state=None) -> torch.Tensor:
-        x = self.obs_normalizer(torch.cat([obs[g] for g in self.obs_groups], dim=-1))
-        return self.encode(x)
+        return self.encode(self.normalized(obs))
 
     def normalized(self, obs: TensorDict) -> torch.Tensor:
         return self.obs_normalizer(torch.cat([obs[g] for g in self.obs_groups], dim=-1))
