@@ -14,6 +14,7 @@ from sensor_msgs.msg import Imu, JointState
 
 from tests.graph.foxglove_client import FoxgloveClient
 from tests.graph.helpers import Probe, graph, running
+from top_bringup import foxglove_scene as fx
 from top_core.model import RobotModel
 from top_core.robots import get_robot
 from top_core.rotations import quat_wxyz_to_matrix, tilt_angle
@@ -172,11 +173,25 @@ def test_viz_streams_links_scene_reference_hands_and_plots():
                         and all(t in client.messages for t in CHANNELS)
                     ):
                         break
+                else:
+                    missing = [t for t in CHANNELS if t not in client.messages]
+                    raise AssertionError(f"after 200 ticks nothing arrived on {missing}")
                 client.wait(
                     lambda: _last(client, "/reference/hands", lambda m: len(m.entities) == 2) is not None,
                     10,
                     "both reference hands",
                 )
+                first_logs = list(client.messages["/operator/status"])
+                # a client that subscribes later gets the current operator status, though it has not changed
+                with FoxgloveClient(f"ws://127.0.0.1:{port}") as late:
+                    late.wait(lambda: fx.OPERATOR_TOPIC in late.channels, 30, "the operator channel")
+                    late.subscribe([fx.OPERATOR_TOPIC])
+                    for k in range(200, 400):
+                        source.tick(1_000_000_000 + k * 20_000_000, zmp_valid=True)
+                        late.pump(0.05)
+                        if fx.OPERATOR_TOPIC in late.messages:
+                            break
+                    late.pump(0.2)  # one tick more of the viz timer: a second line would show here
 
     # the links: every body, world -> base from the ground truth, each pose as MuJoCo computes it
     tf = _last(client, "/tf", base_from_ground_truth)
@@ -213,9 +228,12 @@ def test_viz_streams_links_scene_reference_hands_and_plots():
     sim = client.messages["/plots/sim"][-1]
     assert (sim["fallen"], sim["deadline_misses"]) == (False, 3)
 
-    # the operator's status, logged once per change: calibrating is a warning (foxglove.Log level 3)
-    logs = client.messages["/operator/status"]
-    assert [(m.message, m.name, m.level) for m in logs] == [(OPERATOR, "teleop", 3)]
+    # the operator's status, re-published each tick, is logged once per change (plus once more if a
+    # subscription lands while the first line is in flight): calibrating is a warning (Log level 3)
+    assert 1 <= len(first_logs) <= 2, [m.message for m in first_logs]
+    assert {(m.message, m.name, m.level) for m in first_logs} == {(OPERATOR, "teleop", 3)}
+    late_logs = late.messages.get(fx.OPERATOR_TOPIC, [])
+    assert [(m.message, m.name, m.level) for m in late_logs] == [(OPERATOR, "teleop", 3)]
 
     # the Foxglove server and DDS stay on loopback
     listening = [c for c in conns if c.status == psutil.CONN_LISTEN]

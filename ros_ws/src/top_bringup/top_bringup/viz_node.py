@@ -11,7 +11,8 @@ Open Foxglove, connect to ws://127.0.0.1:<port> (Foxglove WebSocket). Channels:
 - ``/plots/target``, ``/plots/stability``, ``/plots/base``, ``/plots/sim`` (JSON): applied dt, slow
   factor, lag; ZML distance; base tilt and height; fall flag and deadline misses;
 - ``/operator/status`` (foxglove.Log): the teleop node's status as it changes (calibration
-  progress and result, rate, staleness; a warning while the operator must stand neutral).
+  progress and result, rate, staleness; a warning while the operator must stand neutral), and
+  the current status again whenever a client subscribes, so a late client is not left blank.
 
 Log times are the messages' stamps (sim time in a sim graph), and the server broadcasts the newest
 one as its time, so Foxglove's timeline is the graph's clock. Transforms and hands go out at most
@@ -65,15 +66,26 @@ class VizParams:
     max_base_age: float = param(0.5, "s of stamp difference after which a base pose source is stale", 0.01, 60.0)
 
 
-class _SceneRequests(ServerListener):
-    """Notes that a client subscribed to the scene; the node sends it from its own thread."""
+class _SubscribeRequests(ServerListener):
+    """Notes the topics that a client subscribed to and that are sent once per subscription (the
+    scene, the operator status); the node sends them from its own thread."""
+
+    TOPICS = (fx.SCENE_TOPIC, fx.OPERATOR_TOPIC)
 
     def __init__(self) -> None:
-        self.pending = threading.Event()
+        self._lock = threading.Lock()
+        self._pending: set[str] = set()
 
     def on_subscribe(self, client, channel) -> None:
-        if channel.topic == fx.SCENE_TOPIC:
-            self.pending.set()
+        if channel.topic in self.TOPICS:
+            with self._lock:
+                self._pending.add(channel.topic)
+
+    def take(self) -> set[str]:
+        """The topics requested since the last call."""
+        with self._lock:
+            pending, self._pending = self._pending, set()
+        return pending
 
 
 class Viz(TopNode):
@@ -85,7 +97,7 @@ class Viz(TopNode):
         self.sync = BaseSync(self.frames, max_age=p.max_base_age)
         self.geoms = visual_geoms(self.frames.rm.model) if p.scene else []
         self.fox = foxglove.Context()
-        self.requests = _SceneRequests()
+        self.requests = _SubscribeRequests()
         try:
             self.server = foxglove.start_server(
                 name="top viz",
@@ -106,7 +118,10 @@ class Viz(TopNode):
         self.ch_hands = SceneUpdateChannel(fx.HANDS_TOPIC, context=self.fox)
         self.ch_plots = {t: foxglove.Channel(t, schema=fx.plot_schema(t), context=self.fox) for t in fx.PLOTS}
         self.ch_operator = LogChannel(fx.OPERATOR_TOPIC, context=self.fox)
-        self._operator_state = ""
+        # (state, node name, stamp) of the newest status; its stamp is not the graph's clock (teleop
+        # stamps wall time) and is used only while no robot message has set one
+        self._operator: tuple[str, str, int] = ("", "", 0)
+        self._operator_sent = True
         self.newest_ns = 0
         self._state: RobotState | None = None
         self._state_sent = True
@@ -229,19 +244,22 @@ class Viz(TopNode):
         self.accept()
 
     def on_operator(self, msg: NodeStatus) -> None:
-        if msg.state == self._operator_state:  # re-published once a second: log changes only
-            return
-        self._operator_state = msg.state
-        ns = self.newest_ns or stamp_to_ns(msg.header.stamp)
-        self.ch_operator.log(fx.operator_log(msg.state, msg.node_name, ns), log_time=ns)
+        if (msg.state, msg.node_name) != self._operator[:2]:  # re-published once a second: log changes only
+            self._operator = (msg.state, msg.node_name, stamp_to_ns(msg.header.stamp))
+            self._operator_sent = False
         self.accept()
 
     # ------------------------------------------------------------ outputs
     def on_tick(self) -> None:
-        if self.requests.pending.is_set():
-            self.requests.pending.clear()
-            if self.geoms:
-                self.ch_scene.log(fx.robot_scene(self.geoms, self.newest_ns), log_time=self.newest_ns)
+        requested = self.requests.take()
+        if fx.SCENE_TOPIC in requested and self.geoms:
+            self.ch_scene.log(fx.robot_scene(self.geoms, self.newest_ns), log_time=self.newest_ns)
+        # a change, or a new subscriber: at most one line a tick, so the two never double up
+        if self._operator[0] and (not self._operator_sent or fx.OPERATOR_TOPIC in requested):
+            self._operator_sent = True
+            state, node, stamp = self._operator
+            ns = self.newest_ns or stamp
+            self.ch_operator.log(fx.operator_log(state, node, ns), log_time=ns)
         # nothing is computed for a channel nobody subscribes to; it goes out once someone does
         s = self._state
         if s is not None and not self._state_sent and self.ch_tf.has_sinks():
