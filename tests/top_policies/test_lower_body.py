@@ -1,8 +1,10 @@
 """Lower-body policy: rewards on hand-built states, observation parity env vs node path,
 a few-iteration training smoke run with resume, ONNX parity against torch, metadata refusal."""
 
+import csv
 import json
 import os
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -294,6 +296,43 @@ def test_randomization_level_travels_with_the_checkpoint(tmp_path):
     assert ckpt["infos"]["randomization_level"] == pytest.approx(0.4)
     with open(tmp_path / "train_log.csv") as f:
         assert "dr_level" in f.readline()
+    # a resumed curriculum goes on at its checkpoint's level, not at its initial one
+    resumed = LowerBodyTrainConfig(
+        env=LowerBodyEnvConfig(num_envs=4, use_latent=False, randomization_curriculum=replace(rc, initial=0.1)),
+        ppo=PPOConfig(iterations=2, num_steps_per_env=8, save_interval=1),
+    )
+    train(resumed, str(tmp_path), library(), resume=True)
+    ckpt = torch.load(latest_checkpoint(str(tmp_path)), weights_only=False)
+    assert ckpt["infos"]["randomization_level"] == pytest.approx(0.4)
+
+
+def test_a_curriculum_switched_on_at_resume_starts_at_its_initial_level(tmp_path):
+    """A stage on a finished run: the run had no curriculum (its checkpoints hold level 1, the
+    full table) and the resume turns one on; it starts at the curriculum's initial level."""
+    import torch
+
+    from top_policies.lower_body.train import latest_checkpoint, train
+
+    plain = LowerBodyTrainConfig(
+        env=LowerBodyEnvConfig(num_envs=4, use_latent=False),
+        ppo=PPOConfig(iterations=1, num_steps_per_env=8, save_interval=1),
+    )
+    train(plain, str(tmp_path), library())
+    assert torch.load(latest_checkpoint(str(tmp_path)), weights_only=False)["infos"]["randomization_level"] == 1.0
+    staged = replace(
+        plain,
+        env=replace(plain.env, randomization_curriculum=RandomizationCurriculum(enabled=True, initial=0.2)),
+        ppo=replace(plain.ppo, iterations=2),
+    )
+    train(staged, str(tmp_path), library(), resume=True)
+    ckpt = torch.load(latest_checkpoint(str(tmp_path)), weights_only=False)
+    assert ckpt["infos"]["randomization_level"] == pytest.approx(0.2)
+    # the log gains the level's column; the first stage's row stays, blank in it
+    with open(tmp_path / "train_log.csv") as f:
+        rows = list(csv.DictReader(f))
+    assert [r["iteration"] for r in rows] == ["1", "2"]
+    assert rows[0]["dr_level"] == "" and float(rows[1]["dr_level"]) == pytest.approx(0.2)
+    assert rows[0]["fall_rate"] != "" and rows[1]["fall_rate"] != ""
 
 
 def test_an_episode_may_end_a_set_time_after_its_clip_does():

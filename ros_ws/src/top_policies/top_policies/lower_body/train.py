@@ -150,11 +150,33 @@ class CsvLog:
 
     def write(self, row: dict) -> None:
         if self._writer is None:
-            self._writer = csv.DictWriter(self._file, fieldnames=list(row))
+            fields = list(row)
+            if self._file.tell() > 0:
+                fields = self._widen(fields)
+            self._writer = csv.DictWriter(self._file, fieldnames=fields)
             if self._file.tell() == 0:
                 self._writer.writeheader()
         self._writer.writerow({k: row.get(k, "") for k in self._writer.fieldnames})
         self._file.flush()
+
+    def _widen(self, fields: list[str]) -> list[str]:
+        """On resume, the columns of the log so far plus any this stage adds (a stage that turns
+        on a curriculum logs its level): the old rows are rewritten, blank in the new columns,
+        through a temporary file, so a stopped rewrite leaves the old log whole."""
+        self._file.close()
+        with open(self.path, newline="", encoding="utf-8") as f:
+            reader = csv.DictReader(f)
+            old, rows = list(reader.fieldnames or []), list(reader)
+        new = [k for k in fields if k not in old]
+        if new:
+            tmp = self.path + ".tmp"
+            with open(tmp, "w", newline="", encoding="utf-8") as f:
+                w = csv.DictWriter(f, fieldnames=old + new)
+                w.writeheader()
+                w.writerows(rows)
+            os.replace(tmp, self.path)
+        self._file = open(self.path, "a", newline="", encoding="utf-8")
+        return old + new
 
 
 def base_config(defaults, out: str, resume: bool, overrides: str | None) -> dict:
@@ -207,7 +229,15 @@ def train(cfg: LowerBodyTrainConfig, out: str, motions, resume: bool = False, co
     from top_policies.lower_body.vecenv import LowerBodyVecEnv
 
     os.makedirs(out, exist_ok=True)
-    with open(os.path.join(out, "config.yaml"), "w", encoding="utf-8") as f:
+    saved = os.path.join(out, "config.yaml")
+    # a randomisation curriculum that was running resumes at its level; one switched on at this
+    # resume (a stage on a finished run) starts at its initial level
+    level_was_curriculum = bool(
+        resume
+        and os.path.exists(saved)
+        and read_yaml_mapping(saved).get("env", {}).get("randomization_curriculum", {}).get("enabled", False)
+    )
+    with open(saved, "w", encoding="utf-8") as f:
         yaml.safe_dump(to_dict(cfg), f, sort_keys=False)
     if command:
         with open(os.path.join(out, "command.txt"), "a", encoding="utf-8") as f:
@@ -235,8 +265,14 @@ def train(cfg: LowerBodyTrainConfig, out: str, motions, resume: bool = False, co
                 f"the curriculum restarts at alpha {cfg.env.curriculum.initial}",
                 flush=True,
             )
-        if cfg.env.randomization_curriculum.enabled and "randomization_level" in infos:
+        if cfg.env.randomization_curriculum.enabled and level_was_curriculum and "randomization_level" in infos:
             env.env.set_randomization_level(float(infos["randomization_level"]))  # resumes where it was
+        elif cfg.env.randomization_curriculum.enabled:
+            print(
+                f"[train lower] randomisation curriculum switched on at this resume: it starts at level "
+                f"{env.env.dr_level:.2f}",
+                flush=True,
+            )
         print(f"[train lower] resumed from {ckpt} (iteration {runner.current_learning_iteration})", flush=True)
     from top_policies.lower_body.export import export
 
@@ -351,10 +387,10 @@ def _plot(csv_path: str, png: str, keys: tuple[str, ...] = ("mean_reward", "fall
         rows = list(csv.DictReader(f))
     if not rows:
         return
-    x = [float(r["env_steps"]) / 1e6 for r in rows]
     fig, ax = plt.subplots(1, len(keys), figsize=(4 * len(keys), 3.2))
     for a, key in zip(ax, keys, strict=True):
-        a.plot(x, [float(r[key]) for r in rows])
+        logged = [r for r in rows if r.get(key, "") != ""]  # a column a later stage added is blank before it
+        a.plot([float(r["env_steps"]) / 1e6 for r in logged], [float(r[key]) for r in logged])
         a.set_xlabel("env steps (M)")
         a.set_title(key)
         a.grid(alpha=0.3)
