@@ -3,6 +3,7 @@ state tick, playhead speed, holds, rejected bad input, start-up refusal on bad m
 
 import json
 import math
+import pathlib
 import shutil
 import time
 
@@ -14,6 +15,7 @@ from rclpy.parameter import Parameter
 from sensor_msgs.msg import Imu, JointState
 from std_msgs.msg import Header
 
+from tests.conftest import ROOT
 from top_core.errors import ModelMetadataError
 from top_core.robots import get_robot
 from top_msgs.msg import JointCommand, MotionFrame, MotionTarget
@@ -292,5 +294,64 @@ def test_time_optimizer_speed_limit_mode_slows_a_fast_reference(ctx):
             h.spin_until(lambda i=i: len(targets) == i + 1, what=f"target {i}")
         assert targets[1].applied_dt == pytest.approx(0.04) and targets[1].mode == "speed_limit"
         assert targets[2].playhead == pytest.approx(0.01)  # 0.02 s ticks at dt 0.04: half a frame each
+    finally:
+        h.close()
+
+
+def test_lower_body_policy_refuses_z_from_another_encoder(ctx):
+    """The committed residual reads z of models/vae_mtr: a target whose z names that encoder is
+    answered, one whose z names another is rejected with both encoders named, as TOP does."""
+    from top_policies.lower_body_policy_node import LowerBodyPolicy
+
+    model = pathlib.Path(ROOT) / "models" / "lower_body_residual"
+    want = json.loads((model / "policy.json").read_text())["encoder_id"]
+    node = LowerBodyPolicy(context=ctx, parameter_overrides=[Parameter("model_dir", value=str(model))])
+    h = Harness(ctx, node)
+    try:
+        cmds = []
+        h.io.create_subscription(JointCommand, "/joint_command", cmds.append, qos.CONTROL)
+        js = h.io.create_publisher(JointState, "/joint_states", qos.CONTROL)
+        ip = h.io.create_publisher(Imu, "/imu", qos.CONTROL)
+        tp = h.io.create_publisher(MotionTarget, "/top/target", qos.CONTROL)
+        h.spin_until(
+            lambda: js.get_subscription_count() and ip.get_subscription_count() and tp.get_subscription_count()
+        )
+        for i, encoder in enumerate((want, "0123456789abcdef")):
+            target = stance_target(0.02 * i)
+            target.z, target.encoder_id = [0.0] * 64, encoder
+            tp.publish(target)
+            ip.publish(imu(0.02 * i))
+            js.publish(joint_state(0.02 * i))
+            if encoder == want:
+                h.spin_until(lambda: len(cmds) == 1, what="the command of the tick with the right z")
+        h.spin_until(lambda: node.messages_rejected == 1, what="the rejection of the other encoder's z")
+        assert "0123456789abcdef" in node.last_rejection and want in node.last_rejection
+        assert "models/vae_mtr" in node.last_rejection
+    finally:
+        h.close()
+
+
+def test_time_optimizer_forwards_the_encoder_of_each_clips_z(ctx):
+    """Targets carry z and the id of the encoder that produced it (from /reference/clip), so the
+    lower body can check the z it reads."""
+    from top_msgs.msg import MotionClip
+    from top_policies.time_optimizer_node import TimeOptimizer
+
+    node = TimeOptimizer(context=ctx, parameter_overrides=[Parameter("fixed_dt", value=0.01)])
+    h = Harness(ctx, node)
+    try:
+        targets = []
+        h.io.create_subscription(MotionTarget, "/top/target", targets.append, qos.CONTROL)
+        clips = h.io.create_publisher(MotionClip, "/reference/clip", qos.REFERENCE)
+        js = h.io.create_publisher(JointState, "/joint_states", qos.CONTROL)
+        h.spin_until(lambda: clips.get_subscription_count() and js.get_subscription_count(), what="matching")
+        for k, f in enumerate(frames()):
+            clips.publish(MotionClip(frame=f, z=[0.1 * k] * 64, encoder_id="feedc0de12345678", window_half=15))
+        h.spin_until(lambda: node.messages_in == 11, what="clip frames buffered")
+        for i in range(3):
+            js.publish(joint_state(0.02 * i))
+            h.spin_until(lambda i=i: len(targets) == i + 1, what=f"target {i}")
+        assert all(t.encoder_id == "feedc0de12345678" and len(t.z) == 64 for t in targets)
+        assert targets[2].z[0] == pytest.approx(0.4)  # original speed: two frames a tick, frame 4 at tick 2
     finally:
         h.close()

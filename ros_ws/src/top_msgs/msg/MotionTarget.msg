@@ -15,6 +15,7 @@ float64[] position              # rad, interpolated target m'_t
 float64[] velocity              # rad/s, at the executed speed
 float64[6] base_orientation_6d  # interpolated base orientation (6D)
 float32[] z                     # latent of the nearest source frame (empty in no_prior mode)
+string encoder_id                # the motion encoder that produced z (MotionClip.encoder_id; "" when z is empty or its clip names none)
 
 float64 playhead                # s, source time being executed
 float64 applied_dt              # s per source interval applied at this tick, in [0.01, 0.1]

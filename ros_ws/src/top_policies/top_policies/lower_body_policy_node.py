@@ -113,12 +113,26 @@ class LowerBodyPolicy(TopNode):
                 named_joint_array("target.position", msg.joint_names, msg.position, self.upper),
                 named_joint_array("target.velocity", msg.joint_names, msg.velocity, self.upper),
                 finite_array("target.base_orientation_6d", msg.base_orientation_6d, 6),
+                self._check_encoder(msg),
             ),
         ):
             return
         self._target[stamp_to_ns(msg.header.stamp)] = msg
         self._prune(self._target)
         self._try()
+
+    def _check_encoder(self, msg: MotionTarget) -> None:
+        """A z from another encoder than the one the policy was trained on is refused, as TOP
+        refuses it: the policy would read it without error and balance worse."""
+        if self.controller is None or not self.controller.uses_latent or not msg.z:
+            return
+        meta = self.controller.runtime.meta
+        want = str(meta.get("encoder_id", ""))
+        if want and msg.encoder_id and msg.encoder_id != want:
+            raise ValueError(
+                f"z from encoder {msg.encoder_id}, the lower body was trained on encoder {want} "
+                f"({meta.get('config', {}).get('encoder') or 'unnamed'}): run that motion encoder"
+            )
 
     def on_state(self, msg: JointState) -> None:
         ns = stamp_to_ns(msg.header.stamp)

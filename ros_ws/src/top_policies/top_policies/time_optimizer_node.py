@@ -8,6 +8,7 @@ Holds (never extrapolates) on a starved buffer, stale or non-finite robot state,
 
 from __future__ import annotations
 
+from collections import OrderedDict
 from dataclasses import dataclass
 from types import SimpleNamespace
 
@@ -107,6 +108,9 @@ class TimeOptimizer(TopNode):
         self.create_subscription(JointState, "/joint_states", self.on_state, qos.CONTROL)
         self.create_subscription(Imu, "/imu", self.on_imu, qos.CONTROL)
         self._ticks: TickSync[MotionTarget] = TickSync()
+        # source id -> the encoder its clip's z came from, forwarded in each target so the lower
+        # body can check its z as TOP does; the newest few sources (a graph plays one at a time)
+        self._encoder_ids: OrderedDict[str, str] = OrderedDict()
         self._imu = None
         self._pending: JointState | None = None
         self._sync_clip = None  # live_sync: the live clip being followed and the stamp of its first tick
@@ -129,6 +133,11 @@ class TimeOptimizer(TopNode):
                 f"({self.policy.meta.get('encoder') or 'unnamed'}): run that motion encoder",
             )
             return
+        # before the frame goes in: adding it may answer a pending tick at once
+        self._encoder_ids[msg.frame.source_id] = msg.encoder_id
+        self._encoder_ids.move_to_end(msg.frame.source_id)
+        while len(self._encoder_ids) > 8:
+            self._encoder_ids.popitem(last=False)
         self._add(msg.frame, z, "/reference/clip")
 
     def on_frame(self, msg: MotionFrame) -> None:
@@ -254,6 +263,7 @@ class TimeOptimizer(TopNode):
             out.velocity = target.velocity.tolist()
             out.base_orientation_6d = target.orientation_6d.tolist()
             out.z = [] if target.latent is None else target.latent.tolist()
+            out.encoder_id = self._encoder_ids.get(out.source_id, "") if out.z else ""
             out.playhead = target.playhead
             out.applied_dt = target.applied_dt
             out.dt_chunk = self.core.last_chunk.tolist()
