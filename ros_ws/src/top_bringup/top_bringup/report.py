@@ -549,9 +549,12 @@ def graph_agreement(clips: list, controllers: list[str], dirs: dict, per_episode
 
 
 def graph_section(plan: Plan, per_by_set: dict, n_clips: int) -> str:
-    """Fixed dt 0.01 and TOP on ``n_clips`` clips of T through the ROS graph against the fast
-    mode (see :func:`graph_clip_indices`); the table is also written to <out>/graph_agreement.md."""
-    ctrl = [t for t in ("fixed:0.01", "top") if t in plan.rows]
+    """Fixed dt 0.01, TOP on each lower body that has one, and the default controller on
+    ``n_clips`` clips of T through the ROS graph against the fast mode (see
+    :func:`graph_clip_indices`); the table is also written to <out>/graph_agreement.md."""
+    from top_bringup.controllers import DEFAULT_CONTROLLER
+
+    ctrl = [t for t in dict.fromkeys(("fixed:0.01", "top", "residual+top", DEFAULT_CONTROLLER)) if t in plan.rows]
     per = per_by_set["T"]
     idx = graph_clip_indices(per.get("top", []), n_clips, len(plan.clips["T"]))
     table = graph_agreement(
