@@ -28,10 +28,12 @@ def test_the_cache_keys_are_the_ones_the_committed_jobs_are_stored_under():
     dirs = {"lower_dir": "/nonexistent/lower", "top_dir": "/nonexistent/top", "encoder_dir": "/nonexistent/vae"}
     ids = ["T/x/test-0000", "T/x/test-0001"]
     assert jobs.cache_key("T", "top", ids, dirs) == "372716399510e971fca5"
-    assert jobs.cache_key("T", "top", ids, dirs, 0.5) == "c5d073f0111b6e0fd156"
+    # payload jobs: keyed with the mass at the palm (top_core.model); the ones of the mass 0.1 m
+    # beyond the palm were keyed by the bare mass and are not read
+    assert jobs.cache_key("T", "top", ids, dirs, 0.5) == "3601f00b326a1104254a"
     assert jobs.cache_key("T", "fixed:0.05", ids, dirs) == "a4017ee47bf1ab1646a9"
     assert jobs.cache_key("T", "stiff_stance+speed_limit:1.0", ids, dirs) == "cc19b97b6234dd7b8982"
-    assert jobs.cache_key("T", "zmp_preview:0.04", ids, dirs, 0.5) == "d06709b0f3dc71843d6d"
+    assert jobs.cache_key("T", "zmp_preview:0.04", ids, dirs, 0.5) == "1061ec42a0abf9cd273c"
 
 
 def test_rows_without_trained_models_are_named(tmp_path):

@@ -82,13 +82,17 @@ def test_retimer_settings_are_checked():
         make_retimer("zmp_preview")
 
 
-def test_centroidal_model_matches_mujoco_com_and_support_polygon(centroidal):
+@pytest.mark.parametrize("payload_kg", [0.0, 3.0])
+def test_centroidal_model_matches_mujoco_com_and_support_polygon(centroidal, payload_kg):
+    """The same CoM and mass as the simulator's model, with and without a payload at the hands."""
     from top_sim_bridge.config import SimConfig
     from top_sim_bridge.simulator import Simulator
 
+    if payload_kg:
+        centroidal = CentroidalModel(ROBOT, payload_kg=payload_kg)
     rng = np.random.default_rng(0)
     upper = ROBOT.default_positions[UP] + rng.uniform(-0.4, 0.4, 15)
-    sim = Simulator(SimConfig(fixed_base=True))
+    sim = Simulator(SimConfig(fixed_base=True, payload_kg=payload_kg))
     d = sim.data
     d.qpos[sim.robot_model.qpos_idx] = np.concatenate([ROBOT.default_positions[ROBOT.leg_indices], upper])
     mujoco.mj_kinematics(sim.model, d)

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from top_core.errors import ConfigError, UnknownNameError
-from top_core.model import RobotModel, build_spec
+from top_core.model import HAND_SITES, RobotModel, build_spec
 from top_core.robots import available_robots, get_robot
 
 
@@ -78,8 +78,18 @@ def test_unknown_names_list_the_valid_ones(robot):
 
 
 def test_payload_adds_mass_at_the_hands(robot, rm):
+    import mujoco
+
     heavy = build_spec(robot, payload_kg=1.5).compile()
     assert heavy.body_mass.sum() == pytest.approx(rm.model.body_mass.sum() + 3.0)
+    # each payload's centre of mass is the palm site, whatever the arm's pose
+    data = mujoco.MjData(heavy)
+    data.qpos[7:] = np.random.default_rng(1).uniform(-0.5, 0.5, heavy.nq - 7)
+    mujoco.mj_kinematics(heavy, data)
+    for side in HAND_SITES:
+        np.testing.assert_allclose(
+            data.xipos[heavy.body(f"{side}_payload").id], data.site_xpos[heavy.site(side).id], atol=1e-9
+        )
 
 
 # Files under ros_ws/src that may spell joint names, with the reason. The robot constants module

@@ -120,8 +120,9 @@ def cache_key(
     # the resolved settings, not only the row's text: "top" after a change of the default k must
     # not read the jobs run with the old one
     key = [set_name, text, clip_ids, [policy_hash(d) for d in needed_dirs(spec)], controller_settings(spec)]
-    if payload_kg:  # nominal jobs are keyed without a payload entry
-        key.append(payload_kg)
+    if payload_kg:  # nominal jobs are keyed without a payload entry; "palm": the mass at the
+        # palm site (jobs keyed by the bare mass had it 0.1 m beyond, see top_core.model)
+        key.append(["payload", payload_kg, "palm"])
     if push_mps:  # ... and without a push entry
         key.append(["push", push_mps])
     return hashlib.sha256(json.dumps(key).encode()).hexdigest()[:20]

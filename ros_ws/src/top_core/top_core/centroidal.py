@@ -51,13 +51,22 @@ class CentroidalModel:
 
         from top_core.model import build_spec
 
-        spec = build_spec(robot, payload_kg=payload_kg)
+        spec = build_spec(robot)
         self._pin = pin
         with tempfile.TemporaryDirectory() as tmp:  # pinocchio parses MJCF from a file
             path = os.path.join(tmp, "robot.xml")
             with open(path, "w", encoding="utf-8") as f:
                 f.write(spec.to_xml())
             self.model = pin.buildModelFromMJCF(path)
+        if payload_kg > 0.0:
+            # the payload body of build_spec loses its inertia in MJCF export (a body with no geom
+            # and no joint), so it goes onto the hands' joints here: a point mass at each palm, as
+            # the simulator's compiled model has it
+            for body in robot.hand_bodies:
+                frame = self.model.frames[self.model.getFrameId(body)]
+                palm = frame.placement.act(np.asarray(robot.hand_site_offset, dtype=np.float64))
+                point = pin.Inertia(payload_kg, np.zeros(3), np.eye(3) * 1e-5)
+                self.model.appendBodyToJoint(frame.parentJoint, point, pin.SE3(np.eye(3), palm))
         self.data = self.model.createData()
         self.robot = robot
         self.mass = float(pin.computeTotalMass(self.model))

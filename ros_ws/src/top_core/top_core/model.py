@@ -89,6 +89,10 @@ def build_spec(
             load.pos = np.array(robot.hand_site_offset)
             load.mass = payload_kg / 1.0
             load.inertia = np.full(3, 1e-5)
+            # the inertial frame at the body's origin (the palm): left unset, the compiler puts it
+            # at the body's pos once more, 0.1 m beyond the palm
+            load.ipos = np.zeros(3)
+            load.iquat = np.array([1.0, 0.0, 0.0, 0.0])
             load.explicitinertial = True
     return spec
 
