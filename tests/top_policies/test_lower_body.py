@@ -409,3 +409,35 @@ def test_actor_warmup_trains_only_the_critic(tmp_path):
         torch.testing.assert_close(a2[k], a0[k], msg=f"actor {k} moved during the warm-up")
     assert any(not torch.equal(c2[k], c0[k]) for k in c0 if "normalizer" not in k)
     assert any(not torch.equal(a3[k], a2[k]) for k in params), "the actor did not learn after the warm-up"
+
+
+def test_randomization_ranges_are_checked():
+    from top_core.errors import ConfigError
+
+    with pytest.raises(ConfigError, match=r"randomization.friction=\(1.2, 0.4\)"):
+        DomainRandomization(friction=(1.2, 0.4))
+    with pytest.raises(ConfigError, match="low <= high"):
+        DomainRandomization(kp_scale=(float("nan"), 1.0))
+    with pytest.raises(ConfigError, match="hand_mass_delta"):
+        DomainRandomization(payload_mass=(-1.0, 3.5))
+
+
+def test_a_randomised_payload_sits_at_the_palm():
+    """The payload moves the hand link's CoM towards the palm site by its share of the mass."""
+    payload = DomainRandomization(
+        **{f: (1.0, 1.0) for f in ("friction", "link_mass_scale", "link_inertia_scale", "kp_scale", "kd_scale")},
+        motor_strength=(1.0, 1.0),
+        base_mass_delta=(0.0, 0.0),
+        com_displacement=0.0,
+        hand_mass_delta=(0.0, 0.0),
+        payload_mass=(2.0, 2.0),
+    )
+    env = LowerBodyEnv(LowerBodyEnvConfig(num_envs=1, use_latent=False, randomization=payload), library())
+    env.reset(np.arange(1))
+    m, nominal = env.models[0], env._nominal
+    for b in ROBOT.hand_bodies:
+        bid = env.robot_model.model.body(b).id
+        m0 = nominal["body_mass"][bid]
+        assert m.body_mass[bid] == pytest.approx(m0 + 2.0)
+        expected = (m0 * nominal["body_ipos"][bid] + 2.0 * np.asarray(ROBOT.hand_site_offset)) / (m0 + 2.0)
+        np.testing.assert_allclose(m.body_ipos[bid], expected, atol=1e-12)

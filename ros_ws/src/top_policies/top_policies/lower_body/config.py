@@ -108,6 +108,19 @@ class DomainRandomization:
     obs_noise_gravity: float = 0.05
     obs_noise_ang_vel: float = 0.1  # rad/s
 
+    def __post_init__(self) -> None:
+        from top_core.errors import ConfigError
+
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, tuple) and not (len(value) == 2 and value[0] <= value[1]):  # NaN fails
+                raise ConfigError(f"randomization.{f.name}={value!r}: expected [low, high] with low <= high")
+        if self.payload_mass[0] < 0.0:
+            raise ConfigError(
+                f"randomization.payload_mass={self.payload_mass!r}: a payload adds mass at the palm "
+                "(>= 0 kg); a lighter hand is hand_mass_delta"
+            )
+
     def scaled(self, level: float) -> DomainRandomization:
         """These ranges shrunk towards the nominal model: level 1 is this table, level 0 the
         nominal robot (every range collapses to its nominal value: 1 for scales, 0 for deltas,

@@ -241,9 +241,15 @@ class LowerBodyEnv:
         m.body_ipos[:] = nom["body_ipos"]
         m.body_mass[self.robot_model.base_body] += u(*dr.base_mass_delta)
         m.body_ipos[self.robot_model.torso_body] += u(-dr.com_displacement, dr.com_displacement, 3)
+        palm = np.asarray(self.robot.hand_site_offset, dtype=np.float64)
         for b in self.robot.hand_bodies:
             bid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, b)
-            m.body_mass[bid] = max(m.body_mass[bid] + u(*dr.hand_mass_delta) + u(*dr.payload_mass), 0.05)
+            hand = max(m.body_mass[bid] + u(*dr.hand_mass_delta), 0.05)
+            load = u(*dr.payload_mass)  # >= 0 (DomainRandomization refuses a negative one)
+            # the payload is a point mass at the palm, as `top eval --payload` puts it: the link's
+            # CoM moves towards the palm (its inertia is left at the link's own)
+            m.body_ipos[bid] = (hand * m.body_ipos[bid] + load * palm) / (hand + load)
+            m.body_mass[bid] = hand + load
         kp_s = u(*dr.kp_scale, size=m.nu)
         kd_s = u(*dr.kd_scale, size=m.nu)
         m.actuator_gainprm[:] = nom["actuator_gainprm"]
