@@ -64,6 +64,7 @@ def write_session(path, dts, lags, fallen_at=None, repeated=(), speed=fast_from_
                 velocity=np.zeros(0),
                 base_orientation_6d=np.zeros(6),
                 z=np.zeros(0),
+                encoder_id="",
                 playhead=play,
                 applied_dt=dt,
                 dt_chunk=np.zeros(0),
@@ -196,3 +197,20 @@ def test_the_analysis_ends_where_the_motion_is_executed_not_where_the_graph_stop
     write_session(tmp_path / "long", [0.01] * 90, [0.1] * 90, complete_at=40)
     short, long = analyze(str(tmp_path / "short"), 1.0), analyze(str(tmp_path / "long"), 1.0)
     assert short["ticks"] == long["ticks"] == 41
+
+
+def test_a_bag_reads_with_the_definitions_it_was_written_with():
+    """The committed session bags were recorded before MotionTarget gained encoder_id: read with
+    today's .msg file their CDR would not parse; read with the bag's own definition it does."""
+    import pathlib
+
+    from top_bringup.scripted_teleop import read_topic
+
+    bag = pathlib.Path(__file__).resolve().parents[2] / "docs" / "results" / "teleop" / "bag_top"
+    targets = read_topic(str(bag), "/top/target")
+    assert len(targets) > 100 and not hasattr(targets[0], "encoder_id")
+    live = [t for t in targets if t.source_id]
+    # the fields line up: each slow factor is its applied dt over the frame period
+    assert all(0.0 < t.applied_dt <= 0.1 and t.slow_factor == pytest.approx(t.applied_dt / 0.01) for t in live)
+    heads = [t.playhead for t in live if t.source_id == live[0].source_id]
+    assert heads == sorted(heads) and heads[-1] > heads[0]

@@ -43,9 +43,8 @@ def read_topic(bag: str, topic: str) -> list:
     from rosbags.rosbag2 import Reader
 
     from top_core.errors import BagError
-    from top_motion.bag import ensure_type, typestore
+    from top_motion.bag.typestore import bag_typestore
 
-    store = typestore()
     path = Path(bag)
     if not (path / "metadata.yaml").is_file():
         raise BagError(f"bag {bag}: no metadata.yaml: not a finished rosbag2 bag")
@@ -53,7 +52,7 @@ def read_topic(bag: str, topic: str) -> list:
         conns = [c for c in reader.connections if c.topic == topic]
         if not conns:
             raise BagError(f"bag {bag}: topic {topic} missing; topics: {sorted({c.topic for c in reader.connections})}")
-        ensure_type(store, conns[0].msgtype)
+        store = bag_typestore(conns)  # the definitions the bag was written with
         return [store.deserialize_cdr(raw, c.msgtype) for c, _, raw in reader.messages(connections=conns)]
 
 

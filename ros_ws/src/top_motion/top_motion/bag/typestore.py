@@ -84,3 +84,23 @@ def typestore():
     store = get_typestore(Stores.ROS2_JAZZY)
     ensure_type(store, MOTION_TYPE)
     return store
+
+
+def bag_typestore(connections):
+    """A fresh ROS 2 Jazzy typestore with each connection's type registered from the definition
+    the bag recorded (an older bag keeps the fields it was written with), or from its .msg file
+    when the bag holds none."""
+    from rosbags.interfaces import MessageDefinitionFormat
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+    store = get_typestore(Stores.ROS2_JAZZY)
+    for c in connections:
+        if c.msgtype in store.fielddefs:
+            continue
+        msgdef = getattr(c, "msgdef", None)
+        if msgdef is not None and msgdef.format == MessageDefinitionFormat.MSG and msgdef.data.strip():
+            types = get_types_from_msg(msgdef.data, c.msgtype)
+            store.register({k: v for k, v in types.items() if k not in store.fielddefs})
+        else:
+            ensure_type(store, c.msgtype)
+    return store
