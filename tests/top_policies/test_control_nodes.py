@@ -169,8 +169,9 @@ def stance_target(t):
 
 
 def lower_body_io(h):
-    """The harness's leg-command list and a ``tick(state, t)`` that publishes a tick's three
-    inputs (the state, /imu and /top/target stamped t) to a lower-body node, matched."""
+    """The harness's leg-command list and a ``tick(state, t[, target])`` that publishes a tick's
+    three inputs (the state, /imu and /top/target stamped t, the stance target unless one is
+    given) to a lower-body node, matched."""
     cmds = []
     h.io.create_subscription(JointCommand, "/joint_command", cmds.append, qos.CONTROL)
     js = h.io.create_publisher(JointState, "/joint_states", qos.CONTROL)
@@ -181,10 +182,10 @@ def lower_body_io(h):
         what="matching",
     )
 
-    def tick(state, t):
+    def tick(state, t, target=None):
         js.publish(state)
         ip.publish(imu(t))
-        tp.publish(stance_target(t))
+        tp.publish(stance_target(t) if target is None else target)
 
     return cmds, tick
 
@@ -308,20 +309,11 @@ def test_lower_body_policy_refuses_z_from_another_encoder(ctx):
     node = LowerBodyPolicy(context=ctx, parameter_overrides=[Parameter("model_dir", value=str(model))])
     h = Harness(ctx, node)
     try:
-        cmds = []
-        h.io.create_subscription(JointCommand, "/joint_command", cmds.append, qos.CONTROL)
-        js = h.io.create_publisher(JointState, "/joint_states", qos.CONTROL)
-        ip = h.io.create_publisher(Imu, "/imu", qos.CONTROL)
-        tp = h.io.create_publisher(MotionTarget, "/top/target", qos.CONTROL)
-        h.spin_until(
-            lambda: js.get_subscription_count() and ip.get_subscription_count() and tp.get_subscription_count()
-        )
+        cmds, tick = lower_body_io(h)
         for i, encoder in enumerate((want, "0123456789abcdef")):
             target = stance_target(0.02 * i)
             target.z, target.encoder_id = [0.0] * 64, encoder
-            tp.publish(target)
-            ip.publish(imu(0.02 * i))
-            js.publish(joint_state(0.02 * i))
+            tick(joint_state(0.02 * i), 0.02 * i, target)
             if encoder == want:
                 h.spin_until(lambda: len(cmds) == 1, what="the command of the tick with the right z")
         h.spin_until(lambda: node.messages_rejected == 1, what="the rejection of the other encoder's z")

@@ -23,6 +23,7 @@ from top_core.ticks import TickSync
 from top_msgs.msg import JointCommand, MotionTarget
 from top_policies.lower_body.controller import LowerBodyController
 from top_policies.lower_body.runtime import LowerBodyRuntime
+from top_policies.model_metadata import z_encoder_mismatch
 from top_ros import qos
 from top_ros.conversions import finite_array, named_joint_array, stamp_to_ns
 from top_ros.node import TopNode, run
@@ -126,13 +127,10 @@ class LowerBodyPolicy(TopNode):
         refuses it: the policy would read it without error and balance worse."""
         if self.controller is None or not self.controller.uses_latent or not msg.z:
             return
-        meta = self.controller.runtime.meta
-        want = str(meta.get("encoder_id", ""))
-        if want and msg.encoder_id and msg.encoder_id != want:
-            raise ValueError(
-                f"z from encoder {msg.encoder_id}, the lower body was trained on encoder {want} "
-                f"({meta.get('config', {}).get('encoder') or 'unnamed'}): run that motion encoder"
-            )
+        rt = self.controller.runtime
+        why = z_encoder_mismatch(msg.encoder_id, rt.encoder_id, "the lower body", rt.encoder)
+        if why:
+            raise ValueError(why)
 
     def on_state(self, msg: JointState) -> None:
         ns = stamp_to_ns(msg.header.stamp)

@@ -43,6 +43,16 @@ POLICY_REQUIRED = ("kind", "robot", "onnx_file", "sha256", "control_period", "ob
 PropsEncoding = Literal["json", "str"]
 
 
+def z_encoder_mismatch(got: str, want: str, model: str, encoder: str) -> str:
+    """Why ``model``, trained on z of encoder ``want`` (the folder ``encoder``), refuses a z from
+    encoder ``got``; "" when they agree or either id is unknown."""
+    if not got or not want or got == want:
+        return ""
+    return (
+        f"z from encoder {got}, {model} was trained on encoder {want} ({encoder or 'unnamed'}): run that motion encoder"
+    )
+
+
 def sha256_file(path: str) -> str:
     """Hex sha256 of a file's bytes."""
     h = hashlib.sha256()

@@ -20,6 +20,7 @@ from top_core.robots import get_robot
 from top_core.rotations import IDENTITY_6D
 from top_core.ticks import TickSync
 from top_msgs.msg import MotionClip, MotionFrame, MotionTarget
+from top_policies.model_metadata import z_encoder_mismatch
 from top_policies.time_optimizer import make_dt_source
 from top_ros import qos
 from top_ros.conversions import finite_array, named_joint_array, stamp_to_ns
@@ -124,15 +125,12 @@ class TimeOptimizer(TopNode):
         if not np.all(np.isfinite(z)):
             self.reject("/reference/clip", "non_finite", "z contains NaN or inf")
             return
-        want = getattr(self.policy, "encoder_id", "") if self.policy is not None else ""
-        if want and msg.encoder_id and msg.encoder_id != want:
-            self.reject(
-                "/reference/clip",
-                "encoder_mismatch",
-                f"z from encoder {msg.encoder_id}, TOP was trained on encoder {want} "
-                f"({self.policy.meta.get('encoder') or 'unnamed'}): run that motion encoder",
-            )
-            return
+        if self.policy is not None:
+            want, name = getattr(self.policy, "encoder_id", ""), self.policy.meta.get("encoder")
+            why = z_encoder_mismatch(msg.encoder_id, want, "TOP", name)
+            if why:
+                self.reject("/reference/clip", "encoder_mismatch", why)
+                return
         # before the frame goes in: adding it may answer a pending tick at once
         self._encoder_ids[msg.frame.source_id] = msg.encoder_id
         self._encoder_ids.move_to_end(msg.frame.source_id)

@@ -264,15 +264,8 @@ class Evaluator:
             if top_z:
                 trained_on.append((spec.top_dir, "TOP", self.top.encoder_id, self.top.meta.get("encoder")))
             if lower_z:
-                meta = self.controller.runtime.meta
-                trained_on.append(
-                    (
-                        spec.lower_dir,
-                        "the lower body",
-                        meta.get("encoder_id", ""),
-                        meta.get("config", {}).get("encoder"),
-                    )
-                )
+                rt = self.controller.runtime
+                trained_on.append((spec.lower_dir, "the lower body", rt.encoder_id, rt.encoder))
             for folder, what, want, name in trained_on:
                 if want and want != self.encoder.id:
                     from top_core.errors import ModelMetadataError

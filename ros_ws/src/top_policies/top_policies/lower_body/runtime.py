@@ -45,6 +45,10 @@ class LowerBodyRuntime:
         self.leg_gains = str(self.meta.get("leg_gains", "policy"))
         kp, kd = robot.gains(self.leg_gains)
         self.leg_kp, self.leg_kd = kp[robot.leg_indices], kd[robot.leg_indices]
+        # the encoder whose z it was trained on: its id ("" for a policy without z or exported
+        # before the key) and its folder as trained
+        self.encoder_id = str(self.meta.get("encoder_id", ""))
+        self.encoder = str(self.meta.get("config", {}).get("encoder") or "")
 
     def act(self, obs: np.ndarray) -> np.ndarray:
         x = np.asarray(obs, dtype=np.float32).reshape(1, self.obs_dim)
