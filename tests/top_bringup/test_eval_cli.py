@@ -40,11 +40,13 @@ def test_eval_without_a_set_or_a_bag_is_refused_by_name():
         args.func(args)
 
 
-def test_pushes_and_payloads_are_fast_mode_studies():
+def test_pushes_payloads_and_the_encoder_swap_are_fast_mode_studies():
     from top_bringup.eval_cli import evaluate
 
     for kw, what in (({"push_mps": 1.0}, "push 1.0 m/s"), ({"payload_kg": 0.5}, "payload 0.5 kg")):
         with pytest.raises(ConfigError, match=f"{what}: .* fast mode only \\(drop --graph\\)"):
             evaluate("T", "fixed:0.01", [], {}, graph=True, **kw)
+    with pytest.raises(ConfigError, match="--swap-top-encoder: .* fast mode only \\(drop --graph\\)"):
+        evaluate("T", "top", [], {"top_encoder_swap": True}, graph=True)
     args = build_parser().parse_args(["eval", "--set", "T", "--controller", "fixed:0.01", "--push", "0.5"])
     assert args.push == 0.5

@@ -296,3 +296,50 @@ def test_the_lower_body_table_sets_each_lower_body_at_every_fixed_dt():
     done.update({("T", f"residual+fixed:{dt}"): agg(x) for dt, x in ((0.01, 50.0), (0.03, 75.0), (0.05, 100.0))})
     table = report.lower_body_table(plan, done)
     assert f"| residual (`residual+...`, {os.path.relpath('/m/lower_body_residual')}) | 50.0 | 75.0 | 100.0 |" in table
+
+
+def test_the_lower_body_change_study_runs_top_over_each_trained_change_and_names_the_missing(tmp_path, monkeypatch):
+    """Each change of LOWER_CHANGES whose folders hold models becomes jobs of TOP's row over it on
+    every clip of each set (its own tag, keyed by the changed models); one left out is named."""
+    from dataclasses import fields
+
+    from top_policies.evaluation.metrics import EpisodeMetrics
+
+    root = tmp_path
+    for name in ("lower_body_residual", "lower_body_residual_half", "top_residual", "vae_mtr"):
+        (root / "models" / name).mkdir(parents=True)
+        meta = {"use_latent": True, "config": {"encoder": "models/vae_mtr"}, "latent_dim": 64, "encoder": "vae_mtr"}
+        meta["trained_as"] = name  # each folder's hash its own
+        (root / "models" / name / ("metadata.json" if name.startswith("vae") else "policy.json")).write_text(
+            json.dumps(meta)
+        )
+    dirs = {k: str(root / "models" / v) for k, v in (("lower_dir", "lower_body"), ("top_dir", "top"))}
+    dirs["encoder_dir"] = str(root / "models" / "vae")
+    notes: list[str] = []
+    changes = report.lower_changes(dirs, notes)
+    assert [c[1] for c in changes] == ["lower_half"]
+    assert changes[0][2]["lower_dir"] == str(root / "models" / "lower_body_residual_half")
+    assert len(notes) == 1 and "E'" in notes[0] and "lower_body_residual_w15" in notes[0]
+
+    class Clip:
+        def __init__(self, i):
+            self.source_id = f"T/x/test-{i:04d}"
+
+    clips = [Clip(i) for i in range(2)]
+    (root / "jobs").mkdir()
+    plan = report.Plan(str(root), dirs, ("T",), [], [], {"T": clips}, {"T": clips}, [], 0, "T", [], [], changes=changes)
+    monkeypatch.setattr("top_bringup.eval_cli.eval_bag", lambda s: f"/bags/{s}")
+    js = report.evaluation_jobs(plan)
+    assert [(j.tag, j.controller, j.episodes) for j in js] == [("T_lower_half", report.LOWER_CHANGE_ROW, 2)]
+    base = report.jobs.cache_key("T", report.LOWER_CHANGE_ROW, ["T/x/test-0000", "T/x/test-0001"], dirs)
+    assert os.path.basename(js[0].cache) != f"T_lower_half_{base}.json"  # keyed by the changed lower body
+
+    def agg(x):
+        vals = {f.name: x for f in fields(EpisodeMetrics) if f.name not in ("source_id", "success", "completed")}
+        return ({**vals, "success": 100.0 * x, "time_cost": 10 * x, "acc_upper": x, "e_g": x}, [])
+
+    done = {("T", report.LOWER_CHANGE_ROW): agg(0.5), ("T_lower_half", report.LOWER_CHANGE_ROW): agg(0.25)}
+    table = report.lower_change_table(plan, done)
+    assert "| lower body under TOP | T success % | T time s | T E_jpe upper | T E_g | T E_acc upper |" in table
+    assert "| baseline (the committed residual) | 50.0 | 5.0 | 0.5000 | 0.500 | 0.50 |" in table
+    assert "| RL with dataset M' (half the training clips) | 25.0 | 2.5 | 0.2500 | 0.250 | 0.25 |" in table

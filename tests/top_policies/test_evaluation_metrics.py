@@ -160,9 +160,10 @@ def test_the_evaluator_refuses_a_lower_body_fed_another_encoders_z():
 
 
 def test_residual_controllers_run_the_residual_lower_body_on_its_own_encoder(tmp_path):
-    """residual+<re-timer or top>: models/lower_body_residual beside the default lower body, the
-    encoder named in its policy.json (vae_mtr) in place of the default one, models/top_residual
-    for its TOP; other pairings are refused by name."""
+    """residual+<re-timer, top or an ablation>: models/lower_body_residual beside the default lower
+    body, the encoder named in its policy.json (vae_mtr) in place of the default one,
+    models/top_residual for its TOP, the ablations' folders beside them; other pairings are
+    refused by name."""
     import json
     import os
 
@@ -185,12 +186,44 @@ def test_residual_controllers_run_the_residual_lower_body_on_its_own_encoder(tmp
     assert ControllerSpec.parse("residual+fixed:0.01", **{**dirs, "encoder_dir": "/x/enc"}).encoder_dir == "/x/enc"
     (lower / "policy.json").write_text(json.dumps({"use_latent": False, "config": {"encoder": "models/vae_mtr"}}))
     assert ControllerSpec.parse("residual+fixed:0.01", **dirs).encoder_dir == str(tmp_path / "vae")
+    # the ablations: both learned parts without z, and TOP with N = 1 on the residual with z
+    (lower / "policy.json").write_text(json.dumps({"use_latent": True, "config": {"encoder": "models/vae_mtr"}}))
+    s = ControllerSpec.parse("residual+no_prior", **dirs)
+    assert (s.mode, s.uses_latent) == ("no_prior", False)
+    assert (os.path.basename(s.lower_dir), os.path.basename(s.top_dir)) == (
+        "lower_body_residual_no_prior",
+        "top_residual_no_prior",
+    )
+    s = ControllerSpec.parse("residual+no_chunk", **dirs)
+    assert (s.mode, s.horizon, s.lower_dir, s.encoder_dir) == ("no_chunk", 1, str(lower), str(tmp_path / "vae_mtr"))
+    assert os.path.basename(s.top_dir) == "top_residual_no_chunk"
     for bad in (
         "residual+stiff_stance+fixed:0.01",
-        "residual+no_prior",
         "residual+fixed_root",
         "residual+residual+top",
     ):
         with pytest.raises(ConfigError, match="residual pairs with fixed"):
             ControllerSpec.parse(bad, **dirs)
     assert os.path.basename(ControllerSpec.parse("residual+zmp_preview", **dirs).lower_dir) == "lower_body_residual"
+
+
+def test_an_encoder_swap_feeds_top_another_encoders_z_only_when_asked():
+    """TOP on a z it was not trained on is refused, unless the spec asks for the paper's encoder
+    swap (top_encoder_swap); the swap still checks the z width."""
+    import os
+    from dataclasses import replace
+
+    from tests.conftest import SynthClip
+    from top_core.errors import ModelMetadataError
+    from top_policies.evaluation.runner import ControllerSpec, Evaluator
+
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    spec = ControllerSpec(
+        "top", "top", lower="stiff_stance", top_dir=f"{root}/models/top_residual", encoder_dir=f"{root}/models/vae"
+    )
+    with pytest.raises(ModelMetadataError, match=r"TOP was trained on z of encoder \w+ \(vae_mtr\)"):
+        Evaluator(spec)
+    ev = Evaluator(replace(spec, top_encoder_swap=True))
+    assert ev.encoder.id != ev.top.encoder_id and ev.encoder.latent_dim == ev.top.latent_dim
+    log = ev.run_clip(SynthClip(3, frames=60, amp=0.05), max_time=1.0)
+    assert log.applied_dt and all(0.01 - 1e-9 <= dt <= 0.1 + 1e-9 for dt in log.applied_dt)

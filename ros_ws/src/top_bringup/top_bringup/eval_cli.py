@@ -47,6 +47,8 @@ def evaluate(
         raise ConfigError(f"payload {payload_kg} kg: payloads are evaluated in fast mode only (drop --graph)")
     if graph and push_mps:
         raise ConfigError(f"push {push_mps} m/s: pushes are evaluated in fast mode only (drop --graph)")
+    if graph and spec.top_encoder_swap:
+        raise ConfigError("--swap-top-encoder: the encoder swap is evaluated in fast mode only (drop --graph)")
     if graph:
         from top_bringup.graph_eval import run_clip_graph
 
@@ -190,6 +192,11 @@ def register(subparsers) -> None:
     p.add_argument("--lower", default=None, help="lower-body policy folder (default models/lower_body)")
     p.add_argument("--top", default=None, help="TOP policy folder (default models/top)")
     p.add_argument("--encoder", default=None, help="VAE folder (default models/vae)")
+    p.add_argument(
+        "--swap-top-encoder",
+        action="store_true",
+        help="feed TOP the z of --encoder though it was trained on another encoder's (the paper's encoder swap)",
+    )
     p.set_defaults(func=_cmd)
 
 
@@ -205,6 +212,8 @@ def _cmd(a) -> int:
     for key, value in (("lower_dir", a.lower), ("top_dir", a.top), ("encoder_dir", a.encoder)):
         if value:
             dirs[key] = os.path.abspath(value)
+    if a.swap_top_encoder:
+        dirs["top_encoder_swap"] = True
     doc = run(
         label,
         a.controller,

@@ -43,6 +43,9 @@ class ControllerSpec:
     speed_limit: float = 1.0  # rad/s (speed_limit)
     zmp_margin: float = 0.02  # m (zmp_preview)
     lookahead: float = 0.3  # s of source time (speed_limit, zmp_preview)
+    # TOP takes the z of encoder_dir though it was trained on another encoder's (of the same
+    # width): the paper's encoder swap (appendix, "Analysis of Lower-Body Policy Changes")
+    top_encoder_swap: bool = False
 
     @property
     def uses_top_policy(self) -> bool:
@@ -103,11 +106,23 @@ class ControllerSpec:
             # the learned residual over the stiff stance (models/lower_body_residual beside the
             # default lower body) on the encoder it was trained with, and its TOP when trained
             rest = text[len(RESIDUAL) + 1 :]
-            if rest.split("+")[0] in (STIFF_STANCE, RESIDUAL) or rest in ("fixed_root", "no_prior", "no_chunk"):
+            if rest.split("+")[0] in (STIFF_STANCE, RESIDUAL) or rest == "fixed_root":
                 raise ConfigError(
                     f"controller {text!r}: {RESIDUAL} pairs with fixed:<dt>, speed_limit:<V>, "
-                    "zmp_preview[:<margin>], top or top:k=<k>[:<order>] (models/top_residual)"
+                    "zmp_preview[:<margin>], top or top:k=<k>[:<order>] (models/top_residual), "
+                    "no_prior or no_chunk (their ablations)"
                 )
+            if rest == "no_prior":
+                # both learned parts without z: the residual trained with --no-latent
+                # (models/lower_body_residual_no_prior) and its TOP (models/top_residual_no_prior)
+                d = _siblings(dirs, "_residual_no_prior", ("lower_dir", "lower_body"), ("top_dir", "top"))
+                return replace(cls.parse(rest, **d), name=text)
+            if rest == "no_chunk":
+                # TOP trained with N = 1 on the residual (models/top_residual_no_chunk)
+                d = _siblings(dirs, "_residual", ("lower_dir", "lower_body"))
+                d = _siblings(d, "_residual_no_chunk", ("top_dir", "top"))
+                d = _paired_encoder(d, lower_encoder(d.get("lower_dir", "")))
+                return replace(cls.parse(rest, **d), name=text)
             d = _siblings(dirs, "_residual", ("lower_dir", "lower_body"), ("top_dir", "top"))
             d = _paired_encoder(d, lower_encoder(d.get("lower_dir", "")))
             return replace(cls.parse(rest, **d), name=text)
@@ -150,7 +165,7 @@ STIFF_TOPS = {"top": "", "no_prior": "_no_prior", "no_chunk": "_no_chunk"}
 CONTROLLER_FORMS = (
     "fixed:<dt>, speed_limit:<V rad/s>, zmp_preview[:<margin m>], top, top:k=<k>[:<order>], "
     f"no_chunk, no_prior, fixed_root, {STIFF_STANCE}+<fixed:..|speed_limit:..|zmp_preview..|top|top:k=..|"
-    f"no_prior|no_chunk>, {RESIDUAL}+<fixed:..|speed_limit:..|zmp_preview..|top|top:k=..>"
+    f"no_prior|no_chunk>, {RESIDUAL}+<fixed:..|speed_limit:..|zmp_preview..|top|top:k=..|no_prior|no_chunk>"
 )
 
 
@@ -266,6 +281,15 @@ class Evaluator:
             if lower_z:
                 rt = self.controller.runtime
                 trained_on.append((spec.lower_dir, "the lower body", rt.encoder_id, rt.encoder))
+            if top_z and spec.top_encoder_swap:
+                from top_core.errors import ModelMetadataError
+
+                trained_on = trained_on[1:]
+                if self.top.latent_dim != self.encoder.latent_dim:
+                    raise ModelMetadataError(
+                        f"{spec.top_dir}: TOP takes a {self.top.latent_dim}-d z, but the swapped-in encoder "
+                        f"{spec.encoder_dir} writes a {self.encoder.latent_dim}-d one"
+                    )
             for folder, what, want, name in trained_on:
                 if want and want != self.encoder.id:
                     from top_core.errors import ModelMetadataError
