@@ -736,7 +736,7 @@ def register(subparsers) -> None:
     p.add_argument(
         "--k-top",
         default="top",
-        choices=("top", "stiff_stance+top"),
+        choices=("top", "stiff_stance+top", "residual+top"),
         help="the TOP row whose chunk weights the k study varies",
     )
     p.add_argument("--graph-clips", type=int, default=2, help="clips of T re-run through the ROS graph (0: skip)")
