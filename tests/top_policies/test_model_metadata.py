@@ -188,9 +188,34 @@ def test_the_committed_models_verify_and_their_metadata_files_are_written_byte_f
         assert set(POLICY_REQUIRED) <= set(meta)
         write_json(str(tmp_path / "policy.json"), meta, indent=2)
         assert (tmp_path / "policy.json").read_bytes() == open(os.path.join(d, "policy.json"), "rb").read(), d
-    vae = os.path.join(ROOT, "models", "vae")
-    meta_path = os.path.join(vae, "metadata.json")
-    for name, key in (("encoder.onnx", "sha256"), ("decoder.onnx", "decoder_sha256")):
-        meta = load_verified(os.path.join(vae, name), meta_path=meta_path, hash_key=key, format="top_motion_prior/1")
-    write_json(str(tmp_path / "metadata.json"), meta, indent=1, final_newline=True)
-    assert (tmp_path / "metadata.json").read_bytes() == open(meta_path, "rb").read()
+    vaes = sorted(os.path.dirname(p) for p in glob.glob(os.path.join(ROOT, "models", "*", "metadata.json")))
+    assert os.path.join(ROOT, "models", "vae") in vaes
+    for vae in vaes:
+        meta_path = os.path.join(vae, "metadata.json")
+        for name, key in (("encoder.onnx", "sha256"), ("decoder.onnx", "decoder_sha256")):
+            fmt = "top_motion_prior/1"
+            meta = load_verified(os.path.join(vae, name), meta_path=meta_path, hash_key=key, format=fmt)
+        write_json(str(tmp_path / "metadata.json"), meta, indent=1, final_newline=True)
+        assert (tmp_path / "metadata.json").read_bytes() == open(meta_path, "rb").read(), vae
+
+
+def test_every_committed_model_comes_with_its_command_config_log_and_curves():
+    """A trained model folder (a policy.json or a VAE's metadata.json) holds the command that
+    trained it, its resolved config, its training log and its curves; the command file ends with
+    the command itself (a `top train` or `python -m top_policies` line)."""
+    found = glob.glob(os.path.join(ROOT, "models", "*", "policy.json"))
+    found += glob.glob(os.path.join(ROOT, "models", "*", "metadata.json"))
+    dirs = sorted({os.path.dirname(p) for p in found})
+    assert len(dirs) >= 3
+    for d in dirs:
+        missing = [
+            f
+            for f in ("command.txt", "config.yaml", "train_log.csv", "curves.png")
+            if not os.path.isfile(os.path.join(d, f))
+        ]
+        assert not missing, f"{d}: no {missing}"
+        lines = [ln for ln in open(os.path.join(d, "command.txt"), encoding="utf-8").read().splitlines() if ln.strip()]
+        commands = [ln for ln in lines if not ln.startswith("#")]
+        assert commands and re.match(r"(top train |python -m top_policies\.)", commands[-1]), d
+        with open(os.path.join(d, "train_log.csv"), encoding="utf-8") as f:
+            assert sum(1 for _ in f) >= 2, f"{d}/train_log.csv: no logged row"
