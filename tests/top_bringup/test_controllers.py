@@ -70,3 +70,37 @@ def test_the_controllers_encoder_replaces_the_graph_files(monkeypatch):
         ControllerSpec("fixed", "fixed", lower_dir=os.path.join(ROOT, "models", "lower_body_no_prior"))
     )
     assert "motion_encoder" not in fixed
+
+
+def test_the_default_rule_takes_the_most_t_clips_within_the_m_bound_then_ties_times_by_tilt():
+    from top_bringup.controllers import best_controller
+
+    def a(success, time_cost, e_g=0.02):
+        return {"success": success, "time_cost": time_cost, "e_g": e_g}
+
+    m = {"slow_on_m": a(100.0, 17.0), "fast": a(100.0, 15.0), "steady": a(100.0, 15.2), "lean": a(100.0, 15.0)}
+    m |= {"fixed_root": a(100.0, 15.0), "oracle_fixed": a(100.0, 15.0), "falls": a(100.0, 15.0)}
+    t = {
+        "slow_on_m": a(100.0, 10.0),  # the most T in the least time, but M beyond 16.5 s
+        "fixed_root": a(100.0, 15.0),  # the pinned base is no controller
+        "oracle_fixed": a(100.0, 20.0),  # nor is the oracle
+        "falls": a(90.0, 20.0),
+        "fast": a(100.0, 30.0, e_g=0.03),
+        "steady": a(100.0, 30.2, e_g=0.01),  # within 1 % of the fastest: a tie, the lower tilt wins
+        "lean": a(100.0, 31.0, e_g=0.001),  # 3 % slower: no tie
+    }
+    assert best_controller(t, m) == "steady"
+    assert best_controller({**t, "steady": a(100.0, 30.4, e_g=0.01)}, m) == "fast"
+    with pytest.raises(ValueError, match="no row plays M within"):
+        best_controller(t, {k: a(100.0, 20.0) for k in m})
+
+
+def test_the_default_controller_is_the_rules_pick_of_the_committed_results():
+    """DEFAULT_CONTROLLER follows docs/results/{T,M}/metrics.json (`top report`) by the rule."""
+    from top_bringup.controllers import DEFAULT_CONTROLLER, best_controller
+
+    results = {}
+    for s in ("T", "M"):
+        with open(os.path.join(ROOT, "docs", "results", s, "metrics.json"), encoding="utf-8") as f:
+            results[s] = json.load(f)["results"]
+    assert best_controller(results["T"], results["M"]) == DEFAULT_CONTROLLER

@@ -735,9 +735,9 @@ def register(subparsers) -> None:
     )
     p.add_argument(
         "--k-top",
-        default="top",
+        default="residual+top",
         choices=("top", "stiff_stance+top", "residual+top"),
-        help="the TOP row whose chunk weights the k study varies",
+        help="the TOP row whose chunk weights the k study varies (default: the committed chain's, on the residual)",
     )
     p.add_argument("--graph-clips", type=int, default=2, help="clips of T re-run through the ROS graph (0: skip)")
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1, help="worker processes")
