@@ -28,7 +28,7 @@ class Job:
     controller: str  # row text, e.g. "top", "fixed:0.01", "stiff_stance+speed_limit:1.0"
     bag: str  # motion bag whose first clips are evaluated
     episodes: int  # clips evaluated, from the first of ``bag``
-    dirs: dict  # model folders (lower_dir, top_dir, encoder_dir)
+    dirs: dict  # model folders (lower_dir, top_dir, encoder_dir), and top_encoder_swap where set
     cache: str  # path of this job's file under <out>/jobs/
     prefix: str | None  # cached job of the same row on the first clips of these, whose rows are reused
     payload_kg: float = 0.0  # mass held at each hand, unknown to every policy
