@@ -24,7 +24,6 @@ DEFAULT_CONTROLLER = "residual+speed_limit:2.0"
 # the rule's bounds: M played within this share of its original duration, and time costs on T
 # within this share of the fastest counted as equal
 M_TIME_SLACK, T_TIME_TIE = 0.10, 0.01
-SOURCE_SECONDS = 15.0  # time costs are per 15 s of source motion
 
 
 def best_controller(results_t: dict, results_m: dict) -> str:
@@ -34,13 +33,14 @@ def best_controller(results_t: dict, results_m: dict) -> str:
     controllers); time costs on T within T_TIME_TIE of the fastest of those tie, and the lower
     E_g on T wins."""
     from top_bringup.baselines import ORACLE
+    from top_policies.evaluation.metrics import SOURCE_REFERENCE_DURATION  # time costs are per this
 
     rows = [
         t
         for t, a in results_t.items()
         if t in results_m
         and t not in ("fixed_root", ORACLE)
-        and results_m[t]["time_cost"] <= SOURCE_SECONDS * (1.0 + M_TIME_SLACK)
+        and results_m[t]["time_cost"] <= SOURCE_REFERENCE_DURATION * (1.0 + M_TIME_SLACK)
     ]
     if not rows:
         raise ValueError("no row plays M within the rule's time bound: no default to pick")

@@ -272,28 +272,24 @@ class Evaluator:
         lower_z = self.controller is not None and self.controller.uses_latent
         top_z = self.top is not None and self.top.latent_dim > 0
         if spec.uses_latent and (lower_z or top_z):
+            from top_core.errors import ModelMetadataError
             from top_policies.vae.runtime import EncoderRuntime
 
             self.encoder = EncoderRuntime(spec.encoder_dir, self.robot)
             trained_on = []
-            if top_z:
-                trained_on.append((spec.top_dir, "TOP", self.top.encoder_id, self.top.meta.get("encoder")))
-            if lower_z:
-                rt = self.controller.runtime
-                trained_on.append((spec.lower_dir, "the lower body", rt.encoder_id, rt.encoder))
-            if top_z and spec.top_encoder_swap:
-                from top_core.errors import ModelMetadataError
-
-                trained_on = trained_on[1:]
+            if top_z and spec.top_encoder_swap:  # any encoder's z, of TOP's width
                 if self.top.latent_dim != self.encoder.latent_dim:
                     raise ModelMetadataError(
                         f"{spec.top_dir}: TOP takes a {self.top.latent_dim}-d z, but the swapped-in encoder "
                         f"{spec.encoder_dir} writes a {self.encoder.latent_dim}-d one"
                     )
+            elif top_z:
+                trained_on.append((spec.top_dir, "TOP", self.top.encoder_id, self.top.meta.get("encoder")))
+            if lower_z:
+                rt = self.controller.runtime
+                trained_on.append((spec.lower_dir, "the lower body", rt.encoder_id, rt.encoder))
             for folder, what, want, name in trained_on:
                 if want and want != self.encoder.id:
-                    from top_core.errors import ModelMetadataError
-
                     raise ModelMetadataError(
                         f"{folder}: {what} was trained on z of encoder {want} ({name or 'unnamed'}), but "
                         f"{spec.encoder_dir} is encoder {self.encoder.id}; pass its encoder folder (--encoder)"
