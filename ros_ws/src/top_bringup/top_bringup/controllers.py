@@ -7,6 +7,8 @@ Controller texts are the evaluation's (:class:`top_policies.evaluation.runner.Co
 
 from __future__ import annotations
 
+from top_core.errors import ConfigError
+
 # The best controller of the committed results on the nominal model (docs/results.md), by the
 # rule of :func:`best_controller` (a test holds this constant to it): the most clips of T standing
 # among the controllers that play M within 10 % of its original duration; among those, time
@@ -78,6 +80,12 @@ def node_parameters(spec) -> dict[str, dict]:
     """Parameters of the time optimizer and the lower-body node that run ``spec`` in a graph.
     The time optimizer reads /reference/clip (with z) when the lower-body policy or TOP takes z,
     and the motion encoder then runs the controller's encoder (TOP's own, see ControllerSpec)."""
+    if spec.lean and not spec.uses_lower_policy:
+        raise ConfigError(
+            f"controller {spec.name!r}: the stance lean runs in the graph under the residual policy only "
+            "(residual+lean+<...>); the stiff stance's node answers without the IMU it leans by. "
+            "Run it in fast mode (drop --graph)"
+        )
     latent = spec.uses_latent and (
         (spec.uses_lower_policy and _policy_uses_latent(spec.lower_dir))
         or (spec.uses_top_policy and _top_uses_latent(spec.top_dir))
@@ -95,7 +103,7 @@ def node_parameters(spec) -> dict[str, dict]:
             "lookahead": spec.lookahead,
             "zmp_margin": spec.zmp_margin,
         },
-        "lower_body_policy": {"model_dir": spec.lower_dir, "controller": spec.lower},
+        "lower_body_policy": {"model_dir": spec.lower_dir, "controller": spec.lower, "stance_lean": spec.lean},
     }
     if latent:
         out["motion_encoder"] = {"model_dir": spec.encoder_dir}

@@ -67,6 +67,16 @@ class CentroidalModel:
                 palm = frame.placement.act(np.asarray(robot.hand_site_offset, dtype=np.float64))
                 point = pin.Inertia(payload_kg, np.zeros(3), np.eye(3) * 1e-5)
                 self.model.appendBodyToJoint(frame.parentJoint, point, pin.SE3(np.eye(3), palm))
+        # an operational frame at each palm (the hand site): where a held object's weight acts
+        self._palms = []
+        for i, body in enumerate(robot.hand_bodies):
+            parent = self.model.getFrameId(body)
+            frame = self.model.frames[parent]
+            palm = frame.placement.act(np.asarray(robot.hand_site_offset, dtype=np.float64))
+            placement = pin.SE3(np.eye(3), palm)
+            self._palms.append(
+                self.model.addFrame(pin.Frame(f"palm_{i}", frame.parentJoint, parent, placement, pin.FrameType.OP_FRAME))
+            )
         self.data = self.model.createData()
         self.robot = robot
         self.mass = float(pin.computeTotalMass(self.model))
@@ -120,6 +130,45 @@ class CentroidalModel:
         q = self.q0.copy()
         q[self._q_idx[self._upper]] = upper_q
         return q
+
+    def measured_configuration(self, q: np.ndarray, base_quat_wxyz: np.ndarray | None = None) -> np.ndarray:
+        """Pinocchio q of the measured joints ``q`` (27,, control order) with the base at the
+        stance height and at the IMU's orientation (MuJoCo w, x, y, z; upright when None)."""
+        out = self.q0.copy()
+        out[self._q_idx] = q
+        if base_quat_wxyz is not None:
+            w, x, y, z = np.asarray(base_quat_wxyz, dtype=np.float64) / np.linalg.norm(base_quat_wxyz)
+            out[3:7] = (x, y, z, w)
+        return out
+
+    def gravity_torques(self, q_pin: np.ndarray) -> np.ndarray:
+        """Joint torques (27,, control order) that hold the model still against gravity at ``q_pin``."""
+        return np.asarray(self._pin.computeGeneralizedGravity(self.model, self.data, q_pin))[self._v_idx]
+
+    def inverse_dynamics(self, q_pin: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
+        """Joint torques (27,, control order) of the joints moving at ``dq`` and accelerating at
+        ``ddq`` (27,, control order) at ``q_pin``, the base at rest (RNEA)."""
+        v = np.zeros(self.model.nv)
+        a = np.zeros(self.model.nv)
+        v[self._v_idx] = dq
+        a[self._v_idx] = ddq
+        return np.asarray(self._pin.rnea(self.model, self.data, q_pin, v, a))[self._v_idx]
+
+    def palms(self, q_pin: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The palms' positions (2, 3; world) and the rows of their world-z Jacobians over the
+        joints (2, 27, control order): holding a weight of 1 N at palm h takes the joint torques
+        ``jz[h]`` beyond :meth:`gravity_torques`."""
+        pin = self._pin
+        pin.computeJointJacobians(self.model, self.data, q_pin)
+        pin.updateFramePlacements(self.model, self.data)
+        pos = np.array([self.data.oMf[f].translation for f in self._palms])
+        jz = np.array(
+            [
+                pin.getFrameJacobian(self.model, self.data, f, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[2, self._v_idx]
+                for f in self._palms
+            ]
+        )
+        return pos, jz
 
     def com(self, upper_q: np.ndarray) -> np.ndarray:
         return np.array(self._pin.centerOfMass(self.model, self.data, self.configuration(upper_q)))

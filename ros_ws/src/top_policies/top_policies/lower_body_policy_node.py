@@ -7,6 +7,9 @@ leg pose and logs the reason.
 
 ``controller: stiff_stance`` is the no-learning baseline: every tick is answered at once with the
 default leg pose at the robot module's stiff hold gains.
+
+``stance_lean: true`` adds top_core.lean's ankle-pitch lean to the policy's leg targets every
+control tick, from the state's positions, velocities and efforts and the matched IMU.
 """
 
 from __future__ import annotations
@@ -15,8 +18,11 @@ import time
 from collections import deque
 from dataclasses import dataclass
 
+import numpy as np
 from sensor_msgs.msg import Imu, JointState
 
+from top_core.errors import ConfigError
+from top_core.lean import StanceLean
 from top_core.retiming import policy_decimation
 from top_core.robots import get_robot
 from top_core.ticks import TickSync
@@ -50,6 +56,11 @@ class LowerBodyParams:
         0.1,
     )
     stale_timeout: float = param(0.1, "sim s after which /imu or /top/target is stale: hold", 0.0, 10.0)
+    stance_lean: bool = param(
+        False,
+        "lean the stance about the ankles so that the static CoM, with the payload the arms' "
+        "/joint_states efforts reveal, stays over the feet (top_core.lean; controller policy only)",
+    )
 
 
 class LowerBodyPolicy(TopNode):
@@ -64,6 +75,14 @@ class LowerBodyPolicy(TopNode):
         self._last_legs: list[float] = []
         if p.controller == "policy":
             self.controller = LowerBodyController(LowerBodyRuntime(p.model_dir, self.robot, policy_period), self.robot)
+        self.lean = None
+        if p.stance_lean:
+            if self.controller is None:
+                raise ConfigError(
+                    f"stance_lean: runs under controller 'policy' only (got {p.controller!r}): the "
+                    "stiff stance answers from the state's stamp alone and has no IMU to lean by"
+                )
+            self.lean = StanceLean(self.robot, p.control_period)
         self.names = list(self.robot.joint_names)
         self.legs = list(self.robot.leg_joint_names)
         self.upper = list(self.robot.upper_joint_names)
@@ -218,6 +237,9 @@ class LowerBodyPolicy(TopNode):
                 if self._phase == 0:  # the policy's own tick; in between its command holds
                     self._last_legs = self.controller.step(q, dq, quat, gyro, tq, tdq, ori, z).tolist()
                 legs = self._last_legs
+                if self.lean is not None:  # every control tick, as the simulator's torques change
+                    tau = named_joint_array("joint_states.effort", js.name, js.effort, self.names)
+                    legs = (np.asarray(legs) + self.lean.update(q, dq, tau, quat)).tolist()
                 self._phase = (self._phase + 1) % self.decimation
                 self.accept()
             except Exception as e:
@@ -232,6 +254,8 @@ class LowerBodyPolicy(TopNode):
             self.set_state(f"holding: {reason}" if reason else "running")
         if reason:
             self.controller.reset()
+            if self.lean is not None:
+                self.lean.reset()
             self._phase = 0
         if reason:
             gains = {"kp": self.hold_kp, "kd": self.hold_kd}

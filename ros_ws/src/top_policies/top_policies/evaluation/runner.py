@@ -6,7 +6,9 @@ Controllers (``--controller``): ``fixed:<dt>``, ``top``, ``no_chunk``, ``no_prio
 (base pinned, the upper body tracks the reference at the original speed: the accuracy reference),
 the baseline re-timers ``speed_limit:<V>`` and ``zmp_preview[:<margin>]``, and any of fixed /
 speed_limit / zmp_preview on the ``stiff_stance+`` lower body (no learning: the legs held at the
-stance with the robot module's stiff hold gains).
+stance with the robot module's stiff hold gains). ``residual+lean+<...>`` and
+``stiff_stance+lean+<...>`` add the stance lean (top_core.lean: the body leaned about the ankles
+so that the static CoM, with the payload the arms' torques reveal, stays over the feet).
 """
 
 from __future__ import annotations
@@ -46,6 +48,8 @@ class ControllerSpec:
     # TOP takes the z of encoder_dir though it was trained on another encoder's (of the same
     # width): the paper's encoder swap (appendix, "Analysis of Lower-Body Policy Changes")
     top_encoder_swap: bool = False
+    # the stance lean under the lower body (top_core.lean): residual or stiff stance only
+    lean: bool = False
 
     @property
     def uses_top_policy(self) -> bool:
@@ -79,6 +83,18 @@ class ControllerSpec:
 
     @classmethod
     def parse(cls, text: str, **dirs) -> ControllerSpec:
+        for lower in (STIFF_STANCE, RESIDUAL):
+            head = f"{lower}+{LEAN}+"
+            if text.startswith(head):
+                rest = text[len(head) :]
+                if rest.split("+")[0] in (STIFF_STANCE, RESIDUAL, LEAN):
+                    raise ConfigError(f"controller {text!r}: {head} pairs with what {lower}+ pairs with, once")
+                return replace(cls.parse(f"{lower}+{rest}", **dirs), name=text, lean=True)
+        if text.startswith(f"{LEAN}+"):
+            raise ConfigError(
+                f"controller {text!r}: the stance lean goes under a stance-holding lower body: "
+                f"{STIFF_STANCE}+{LEAN}+<...> or {RESIDUAL}+{LEAN}+<...>"
+            )
         if text.startswith(f"{STIFF_STANCE}+"):
             rest = text[len(STIFF_STANCE) + 1 :]
             if rest in STIFF_TOPS or rest.startswith("top:"):
@@ -159,13 +175,15 @@ class ControllerSpec:
 
 STIFF_STANCE = "stiff_stance"
 RESIDUAL = "residual"
+LEAN = "lean"
 # the TOPs trained on the stiff stance: controller text after "stiff_stance+" -> folder suffix
 # after models/top_stiff
 STIFF_TOPS = {"top": "", "no_prior": "_no_prior", "no_chunk": "_no_chunk"}
 CONTROLLER_FORMS = (
     "fixed:<dt>, speed_limit:<V rad/s>, zmp_preview[:<margin m>], top, top:k=<k>[:<order>], "
     f"no_chunk, no_prior, fixed_root, {STIFF_STANCE}+<fixed:..|speed_limit:..|zmp_preview..|top|top:k=..|"
-    f"no_prior|no_chunk>, {RESIDUAL}+<fixed:..|speed_limit:..|zmp_preview..|top|top:k=..|no_prior|no_chunk>"
+    f"no_prior|no_chunk>, {RESIDUAL}+<fixed:..|speed_limit:..|zmp_preview..|top|top:k=..|no_prior|no_chunk>, "
+    f"{STIFF_STANCE}+{LEAN}+<...>, {RESIDUAL}+{LEAN}+<...>"
 )
 
 
@@ -303,6 +321,11 @@ class Evaluator:
         )
         kp, kd = self.robot.gains(gains)
         self._gains = {"kp": kp, "kd": kd} if gains != "policy" else {}
+        self.lean = None
+        if spec.lean:
+            from top_core.lean import StanceLean
+
+            self.lean = StanceLean(self.robot, base.control_period)
 
     def _core(self) -> TimeOptimizerCore:
         s = self.spec
@@ -322,6 +345,8 @@ class Evaluator:
             self.controller.reset()
         if self.top is not None:
             self.top.reset()
+        if self.lean is not None:
+            self.lean.reset()
         core = self._core()
         z = clip_latents(self.encoder, clip.positions, clip.velocities) if self.encoder is not None else None
         names = list(clip.joint_names)
@@ -352,6 +377,10 @@ class Evaluator:
                     target.orientation_6d,
                     target.latent,
                 )
+            else:
+                q_cmd[leg] = robot.default_positions[leg]
+            if self.lean is not None:
+                q_cmd[leg] += self.lean.update(st.q, st.dq, st.tau, st.base_quat)
             sim.set_command(all_names, q_cmd, dq_cmd, **self._gains)
             if push_t is not None and sim.time >= push_t and rec.log.push_at is None:
                 sim.push(delta_velocity=push_dv)
