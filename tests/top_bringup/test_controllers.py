@@ -104,3 +104,15 @@ def test_the_default_controller_is_the_rules_pick_of_the_committed_results():
         with open(os.path.join(ROOT, "docs", "results", s, "metrics.json"), encoding="utf-8") as f:
             results[s] = json.load(f)["results"]
     assert best_controller(results["T"], results["M"]) == DEFAULT_CONTROLLER
+
+
+def test_the_stance_lean_reaches_the_lower_body_node_under_the_residual_only():
+    from top_bringup.controllers import parse
+    from top_core.errors import ConfigError
+
+    lower = node_parameters(parse("residual+lean+speed_limit:2.0", str(ROOT)))["lower_body_policy"]
+    assert lower["stance_lean"] is True and lower["controller"] == "policy"
+    assert lower["model_dir"].endswith("models/lower_body_residual")
+    assert node_parameters(parse("residual+speed_limit:2.0", str(ROOT)))["lower_body_policy"]["stance_lean"] is False
+    with pytest.raises(ConfigError, match="stance lean runs in the graph under the residual policy only"):
+        node_parameters(parse("stiff_stance+lean+fixed:0.01", str(ROOT)))

@@ -216,6 +216,58 @@ def test_lower_body_policy_commands_legs_and_holds_on_bad_input(ctx, tiny_lower_
         h.close()
 
 
+def test_lower_body_policy_with_the_stance_lean_adds_it_to_both_ankle_pitches(ctx, tiny_lower_policy):
+    """stance_lean: the policy's leg targets plus top_core.lean's offsets, computed from the state's
+    efforts (here: the model's own static torques of the stance with 3 kg a hand); a state with no
+    efforts is held, by name; the lean is refused under the stiff stance."""
+    import numpy as np
+
+    from top_core.errors import ConfigError
+    from top_core.lean import StanceLean
+    from top_policies.lower_body_policy_node import LowerBodyPolicy
+
+    reference = StanceLean(ROBOT, 0.02)
+    q = ROBOT.default_positions.copy()
+    for side in ("left", "right"):  # both arms reaching forward and down
+        q[ROBOT.joint_names.index(f"{side}_shoulder_pitch_joint")] = -0.3
+        q[ROBOT.joint_names.index(f"{side}_elbow_joint")] = 1.2
+    qp = reference.model.measured_configuration(q)
+    _, jz = reference.model.palms(qp)
+    tau = reference.model.gravity_torques(qp) + 3.0 * 9.81 * jz.sum(axis=0)
+    nodes = {}
+    for lean in (False, True):  # one node at a time: an idle one would queue the other's inputs
+        node = nodes[lean] = LowerBodyPolicy(
+            context=ctx,
+            parameter_overrides=[Parameter("model_dir", value=tiny_lower_policy), Parameter("stance_lean", value=lean)],
+        )
+        h = Harness(ctx, node)
+        try:
+            cmds, tick = lower_body_io(h)
+            for i in range(3):
+                state = joint_state(0.02 * i)
+                state.position, state.effort = q.tolist(), tau.tolist()
+                tick(state, 0.02 * i)
+                h.spin_until(lambda i=i: len(cmds) == i + 1, what=f"leg command {i}")
+                expected = reference.update(q, np.zeros(27), tau, [1.0, 0, 0, 0]).copy() if lean else 0
+                nodes[lean].commands = [*getattr(nodes[lean], "commands", []), (cmds[-1].position, expected)]
+            if lean:
+                tick(joint_state(0.06), 0.06)  # no efforts: nothing to lean by
+                h.spin_until(lambda: len(cmds) == 4, what="hold command")
+                assert "joint_states.effort" in node.state and node.messages_rejected == 1
+        finally:
+            h.close()
+    names = [ROBOT.joint_names[i] for i in ROBOT.leg_indices]
+    pitch = [names.index("left_ankle_pitch_joint"), names.index("right_ankle_pitch_joint")]
+    for (plain, _), (leaned, offsets) in zip(nodes[False].commands, nodes[True].commands, strict=True):
+        assert np.asarray(leaned) - np.asarray(plain) == pytest.approx(offsets, abs=1e-9)
+        assert offsets[pitch[0]] > 0.0 and np.count_nonzero(offsets) == 2
+    with pytest.raises(ConfigError, match="stance_lean: runs under controller 'policy' only"):
+        LowerBodyPolicy(
+            context=ctx,
+            parameter_overrides=[Parameter("controller", value="stiff_stance"), Parameter("stance_lean", value=True)],
+        )
+
+
 def test_lower_body_policy_at_half_its_period_runs_the_policy_every_other_tick_and_holds_between(
     ctx, tiny_lower_policy
 ):

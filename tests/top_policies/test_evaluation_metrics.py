@@ -227,3 +227,55 @@ def test_an_encoder_swap_feeds_top_another_encoders_z_only_when_asked():
     assert ev.encoder.id != ev.top.encoder_id and ev.encoder.latent_dim == ev.top.latent_dim
     log = ev.run_clip(SynthClip(3, frames=60, amp=0.05), max_time=1.0)
     assert log.applied_dt and all(0.01 - 1e-9 <= dt <= 0.1 + 1e-9 for dt in log.applied_dt)
+
+
+def test_the_stance_lean_parses_under_the_residual_and_the_stiff_stance_only(tmp_path):
+    """``<residual|stiff_stance>+lean+<what that lower body pairs with>``: the same spec as without
+    the lean, lean on, the row's own name; the lean elsewhere, or twice, is refused by name."""
+    import json
+
+    from top_core.errors import ConfigError
+    from top_policies.evaluation.runner import ControllerSpec
+
+    lower = tmp_path / "lower_body_residual"
+    lower.mkdir()
+    (lower / "policy.json").write_text(json.dumps({"use_latent": True, "config": {"encoder": "models/vae_mtr"}}))
+    dirs = {"lower_dir": str(tmp_path / "lower_body"), "top_dir": str(tmp_path / "top"), "encoder_dir": "x"}
+    for base in ("residual+top", "residual+speed_limit:3.0", "stiff_stance+fixed:0.01", "stiff_stance+top"):
+        plain = ControllerSpec.parse(base, **dirs)
+        head, rest = base.split("+", 1)
+        leaned = ControllerSpec.parse(f"{head}+lean+{rest}", **dirs)
+        assert leaned.lean and not plain.lean and leaned.name == f"{head}+lean+{rest}"
+        assert leaned == plain.__class__(**{**plain.__dict__, "lean": True, "name": leaned.name})
+    for bad, why in (
+        ("lean+top", "stance-holding lower body"),
+        ("residual+lean+lean+top", "once"),
+        ("residual+lean+stiff_stance+top", "once"),
+        ("residual+lean+fixed_root", "residual pairs with"),
+    ):
+        with pytest.raises(ConfigError, match=why):
+            ControllerSpec.parse(bad, **dirs)
+
+
+def test_the_stance_lean_holds_a_reach_with_3_kg_a_hand_that_the_residual_alone_drops():
+    """Set M's first reach clip with 3 kg at each palm, the default's timing: the residual alone
+    falls (its static CoM leaves the feet), with the stance lean it stands, having read the
+    payload off the arms' torques and leaned back."""
+    from tests.conftest import ROOT
+    from top_motion.bag import load_clips
+    from top_policies.evaluation.runner import ControllerSpec, Evaluator, default_dirs
+    from top_sim_bridge.config import SimConfig
+
+    clip = load_clips(f"{ROOT}/bags/eval_M")[0]
+    assert clip.source_id == "M/reach/test-0000"
+    leans = []
+    outcome = {}
+    for text in ("residual+speed_limit:2.0", "residual+lean+speed_limit:2.0"):
+        ev = Evaluator(ControllerSpec.parse(text, **default_dirs(str(ROOT))), SimConfig(payload_kg=3.0))
+        hook = (lambda sim, ev=ev: leans.append((ev.lean.lean, *ev.lean.payload_kg))) if ev.lean else None
+        outcome[text] = ev.run_clip(clip, on_tick=hook)
+    assert outcome["residual+speed_limit:2.0"].fell_at is not None
+    assert outcome["residual+lean+speed_limit:2.0"].fell_at is None
+    lean = np.array(leans)
+    assert np.median(lean[:, 1:], axis=0) == pytest.approx([3.0, 3.0], abs=0.2)
+    assert lean[:, 0].max() > 0.08  # leaned back several degrees at the reach's far end

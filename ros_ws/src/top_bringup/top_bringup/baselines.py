@@ -2,7 +2,8 @@
 
 - Re-timer sweeps on **training** clips (never the evaluation bags): ``speed_limit:V`` on the
   learned lower body, ``stiff_stance+speed_limit:V`` (no learning anywhere),
-  ``residual+speed_limit:V`` (the learned residual over the stiff stance) and
+  ``residual+speed_limit:V`` (the learned residual over the stiff stance),
+  ``residual+lean+speed_limit:V`` (the same with the stance lean, top_core.lean) and
   ``zmp_preview:margin``. Per family the rule below picks an operating point, and that point and
   its grid neighbours are evaluated on the evaluation bags.
 - ``oracle_fixed``: per clip, the smallest dt of ``ORACLE_GRID`` whose fixed-dt run stands. It
@@ -22,11 +23,14 @@ SPEED_GRID = (0.5, 0.65, 0.8, 1.0, 1.2, 1.5)
 STIFF_SPEED_GRID = (0.65, 0.8, 1.0, 1.2, 1.5)
 # the learned residual over the stiff stance stands faster motion (docs/lower_recipes.md, L3)
 RESIDUAL_SPEED_GRID = (1.0, 1.5, 2.0, 2.5, 3.0)
+# ... and faster still with the stance lean under it (top_core.lean)
+LEAN_SPEED_GRID = (2.0, 2.5, 3.0, 4.0, 5.0)
 ZMP_MARGINS = (0.02, 0.04, 0.05, 0.06)
 FAMILIES = {
     "speed_limit": tuple(f"speed_limit:{v}" for v in SPEED_GRID),
     "stiff_stance+speed_limit": tuple(f"stiff_stance+speed_limit:{v}" for v in STIFF_SPEED_GRID),
     "residual+speed_limit": tuple(f"residual+speed_limit:{v}" for v in RESIDUAL_SPEED_GRID),
+    "residual+lean+speed_limit": tuple(f"residual+lean+speed_limit:{v}" for v in LEAN_SPEED_GRID),
     # larger margins are slower: ordered fastest first like the speed grids
     "zmp_preview": tuple(f"zmp_preview:{m}" for m in ZMP_MARGINS),
 }

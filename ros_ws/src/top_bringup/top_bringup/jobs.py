@@ -75,6 +75,8 @@ def controller_settings(spec) -> list:
         )
     if spec.lower != "policy":
         out.append({"lower": spec.lower})
+    if spec.lean:
+        out.append({"lean": True})
     if spec.top_encoder_swap and spec.uses_top_policy:
         out.append({"top_encoder_swap": True})
     return out

@@ -35,6 +35,12 @@ RESIDUAL_ROWS = (
     "residual+top",
     "residual+no_prior",
     "residual+no_chunk",
+    # the residual with the stance lean under it (top_core.lean), and TOP of the residual over it
+    # (models/top_residual, not retrained)
+    "residual+lean+fixed:0.01",
+    "residual+lean+fixed:0.03",
+    "residual+lean+fixed:0.05",
+    "residual+lean+top",
 )
 TRAINING_BAGS = {"T": ("cache/datasets/T_train", 200), "M": ("cache/datasets/M_train", 300)}
 K_VALUES = (0.0, 0.2, 0.5, 0.8, 1.5, 3.0)
@@ -51,7 +57,12 @@ PUSHES = (0.5, 1.0)
 ROBUSTNESS = {"payload": (PAYLOADS, "kg", "payload_kg"), "push": (PUSHES, "m/s", "push_mps")}
 # the lower bodies compared at every fixed dt of both sets in the lower-body table (the balance
 # policy must beat the stiff stance at every speed): the row prefix of each
-LOWER_BODY_PREFIXES = {"stiff stance (no learning)": "stiff_stance+", "committed policy": "", "residual": "residual+"}
+LOWER_BODY_PREFIXES = {
+    "stiff stance (no learning)": "stiff_stance+",
+    "committed policy": "",
+    "residual": "residual+",
+    "residual with the stance lean": "residual+lean+",
+}
 FIXED_DTS = (0.01, 0.03, 0.05)
 # the paper's "Analysis of Lower-Body Policy Changes" (appendix, tab:top_dependency): TOP of the
 # residual chain (models/top_residual, not retrained) over lower bodies it was not trained with.
@@ -136,13 +147,16 @@ def best_k(results: dict) -> tuple[float, str] | None:
 
 
 def robustness_rows(rows: list[str], picks: list[str]) -> list[str]:
-    """The rows of the payload study: the learned stack, its no-learning rival, the default
-    controller (the stiff stance's speed limit) and the speed-limit pick on the learned lower
-    body, at their nominal operating points (the other picks add hours of CPU and no lower body)."""
+    """The rows of the robustness studies: each TOP (on the soft-gain policy, the stiff stance,
+    the residual, the residual with the stance lean), the fixed dt 0.05 of the first two, the
+    default controller and the speed-limit picks of the soft-gain policy and the lean residual, at
+    their nominal operating points (the other picks add hours of CPU and no lower body)."""
     from top_bringup.controllers import DEFAULT_CONTROLLER
 
-    fixed = ("fixed:0.05", "stiff_stance+fixed:0.05", "top", "stiff_stance+top", DEFAULT_CONTROLLER)
-    learned_speed_limit = [t for t in picks if t.startswith("speed_limit:")]
+    fixed = ("fixed:0.05", "stiff_stance+fixed:0.05", "top", "stiff_stance+top", "residual+top", "residual+lean+top")
+    fixed += (DEFAULT_CONTROLLER,)
+    # the learned lower bodies' speed-limit picks (the soft-gain policy's, the lean residual's)
+    learned_speed_limit = [t for t in picks if t.startswith(("speed_limit:", "residual+lean+speed_limit:"))]
     return list(dict.fromkeys([t for t in (*fixed, *learned_speed_limit) if t in rows]))
 
 
