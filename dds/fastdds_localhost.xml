@@ -9,6 +9,10 @@
   - Unicast discovery: initial peers and metatraffic on 127.0.0.1. maxInitialPeersRange
     covers up to 32 participants per domain (the default 4 would leave participants 5+
     unable to discover each other).
+  - Writers announce what they hold (heartbeat) every 0.1 s instead of Fast DDS's 3 s: a
+    reliable sample lost on the way (a shared-memory queue full while its reader is starved
+    of CPU) is re-sent within 0.1 s, so a lockstep tick or a stopping recorder's drain does
+    not wait seconds for it.
 -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
@@ -47,5 +51,11 @@
         </defaultUnicastLocatorList>
       </rtps>
     </participant>
+
+    <data_writer profile_name="top_writer" is_default_profile="true">
+      <times>
+        <heartbeatPeriod><sec>0</sec><nanosec>100000000</nanosec></heartbeatPeriod>
+      </times>
+    </data_writer>
   </profiles>
 </dds>

@@ -214,3 +214,23 @@ def test_a_bag_reads_with_the_definitions_it_was_written_with():
     assert all(0.0 < t.applied_dt <= 0.1 and t.slow_factor == pytest.approx(t.applied_dt / 0.01) for t in live)
     heads = [t.playhead for t in live if t.source_id == live[0].source_id]
     assert heads == sorted(heads) and heads[-1] > heads[0]
+
+
+def test_the_end_state_is_the_status_of_the_tick_the_motion_was_executed_on_or_none():
+    """The summary's end state: the first fallen status; else exactly the status of the tick that
+    reported the motion executed (never a later one, whose hash depends on when the graph
+    stopped, nor the last one recorded before it); a missing one is named, not replaced."""
+    from types import SimpleNamespace as S
+
+    from top_bringup.scripted_teleop import end_status
+
+    status = [S(sim_time=0.02 * i, fallen=False, state_hash=f"h{i}") for i in range(10)]
+    end, note = end_status(status, False, round(0.1 * 1e9))
+    assert (end.state_hash, note) == ("h5", "")
+    missing = [s for s in status if s.state_hash != "h5"]
+    end, note = end_status(missing, False, round(0.1 * 1e9))
+    assert end is None and "t = 0.100 s" in note and "not recorded" in note
+    fallen = status[:3] + [S(sim_time=0.06, fallen=True, state_hash="f")] + status[4:]
+    assert end_status(fallen, True, None) == (fallen[3], "")
+    end, note = end_status(status, False, None)
+    assert end is status[-1] and "never reported executed" in note

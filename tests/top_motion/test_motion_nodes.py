@@ -299,6 +299,60 @@ def test_recorder_process_closes_its_bag_on_ctrl_c(ctx, tmp_path):
     src.destroy_node()
 
 
+def test_a_recorder_stopped_while_behind_records_what_was_sent_before_the_stop(ctx, tmp_path):
+    """A bag_recorder process frozen (SIGSTOP: a reader starved of CPU) while N messages are
+    published, then woken and stopped in the same instant (SIGCONT, SIGINT: a graph ending while
+    its recorder lags) still writes all N: it drains what was sent before it closes the bag."""
+    import signal
+
+    n = 300
+    exe = os.path.join(os.path.dirname(sys.executable), "bag_recorder")
+    out = tmp_path / "rec"
+    proc = subprocess.Popen(
+        [exe, "--ros-args", "-p", "topics:=[/reference/motion]", "-p", f"output:={out}"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.STDOUT,
+        text=True,
+        start_new_session=True,
+        env=dict(os.environ),
+    )
+    try:
+        src = rclpy.create_node("test_source", context=ctx)
+        pub = src.create_publisher(MotionFrame, "/reference/motion", qos.REFERENCE)
+        states: list[str] = []
+        src.create_subscription(NodeStatus, "/bag_recorder/status", lambda m: states.append(m.state), qos.STATUS)
+        ex = SingleThreadedExecutor(context=ctx)
+        ex.add_node(src)
+        assert spin_until(ex, lambda: pub.get_subscription_count() >= 1, timeout=30), "recorder never subscribed"
+        assert spin_until(ex, lambda: any(s.startswith("recording") for s in states), timeout=30), states[-3:]
+        proc.send_signal(signal.SIGSTOP)
+        c = sine_clip("X/test/00", n)
+        for i in range(n):
+            pub.publish(
+                MotionFrame(
+                    source_id="X/test/00",
+                    frame_index=i,
+                    source_time=i * 0.01,
+                    last_frame=i == n - 1,
+                    joint_names=list(UPPER),
+                    position=c.positions[i].tolist(),
+                    velocity=c.velocities[i].tolist(),
+                )
+            )
+        proc.send_signal(signal.SIGCONT)
+        proc.send_signal(signal.SIGINT)
+        log, _ = proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, log
+    assert f"received {n}, written {n}, lost 0" in log, log[-2000:]
+    (clip,) = load_clips(out)
+    assert np.array_equal(clip.positions, c.positions)
+    ex.shutdown()
+    src.destroy_node()
+
+
 def test_recorder_on_sim_time_discovers_a_publisher_that_appears_while_the_clock_stands(ctx, tmp_path):
     """The start-up hang: in a lockstep graph sim time stands at 0 until every node has
     answered, and the bag player waits for the recorder's subscription. A recorder whose

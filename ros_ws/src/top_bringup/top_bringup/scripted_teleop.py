@@ -179,6 +179,25 @@ def calibration_result(bag: str) -> dict:
     return {"calibrated": False, "note": states[-1] if states else "no /teleop/status message"}
 
 
+# a /sim/status belongs to a tick when its sim time is the tick's stamp to within this (ns; ticks
+# are 10-20 ms apart)
+SAME_TICK_NS = 1_000_000
+
+
+def end_status(status: list, fell: bool, done_ns: int | None) -> tuple[object | None, str]:
+    """The /sim/status of the session's end and a note ('' when found): the first fallen one, else
+    the one of the tick the motion was executed on (exactly that tick: a later one would make the
+    hash depend on when the graph stopped), else the last one recorded."""
+    if fell:
+        return next(x for x in status if x.fallen), ""
+    if done_ns is None:
+        return (status[-1], "the motion was never reported executed: the last status") if status else (None, "")
+    end = next((x for x in status if abs(round(x.sim_time * 1e9) - done_ns) < SAME_TICK_NS), None)
+    if end is None:
+        return None, f"/sim/status of the tick the motion was executed on (t = {done_ns * 1e-9:.3f} s) was not recorded"
+    return end, ""
+
+
 def session_summary(bag: str, max_lag: float) -> dict:
     """The figures of any recorded session (no assumption about the operator's motion). A session
     whose reference never reached the robot raises ValueError (see :func:`failed_session_summary`)."""
@@ -191,14 +210,7 @@ def session_summary(bag: str, max_lag: float) -> dict:
     dt = np.array([m.applied_dt for m in live])
     lag = np.array([m.lag for m in live])
     fell_at = next((s.sim_time for s in status if s.fallen), None)
-    end = next(
-        (
-            x
-            for x in status
-            if fell_at is not None and x.fallen or done_ns is not None and round(x.sim_time * 1e9) >= done_ns
-        ),
-        status[-1] if status else None,
-    )
+    end, end_note = end_status(status, fell_at is not None, done_ns)
     window = fastest_window(read_topic_or(bag, "/reference/motion", []))
     in_window = (
         np.array([m.source_id == window[0] and window[1] - 1e-9 <= m.playhead <= window[2] + 1e-9 for m in live])
@@ -213,6 +225,7 @@ def session_summary(bag: str, max_lag: float) -> dict:
         "operator_time_executed": float(max(m.playhead for m in live)),
         "motion_executed_at_sim_time": None if done_ns is None else done_ns * 1e-9,
         "state_hash_at_end_of_motion": end.state_hash if end is not None else "",
+        "state_hash_note": end_note,
         "stood_throughout": fell_at is None,
         "fell_at_sim_time": fell_at,
         "dt_mean": float(dt.mean()),

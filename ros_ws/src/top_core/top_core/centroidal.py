@@ -79,6 +79,7 @@ class CentroidalModel:
             )
         self.data = self.model.createData()
         self.robot = robot
+        self.payload_kg = float(payload_kg)
         self.mass = float(pin.computeTotalMass(self.model))
         # control order -> pinocchio q / v addresses (the free flyer takes q[0:7], v[0:6])
         self._q_idx = np.array([self.model.joints[self.model.getJointId(n)].idx_q for n in robot.joint_names])

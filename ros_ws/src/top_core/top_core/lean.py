@@ -60,11 +60,24 @@ def _smoothing(time_constant: float, period: float) -> float:
 class StanceLean:
     """Ankle-pitch offsets (12,, leg order) that lean the stance over its feet; see the module doc."""
 
-    def __init__(self, robot: RobotDescription, control_period: float, config: LeanConfig | None = None):
+    def __init__(
+        self,
+        robot: RobotDescription,
+        control_period: float,
+        config: LeanConfig | None = None,
+        model: CentroidalModel | None = None,
+    ):
+        """``model``: a CentroidalModel of ``robot`` without payload to share (a batch of leans
+        runs one after the other on one pinocchio model); default: its own."""
         check_range("control_period", control_period, 1e-4, 1.0)
         self.config = config or LeanConfig()
         self.robot = robot
-        self.model = CentroidalModel(robot)
+        if model is not None and (model.robot.name != robot.name or model.payload_kg != 0.0):
+            raise ValueError(
+                f"stance lean: the shared model is {model.robot.name}'s with {model.payload_kg} kg a hand; "
+                f"expected {robot.name}'s without payload (the lean estimates the payload itself)"
+            )
+        self.model = model or CentroidalModel(robot)
         names = list(robot.joint_names)
         legs = list(robot.leg_indices)
         self._ankle_pitch = [legs.index(names.index(f"{s}_ankle_pitch_joint")) for s in ("left", "right")]

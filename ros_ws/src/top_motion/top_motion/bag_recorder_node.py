@@ -86,6 +86,10 @@ def subscription_qos(publishers) -> tuple[QoSProfile, str]:
 
 
 class BagRecorder(TopNode):
+    # s a stopped recorder goes on taking what its publishers sent before they stopped (well
+    # inside the launcher's 5 s between SIGINT and SIGTERM; top_ros.node.run_group)
+    stop_drain = 2.0
+
     def __init__(self, **kwargs):
         super().__init__("bag_recorder", **kwargs)
         p = self.params = declare(self, BagRecorderParams)
@@ -278,10 +282,15 @@ class BagRecorder(TopNode):
         self.finish()
         return super().destroy_node()
 
+    def drain_progress(self) -> int:
+        """Messages taken so far: the stop's drain (top_ros.node.run_group) waits for it to stand still."""
+        return sum(self.received.values())
+
 
 def main(args=None) -> None:
-    # NOTE: rclpy's signal handler turns SIGINT and SIGTERM into a shutdown; run() then calls
-    # destroy_node(), which closes and renames the bag. Only SIGKILL leaves the hidden partial.
+    # NOTE: SIGINT and SIGTERM start a drain (run_group, BagRecorder.stop_drain): the messages
+    # already delivered are recorded, then destroy_node() closes and renames the bag. Only
+    # SIGKILL leaves the hidden partial.
     raise SystemExit(run(BagRecorder, args))
 
 

@@ -73,6 +73,20 @@ class TopNode(Node):
         self._status_pub.publish(msg)
 
 
+def _drain(executor, nodes: list[Node], deadline: float) -> None:
+    """Spin until the nodes' drain_progress() stands still for DRAIN_QUIET s, or ``deadline``."""
+
+    def progress() -> int:
+        return sum(int(n.drain_progress()) for n in nodes if hasattr(n, "drain_progress"))
+
+    last, quiet_since = progress(), time.monotonic()
+    while rclpy.ok() and time.monotonic() < deadline and time.monotonic() - quiet_since < DRAIN_QUIET:
+        executor.spin_once(timeout_sec=0.02)
+        now = progress()
+        if now != last:
+            last, quiet_since = now, time.monotonic()
+
+
 def _executor(options: RuntimeOptions):
     if options.executor == "events":
         from rclpy.experimental import EventsExecutor
@@ -86,13 +100,35 @@ def run(factory: Callable[[], Node], args=None) -> int:
     return run_group([factory], args)
 
 
+# a drain ends once the nodes' drain_progress() has not moved for this long (s)
+DRAIN_QUIET = 0.2
+
+
 def run_group(factories: Sequence[Callable[[], Node]], args=None) -> int:
     """Build the nodes, spin them on one executor until each is done (or the context shuts down),
-    clean up on any exit; the exit code is the first non-zero one of the nodes."""
+    clean up on any exit; the exit code is the first non-zero one of the nodes.
+
+    When a factory has a ``stop_drain`` of ``drain`` > 0 s (a recorder's class), SIGINT and SIGTERM
+    do not shut the context down at once: the nodes go on taking the messages already delivered
+    to them (their publishers, stopped by the same signal, sent them before they stopped) until
+    their ``drain_progress()`` counts stand still for DRAIN_QUIET s, or ``drain`` s have passed,
+    and only then are they destroyed. Without it, what a reader starved of CPU had not yet taken
+    is lost with the process."""
     options = RuntimeOptions.from_env()
     for warning in apply_scheduling(options):  # before rclpy.init: its threads inherit the policy
         print(f"[{getattr(factories[0], '__name__', 'node')}] warning: {warning}", file=sys.stderr, flush=True)
-    rclpy.init(args=args if args is not None else sys.argv)
+    stop_requested: list[float] = []
+    drain = max(float(getattr(f, "stop_drain", 0.0)) for f in factories)
+    if drain > 0.0:
+        import signal
+
+        from rclpy.signals import SignalHandlerOptions
+
+        rclpy.init(args=args if args is not None else sys.argv, signal_handler_options=SignalHandlerOptions.NO)
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, lambda *_: stop_requested.append(time.monotonic()))
+    else:
+        rclpy.init(args=args if args is not None else sys.argv)
     exit_with_launcher()  # started by the launcher: end with it, even if it is killed outright
     nodes: list[Node] = []
     code = 0
@@ -108,11 +144,13 @@ def run_group(factories: Sequence[Callable[[], Node]], args=None) -> int:
             gc.freeze()  # what start-up built (models, messages, modules) is never scanned again
             gc.disable()
             collect_at = time.monotonic() + 1.0
-        while rclpy.ok() and not all(getattr(n, "done", False) for n in nodes):
+        while rclpy.ok() and not all(getattr(n, "done", False) for n in nodes) and not stop_requested:
             executor.spin_once(timeout_sec=0.1)
             if collect_at is not None and time.monotonic() >= collect_at:
                 gc.collect(0)  # between callbacks, never inside one
                 collect_at = time.monotonic() + 1.0
+        if stop_requested:
+            _drain(executor, nodes, stop_requested[0] + drain)
     except KeyboardInterrupt:
         pass
     except rclpy.executors.ExternalShutdownException:

@@ -193,6 +193,10 @@ class LowerBodyEnvConfig:
     random_start: float = 0.7  # episodes start at a random point in the first 70% of the clip
     action_scale: float = 0.25  # rad per unit action
     leg_gains: str = "policy"  # the legs' PD gains: policy (kp/kd, unitree_rl_gym) | hold (the stiff hold gains)
+    # top_core.lean under the legs' targets (for a residual over the stiff stance, leg_gains hold):
+    # the body leaned about the ankles so the static CoM, with the payload the arms' torques
+    # reveal, stays over the feet, as residual+lean+<...> evaluates it
+    stance_lean: bool = False
     history: int = 4  # previous proprioceptive frames in the observation
     use_latent: bool = True  # False: the "w/o motion prior" ablation
     dt_range: tuple[float, float] = (DT_MIN, DT_MAX)  # random fixed dt per episode

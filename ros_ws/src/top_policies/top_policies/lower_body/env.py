@@ -19,7 +19,7 @@ import numpy as np
 from mujoco import rollout
 
 from top_core.model import RobotModel, build_spec
-from top_core.pd import servo_ctrl
+from top_core.pd import pd_torque, servo_ctrl
 from top_core.retiming import FRAME_PERIOD
 from top_core.robots import get_robot
 from top_core.rotations import IDENTITY_6D
@@ -157,6 +157,18 @@ class LowerBodyEnv:
         self.set_randomization_level(rc.initial if rc.enabled else 1.0)
         self.episode_sums: dict[str, np.ndarray] = {}
         self._sensordata = None
+        self._leans = None
+        if cfg.stance_lean:
+            from top_core.centroidal import CentroidalModel
+            from top_core.lean import StanceLean
+
+            shared = CentroidalModel(robot)
+            self._leans = [StanceLean(robot, cfg.control_period, model=shared) for _ in range(n)]
+            # the last command of every joint: the torque the motors apply now (what a robot's
+            # torque estimate reports) is the PD law on it and the present state
+            self._q_des_prev = np.tile(robot.default_positions, (n, 1))
+            self._dq_des_prev = np.zeros((n, 27))
+            self._torque_limit = robot.torque_limits
         self.reset(np.arange(n))
 
     # ------------------------------------------------------------------ reference
@@ -200,6 +212,11 @@ class LowerBodyEnv:
         self.prev_action[ids] = 0.0
         self.prev_leg_target[ids] = robot.default_positions[self._leg]
         self.obs_builder.reset(ids)
+        if self._leans is not None:
+            for k in ids:
+                self._leans[k].reset()
+            self._q_des_prev[ids] = robot.default_positions
+            self._dq_des_prev[ids] = 0.0
         q_up, _, _ = self._reference()
         d = self._scratch
         for k in ids:
@@ -305,9 +322,14 @@ class LowerBodyEnv:
         self.ticks_past_end = np.where(self._at_clip_end(), self.ticks_past_end + 1, 0)
         q_up, dq_up, _ = self._reference()
         leg_t = leg_targets(robot, action, cfg.action_scale)
+        if self._leans is not None:
+            leg_t = leg_t + self._lean_offsets()
         q_des = np.zeros((n, 27))
         dq_des = np.zeros((n, 27))
         q_des[:, self._up], dq_des[:, self._up] = q_up, dq_up
+        if self._leans is not None:
+            self._q_des_prev[:, self._up], self._dq_des_prev[:, self._up] = q_up, dq_up
+            self._q_des_prev[:, self._leg] = leg_t
         ctrl = np.zeros((n, self.substeps, self.model.nu + self.model.nv))
         for k in range(self.substeps):
             legs = np.where((k < self.delay_steps)[:, None], self.prev_leg_target, leg_t)
@@ -401,6 +423,17 @@ class LowerBodyEnv:
             self.reset(ids)
         obs, critic = self.observe()
         return obs, critic, reward.astype(np.float32), done, info
+
+    def _lean_offsets(self) -> np.ndarray:
+        """(num_envs, 12) leg-target offsets of each env's stance lean at the present state."""
+        s = self.state
+        q = s[:, self._qpos0 + self._qidx]
+        dq = s[:, self._qvel0 + self._didx]
+        quat = s[:, self._qpos0 + 3 : self._qpos0 + 7]
+        tau = pd_torque(
+            q, dq, self._q_des_prev, self._dq_des_prev, self._kp, self._kd, np.zeros(27), self._torque_limit
+        )
+        return np.stack([lean.update(q[k], dq[k], tau[k], quat[k]) for k, lean in enumerate(self._leans)])
 
     def _update_curriculum(self, ids: np.ndarray, fell: np.ndarray) -> None:
         c = self.cfg.curriculum
