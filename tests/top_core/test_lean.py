@@ -105,7 +105,13 @@ def test_the_lean_is_clipped_and_non_finite_input_changes_nothing():
 
 
 @pytest.mark.parametrize(
-    "field,value", [("max_lean", 0.5), ("max_lean", float("nan")), ("lean_time_constant", -1.0), ("max_payload_kg", 50.0)]
+    "field,value",
+    [
+        ("max_lean", 0.5),
+        ("max_lean", float("nan")),
+        ("lean_time_constant", -1.0),
+        ("max_payload_kg", 50.0),
+    ],
 )
 def test_lean_config_refuses_values_out_of_range(field, value):
     with pytest.raises(ConfigError, match=field):

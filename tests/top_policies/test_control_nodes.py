@@ -234,9 +234,9 @@ def test_lower_body_policy_with_the_stance_lean_adds_it_to_both_ankle_pitches(ct
     qp = reference.model.measured_configuration(q)
     _, jz = reference.model.palms(qp)
     tau = reference.model.gravity_torques(qp) + 3.0 * 9.81 * jz.sum(axis=0)
-    nodes = {}
+    got: dict[bool, list] = {False: [], True: []}  # per run: (leg command, the lean's offsets)
     for lean in (False, True):  # one node at a time: an idle one would queue the other's inputs
-        node = nodes[lean] = LowerBodyPolicy(
+        node = LowerBodyPolicy(
             context=ctx,
             parameter_overrides=[Parameter("model_dir", value=tiny_lower_policy), Parameter("stance_lean", value=lean)],
         )
@@ -247,18 +247,18 @@ def test_lower_body_policy_with_the_stance_lean_adds_it_to_both_ankle_pitches(ct
                 state = joint_state(0.02 * i)
                 state.position, state.effort = q.tolist(), tau.tolist()
                 tick(state, 0.02 * i)
-                h.spin_until(lambda i=i: len(cmds) == i + 1, what=f"leg command {i}")
+                h.spin_until(lambda i=i, c=cmds: len(c) == i + 1, what=f"leg command {i}")
                 expected = reference.update(q, np.zeros(27), tau, [1.0, 0, 0, 0]).copy() if lean else 0
-                nodes[lean].commands = [*getattr(nodes[lean], "commands", []), (cmds[-1].position, expected)]
+                got[lean].append((cmds[-1].position, expected))
             if lean:
                 tick(joint_state(0.06), 0.06)  # no efforts: nothing to lean by
-                h.spin_until(lambda: len(cmds) == 4, what="hold command")
+                h.spin_until(lambda c=cmds: len(c) == 4, what="hold command")
                 assert "joint_states.effort" in node.state and node.messages_rejected == 1
         finally:
             h.close()
     names = [ROBOT.joint_names[i] for i in ROBOT.leg_indices]
     pitch = [names.index("left_ankle_pitch_joint"), names.index("right_ankle_pitch_joint")]
-    for (plain, _), (leaned, offsets) in zip(nodes[False].commands, nodes[True].commands, strict=True):
+    for (plain, _), (leaned, offsets) in zip(got[False], got[True], strict=True):
         assert np.asarray(leaned) - np.asarray(plain) == pytest.approx(offsets, abs=1e-9)
         assert offsets[pitch[0]] > 0.0 and np.count_nonzero(offsets) == 2
     with pytest.raises(ConfigError, match="stance_lean: runs under controller 'policy' only"):

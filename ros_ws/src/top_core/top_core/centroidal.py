@@ -74,9 +74,8 @@ class CentroidalModel:
             frame = self.model.frames[parent]
             palm = frame.placement.act(np.asarray(robot.hand_site_offset, dtype=np.float64))
             placement = pin.SE3(np.eye(3), palm)
-            self._palms.append(
-                self.model.addFrame(pin.Frame(f"palm_{i}", frame.parentJoint, parent, placement, pin.FrameType.OP_FRAME))
-            )
+            op = pin.FrameType.OP_FRAME
+            self._palms.append(self.model.addFrame(pin.Frame(f"palm_{i}", frame.parentJoint, parent, placement, op)))
         self.data = self.model.createData()
         self.robot = robot
         self.payload_kg = float(payload_kg)

@@ -83,9 +83,7 @@ class StanceLean:
         self._ankle_pitch = [legs.index(names.index(f"{s}_ankle_pitch_joint")) for s in ("left", "right")]
         upper = list(robot.upper_indices)
         # each arm's joints (control order): the shoulders through the wrists of that side
-        self._arms = [
-            np.array([i for i in upper if names[i].startswith(side + "_")]) for side in ("left", "right")
-        ]
+        self._arms = [np.array([i for i in upper if names[i].startswith(side + "_")]) for side in ("left", "right")]
         self._centre = self.model.support_polygon.mean(axis=0)
         self._a_payload = _smoothing(self.config.payload_time_constant, control_period)
         self._a_lean = _smoothing(self.config.lean_time_constant, control_period)
@@ -96,11 +94,16 @@ class StanceLean:
         self.payload_kg = np.zeros(2)
         self.lean = 0.0
         self.offsets = np.zeros(len(self.robot.leg_indices))
-        self._dq = None
+        self._dq: np.ndarray | None = None
         self._ddq = np.zeros(len(self.robot.joint_names))
 
     def estimate_payload(
-        self, q: np.ndarray, tau: np.ndarray, base_quat_wxyz: np.ndarray, dq: np.ndarray | None = None, ddq=None
+        self,
+        q: np.ndarray,
+        tau: np.ndarray,
+        base_quat_wxyz: np.ndarray,
+        dq: np.ndarray | None = None,
+        ddq: np.ndarray | None = None,
     ) -> np.ndarray:
         """The weight (kg) each palm holds, fitted to the arms' torque beyond the model's own
         (gravity, and with ``dq``/``ddq`` the joints' motion) (unsmoothed)."""

@@ -67,7 +67,7 @@ def _factory(cls, name: str) -> Callable[[], Node]:
         return cls(node_name=name)
 
     build.__name__ = name  # named in run_group's start-up errors
-    build.stop_drain = getattr(cls, "stop_drain", 0.0)  # a recorder in the group drains on stop
+    build.stop_drain = getattr(cls, "stop_drain", 0.0)  # type: ignore[attr-defined]  # a recorder drains on stop
     return build
 
 
