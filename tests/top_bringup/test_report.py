@@ -229,12 +229,26 @@ def test_the_robustness_rows_are_the_learned_stack_its_rivals_and_the_baseline_p
         "speed_limit:0.8",
         "speed_limit:0.65",
         DEFAULT_CONTROLLER,
+        "residual+top",
+        "residual+lean+top",
+        "residual+lean+speed_limit:2.0",
+        "residual+lean+speed_limit:5.0",
     ]
     got = report.robustness_rows(
-        rows + ["stiff_stance+speed_limit:1.2"],
-        ["speed_limit:0.65", "stiff_stance+speed_limit:1.2", "zmp_preview:0.06"],
+        rows + ["stiff_stance+speed_limit:1.2", "residual+lean+speed_limit:4.0"],
+        ["speed_limit:0.65", "stiff_stance+speed_limit:1.2", "zmp_preview:0.06", "residual+lean+speed_limit:5.0"],
     )
-    assert got == ["fixed:0.05", "stiff_stance+fixed:0.05", "top", DEFAULT_CONTROLLER, "speed_limit:0.65"]
+    assert got == [
+        "fixed:0.05",
+        "stiff_stance+fixed:0.05",
+        "top",
+        "residual+top",
+        "residual+lean+top",
+        DEFAULT_CONTROLLER,
+        "residual+lean+speed_limit:2.0",
+        "speed_limit:0.65",
+        "residual+lean+speed_limit:5.0",
+    ]
 
 
 def test_the_k_study_runs_each_controller_once_and_starts_the_default_from_the_top_row(tmp_path):

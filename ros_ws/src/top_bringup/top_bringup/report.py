@@ -40,6 +40,7 @@ RESIDUAL_ROWS = (
     "residual+lean+fixed:0.01",
     "residual+lean+fixed:0.03",
     "residual+lean+fixed:0.05",
+    "residual+lean+speed_limit:2.0",  # the default's timing with the lean under it
     "residual+lean+top",
 )
 TRAINING_BAGS = {"T": ("cache/datasets/T_train", 200), "M": ("cache/datasets/M_train", 300)}
@@ -154,7 +155,7 @@ def robustness_rows(rows: list[str], picks: list[str]) -> list[str]:
     from top_bringup.controllers import DEFAULT_CONTROLLER
 
     fixed = ("fixed:0.05", "stiff_stance+fixed:0.05", "top", "stiff_stance+top", "residual+top", "residual+lean+top")
-    fixed += (DEFAULT_CONTROLLER,)
+    fixed += (DEFAULT_CONTROLLER, "residual+lean+speed_limit:2.0")
     # the learned lower bodies' speed-limit picks (the soft-gain policy's, the lean residual's)
     learned_speed_limit = [t for t in picks if t.startswith(("speed_limit:", "residual+lean+speed_limit:"))]
     return list(dict.fromkeys([t for t in (*fixed, *learned_speed_limit) if t in rows]))
