@@ -246,7 +246,9 @@ def test_the_stance_lean_parses_under_the_residual_and_the_stiff_stance_only(tmp
         head, rest = base.split("+", 1)
         leaned = ControllerSpec.parse(f"{head}+lean+{rest}", **dirs)
         assert leaned.lean and not plain.lean and leaned.name == f"{head}+lean+{rest}"
-        assert leaned == plain.__class__(**{**plain.__dict__, "lean": True, "name": leaned.name})
+        # a TOP under the lean is the one trained over it (its folder + "_lean")
+        top_dir = plain.top_dir + "_lean" if plain.uses_top_policy else plain.top_dir
+        assert leaned == plain.__class__(**{**plain.__dict__, "lean": True, "name": leaned.name, "top_dir": top_dir})
     for bad, why in (
         ("lean+top", "stance-holding lower body"),
         ("residual+lean+lean+top", "once"),

@@ -24,7 +24,7 @@ STIFF_SPEED_GRID = (0.65, 0.8, 1.0, 1.2, 1.5)
 # the learned residual over the stiff stance stands faster motion (docs/lower_recipes.md, L3)
 RESIDUAL_SPEED_GRID = (1.0, 1.5, 2.0, 2.5, 3.0)
 # ... and faster still with the stance lean under it (top_core.lean)
-LEAN_SPEED_GRID = (2.0, 2.5, 3.0, 4.0, 5.0, 6.0, 8.0)
+LEAN_SPEED_GRID = (2.0, 2.5, 3.0, 4.0, 5.0)
 ZMP_MARGINS = (0.02, 0.04, 0.05, 0.06)
 FAMILIES = {
     "speed_limit": tuple(f"speed_limit:{v}" for v in SPEED_GRID),

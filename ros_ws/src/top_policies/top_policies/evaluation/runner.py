@@ -89,7 +89,10 @@ class ControllerSpec:
                 rest = text[len(head) :]
                 if rest.split("+")[0] in (STIFF_STANCE, RESIDUAL, LEAN):
                     raise ConfigError(f"controller {text!r}: {head} pairs with what {lower}+ pairs with, once")
-                return replace(cls.parse(f"{lower}+{rest}", **dirs), name=text, lean=True)
+                spec = replace(cls.parse(f"{lower}+{rest}", **dirs), name=text, lean=True)
+                # a TOP under the lean is the one trained over it: its folder + "_lean"
+                # (models/top_residual_lean); the lean changes what TOP's actions do to the robot
+                return replace(spec, top_dir=spec.top_dir.rstrip("/") + "_lean") if spec.uses_top_policy else spec
         if text.startswith(f"{LEAN}+"):
             raise ConfigError(
                 f"controller {text!r}: the stance lean goes under a stance-holding lower body: "
@@ -321,6 +324,17 @@ class Evaluator:
         )
         kp, kd = self.robot.gains(gains)
         self._gains = {"kp": kp, "kd": kd} if gains != "policy" else {}
+        if self.top is not None:
+            trained_lean = bool(self.top.meta.get("config", {}).get("env", {}).get("lower", {}).get("stance_lean"))
+            if trained_lean != spec.lean:
+                from top_core.errors import ModelMetadataError
+
+                raise ModelMetadataError(
+                    f"{spec.top_dir}: TOP was trained {'with' if trained_lean else 'without'} the stance lean "
+                    f"under its lower body, but controller {spec.name!r} runs it "
+                    f"{'with' if spec.lean else 'without'}; pick the controller that matches "
+                    "(<lower>+lean+top runs the TOP trained over the lean)"
+                )
         self.lean = None
         if spec.lean:
             from top_core.lean import StanceLean
