@@ -281,3 +281,18 @@ def test_the_stance_lean_holds_a_reach_with_3_kg_a_hand_that_the_residual_alone_
     lean = np.array(leans)
     assert np.median(lean[:, 1:], axis=0) == pytest.approx([3.0, 3.0], abs=0.2)
     assert lean[:, 0].max() > 0.08  # leaned back several degrees at the reach's far end
+
+
+def test_the_evaluator_refuses_a_top_run_with_a_lean_it_was_not_trained_with():
+    """models/top_residual was trained without the stance lean: run over the lean it is refused
+    by name (``residual+lean+top`` runs the TOP trained over the lean instead)."""
+    from dataclasses import replace
+
+    from tests.conftest import ROOT
+    from top_core.errors import ModelMetadataError
+    from top_policies.evaluation.runner import ControllerSpec, Evaluator, default_dirs
+
+    spec = ControllerSpec.parse("residual+top", **default_dirs(str(ROOT)))
+    assert spec.top_dir.endswith("models/top_residual")
+    with pytest.raises(ModelMetadataError, match="trained without the stance lean.*runs it with"):
+        Evaluator(replace(spec, lean=True))
