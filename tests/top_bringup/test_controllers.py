@@ -91,19 +91,28 @@ def test_the_default_rule_takes_the_most_t_clips_within_the_m_bound_then_ties_ti
     }
     assert best_controller(t, m) == "steady"
     assert best_controller({**t, "steady": a(100.0, 30.4, e_g=0.01)}, m) == "fast"
+    # a tie goes to the row that holds most of M with 3 kg a hand, whatever its tilt; a row not
+    # measured under the payload ranks after every measured one
+    assert best_controller(t, m, {"fast": a(100.0, 15.0), "steady": a(50.0, 15.0)}) == "fast"
+    assert best_controller(t, m, {"fast": a(100.0, 15.0)}) == "fast"
+    assert best_controller(t, m, {"lean": a(100.0, 15.0)}) == "steady"  # no tie: loads do not count
     with pytest.raises(ValueError, match="no row plays M within"):
         best_controller(t, {k: a(100.0, 20.0) for k in m})
 
 
 def test_the_default_controller_is_the_rules_pick_of_the_committed_results():
-    """DEFAULT_CONTROLLER follows docs/results/{T,M}/metrics.json (`top report`) by the rule."""
+    """DEFAULT_CONTROLLER follows docs/results/{T,M}/metrics.json and the 3 kg rows of set M in
+    docs/results/robustness.json (`top report`) by the rule."""
     from top_bringup.controllers import DEFAULT_CONTROLLER, best_controller
 
     results = {}
     for s in ("T", "M"):
         with open(os.path.join(ROOT, "docs", "results", s, "metrics.json"), encoding="utf-8") as f:
             results[s] = json.load(f)["results"]
-    assert best_controller(results["T"], results["M"]) == DEFAULT_CONTROLLER
+    with open(os.path.join(ROOT, "docs", "results", "robustness.json"), encoding="utf-8") as f:
+        loaded = json.load(f)["M_payload3"]
+    assert DEFAULT_CONTROLLER in loaded  # the default is measured under the payload
+    assert best_controller(results["T"], results["M"], loaded) == DEFAULT_CONTROLLER
 
 
 def test_the_stance_lean_reaches_the_lower_body_node_under_the_residual_only():

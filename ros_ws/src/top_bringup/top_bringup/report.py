@@ -542,6 +542,20 @@ def robustness_table(texts: list[str], sets, clips: dict, done: dict, per_by_set
     return title + "\n\n" + "\n".join(lines)
 
 
+def write_robustness(out: str, plan: Plan, done: dict) -> None:
+    """<out>/robustness.json: {"<set>_<study><level>": {row: aggregate}} of the robustness
+    studies (the default's rule reads set M at 3 kg a hand from it)."""
+    from top_policies.model_metadata import write_json
+
+    got = {}
+    for s in plan.sets:
+        for study, (levels, _, _) in ROBUSTNESS.items():
+            for x in levels:
+                tag = f"{s}_{study}{x:g}"
+                got[tag] = {t: done[(tag, t)][0] for t in plan.robust_rows}
+    write_json(os.path.join(out, "robustness.json"), got, indent=1)
+
+
 def k_section(plan: Plan, done: dict, fig_dir: str) -> tuple[list[str], tuple[str, str]]:
     """The k study's table (written to <out>/k_sensitivity_<set>/) and best-setting line, and its
     figure: (markdown parts, (caption, png))."""
@@ -719,6 +733,7 @@ def report(
         robust_clips = {s: plan.clips[s][:robust_episodes] for s in sets}
         for study in ROBUSTNESS:
             sections.append(robustness_table(plan.robust_rows, sets, robust_clips, done, per_by_set, study))
+        write_robustness(out, plan, done)
     if plan.changes:
         sections.append(lower_change_table(plan, done))
     if plan.k_rows:
