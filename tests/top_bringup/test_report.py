@@ -238,17 +238,18 @@ def test_the_robustness_rows_are_the_learned_stack_its_rivals_and_the_baseline_p
         rows + ["stiff_stance+speed_limit:1.2", "residual+lean+speed_limit:4.0"],
         ["speed_limit:0.65", "stiff_stance+speed_limit:1.2", "zmp_preview:0.06", "residual+lean+speed_limit:5.0"],
     )
-    assert got == [
+    expected = [
         "fixed:0.05",
         "stiff_stance+fixed:0.05",
         "top",
         "residual+top",
         "residual+lean+top",
         DEFAULT_CONTROLLER,
-        "residual+lean+speed_limit:2.0",
+        "residual+lean+speed_limit:2.0",  # the default's timing with the lean (today the default)
         "speed_limit:0.65",
         "residual+lean+speed_limit:5.0",
     ]
+    assert got == list(dict.fromkeys(expected))
 
 
 def test_the_k_study_runs_each_controller_once_and_starts_the_default_from_the_top_row(tmp_path):
