@@ -55,7 +55,7 @@ def static_torques(lean: StanceLean, upper_q: np.ndarray, kg: float) -> tuple[np
     q = ROBOT.default_positions.copy()
     q[ROBOT.upper_indices] = upper_q
     qp = lean.model.measured_configuration(q)
-    _, jz = lean.model.palms(qp)
+    jz = lean.model.palm_jacobians_z(qp)
     return q, lean.model.gravity_torques(qp) + kg * 9.81 * jz.sum(axis=0)
 
 

@@ -248,89 +248,36 @@ def test_recorder_parameters_are_checked(ctx, tmp_path):
         recorder(ctx, tmp_path / "exists", ["/a"])
 
 
-@pytest.mark.graph
-def test_recorder_process_closes_its_bag_on_ctrl_c(ctx, tmp_path):
-    """A separate bag_recorder process: SIGINT after N messages leaves a complete bag of N."""
-    import signal
+class RecorderProcess:
+    """A separate bag_recorder process recording /reference/motion to ``out``, and a source
+    node in the test's context publishing to it, matched (``stop`` ends both; its log)."""
 
-    n = 500
-    exe = os.path.join(os.path.dirname(sys.executable), "bag_recorder")
-    out = tmp_path / "rec"
-    proc = subprocess.Popen(
-        [exe, "--ros-args", "-p", "topics:=[/reference/motion]", "-p", f"output:={out}"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-        start_new_session=True,
-        env=dict(os.environ),  # conftest.py set this run's ROS_DOMAIN_ID
-    )
-    try:
-        src = rclpy.create_node("test_source", context=ctx)
-        pub = src.create_publisher(MotionFrame, "/reference/motion", qos.REFERENCE)
-        states: list[str] = []
-        src.create_subscription(NodeStatus, "/bag_recorder/status", lambda m: states.append(m.state), qos.STATUS)
-        ex = SingleThreadedExecutor(context=ctx)
-        ex.add_node(src)
-        assert spin_until(ex, lambda: pub.get_subscription_count() >= 1, timeout=30), "recorder never subscribed"
-        c = sine_clip("X/test/00", n)
+    def __init__(self, ctx, out):
+        exe = os.path.join(os.path.dirname(sys.executable), "bag_recorder")
+        self.proc = subprocess.Popen(
+            [exe, "--ros-args", "-p", "topics:=[/reference/motion]", "-p", f"output:={out}"],
+            stdout=subprocess.PIPE,
+            stderr=subprocess.STDOUT,
+            text=True,
+            start_new_session=True,
+            env=dict(os.environ),  # conftest.py set this run's ROS_DOMAIN_ID
+        )
+        self.src = rclpy.create_node("test_source", context=ctx)
+        self.pub = self.src.create_publisher(MotionFrame, "/reference/motion", qos.REFERENCE)
+        self.states: list[str] = []
+        self.src.create_subscription(
+            NodeStatus, "/bag_recorder/status", lambda m: self.states.append(m.state), qos.STATUS
+        )
+        self.ex = SingleThreadedExecutor(context=ctx)
+        self.ex.add_node(self.src)
+        assert spin_until(self.ex, lambda: self.pub.get_subscription_count() >= 1, timeout=30), "never subscribed"
+
+    def publish_clip(self, c) -> None:
+        n = len(c.positions)
         for i in range(n):
-            m = MotionFrame(
-                source_id="X/test/00",
-                frame_index=i,
-                source_time=i * 0.01,
-                last_frame=i == n - 1,
-                joint_names=list(UPPER),
-                position=c.positions[i].tolist(),
-                velocity=c.velocities[i].tolist(),
-            )
-            pub.publish(m)
-        assert spin_until(ex, lambda: any(f"written {n}," in s for s in states), timeout=30), states[-3:]
-        proc.send_signal(signal.SIGINT)
-        log, _ = proc.communicate(timeout=30)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-    assert proc.returncode == 0, log
-    assert f"received {n}, written {n}, lost 0" in log
-    (clip,) = load_clips(out)
-    assert np.array_equal(clip.positions, c.positions)
-    assert [p.name for p in tmp_path.iterdir()] == ["rec"]  # no partial folder left
-    ex.shutdown()
-    src.destroy_node()
-
-
-def test_a_recorder_stopped_while_behind_records_what_was_sent_before_the_stop(ctx, tmp_path):
-    """A bag_recorder process frozen (SIGSTOP: a reader starved of CPU) while N messages are
-    published, then woken and stopped in the same instant (SIGCONT, SIGINT: a graph ending while
-    its recorder lags) still writes all N: it drains what was sent before it closes the bag."""
-    import signal
-
-    n = 300
-    exe = os.path.join(os.path.dirname(sys.executable), "bag_recorder")
-    out = tmp_path / "rec"
-    proc = subprocess.Popen(
-        [exe, "--ros-args", "-p", "topics:=[/reference/motion]", "-p", f"output:={out}"],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-        start_new_session=True,
-        env=dict(os.environ),
-    )
-    try:
-        src = rclpy.create_node("test_source", context=ctx)
-        pub = src.create_publisher(MotionFrame, "/reference/motion", qos.REFERENCE)
-        states: list[str] = []
-        src.create_subscription(NodeStatus, "/bag_recorder/status", lambda m: states.append(m.state), qos.STATUS)
-        ex = SingleThreadedExecutor(context=ctx)
-        ex.add_node(src)
-        assert spin_until(ex, lambda: pub.get_subscription_count() >= 1, timeout=30), "recorder never subscribed"
-        assert spin_until(ex, lambda: any(s.startswith("recording") for s in states), timeout=30), states[-3:]
-        proc.send_signal(signal.SIGSTOP)
-        c = sine_clip("X/test/00", n)
-        for i in range(n):
-            pub.publish(
+            self.pub.publish(
                 MotionFrame(
-                    source_id="X/test/00",
+                    source_id=c.source_id,
                     frame_index=i,
                     source_time=i * 0.01,
                     last_frame=i == n - 1,
@@ -339,18 +286,64 @@ def test_a_recorder_stopped_while_behind_records_what_was_sent_before_the_stop(c
                     velocity=c.velocities[i].tolist(),
                 )
             )
-        proc.send_signal(signal.SIGCONT)
-        proc.send_signal(signal.SIGINT)
-        log, _ = proc.communicate(timeout=30)
+
+    def wait_for_state(self, pred) -> None:
+        assert spin_until(self.ex, lambda: any(pred(s) for s in self.states), timeout=30), self.states[-3:]
+
+    def close(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.kill()
+        self.ex.shutdown()
+        self.src.destroy_node()
+
+
+@pytest.mark.graph
+def test_recorder_process_closes_its_bag_on_ctrl_c(ctx, tmp_path):
+    """A separate bag_recorder process: SIGINT after N messages leaves a complete bag of N."""
+    import signal
+
+    n = 500
+    out = tmp_path / "rec"
+    rec = RecorderProcess(ctx, out)
+    try:
+        c = sine_clip("X/test/00", n)
+        rec.publish_clip(c)
+        rec.wait_for_state(lambda s: f"written {n}," in s)
+        rec.proc.send_signal(signal.SIGINT)
+        log, _ = rec.proc.communicate(timeout=30)
     finally:
-        if proc.poll() is None:
-            proc.kill()
-    assert proc.returncode == 0, log
+        rec.close()
+    assert rec.proc.returncode == 0, log
+    assert f"received {n}, written {n}, lost 0" in log
+    (clip,) = load_clips(out)
+    assert np.array_equal(clip.positions, c.positions)
+    assert [p.name for p in tmp_path.iterdir()] == ["rec"]  # no partial folder left
+
+
+@pytest.mark.graph
+def test_a_recorder_stopped_while_behind_records_what_was_sent_before_the_stop(ctx, tmp_path):
+    """A bag_recorder process frozen (SIGSTOP: a reader starved of CPU) while N messages are
+    published, then woken and stopped in the same instant (SIGCONT, SIGINT: a graph ending while
+    its recorder lags) still writes all N: it drains what was sent before it closes the bag."""
+    import signal
+
+    n = 300
+    out = tmp_path / "rec"
+    rec = RecorderProcess(ctx, out)
+    try:
+        rec.wait_for_state(lambda s: s.startswith("recording"))
+        rec.proc.send_signal(signal.SIGSTOP)
+        c = sine_clip("X/test/00", n)
+        rec.publish_clip(c)
+        rec.proc.send_signal(signal.SIGCONT)
+        rec.proc.send_signal(signal.SIGINT)
+        log, _ = rec.proc.communicate(timeout=30)
+    finally:
+        rec.close()
+    assert rec.proc.returncode == 0, log
     assert f"received {n}, written {n}, lost 0" in log, log[-2000:]
     (clip,) = load_clips(out)
     assert np.array_equal(clip.positions, c.positions)
-    ex.shutdown()
-    src.destroy_node()
 
 
 def test_recorder_on_sim_time_discovers_a_publisher_that_appears_while_the_clock_stands(ctx, tmp_path):

@@ -232,7 +232,7 @@ def test_lower_body_policy_with_the_stance_lean_adds_it_to_both_ankle_pitches(ct
         q[ROBOT.joint_names.index(f"{side}_shoulder_pitch_joint")] = -0.3
         q[ROBOT.joint_names.index(f"{side}_elbow_joint")] = 1.2
     qp = reference.model.measured_configuration(q)
-    _, jz = reference.model.palms(qp)
+    jz = reference.model.palm_jacobians_z(qp)
     tau = reference.model.gravity_torques(qp) + 3.0 * 9.81 * jz.sum(axis=0)
     got: dict[bool, list] = {False: [], True: []}  # per run: (leg command, the lean's offsets)
     for lean in (False, True):  # one node at a time: an idle one would queue the other's inputs

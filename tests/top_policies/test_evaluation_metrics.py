@@ -233,6 +233,7 @@ def test_the_stance_lean_parses_under_the_residual_and_the_stiff_stance_only(tmp
     """``<residual|stiff_stance>+lean+<what that lower body pairs with>``: the same spec as without
     the lean, lean on, the row's own name; the lean elsewhere, or twice, is refused by name."""
     import json
+    from dataclasses import replace
 
     from top_core.errors import ConfigError
     from top_policies.evaluation.runner import ControllerSpec
@@ -248,7 +249,7 @@ def test_the_stance_lean_parses_under_the_residual_and_the_stiff_stance_only(tmp
         assert leaned.lean and not plain.lean and leaned.name == f"{head}+lean+{rest}"
         # a TOP under the lean is the one trained over it (its folder + "_lean")
         top_dir = plain.top_dir + "_lean" if plain.uses_top_policy else plain.top_dir
-        assert leaned == plain.__class__(**{**plain.__dict__, "lean": True, "name": leaned.name, "top_dir": top_dir})
+        assert leaned == replace(plain, lean=True, name=leaned.name, top_dir=top_dir)
     for bad, why in (
         ("lean+top", "stance-holding lower body"),
         ("residual+lean+lean+top", "once"),

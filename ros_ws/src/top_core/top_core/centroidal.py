@@ -58,24 +58,26 @@ class CentroidalModel:
             with open(path, "w", encoding="utf-8") as f:
                 f.write(spec.to_xml())
             self.model = pin.buildModelFromMJCF(path)
+        # each palm (the hand site) as (parent joint, parent frame, placement in the joint's frame)
+        offset = np.asarray(robot.hand_site_offset, dtype=np.float64)
+        palms = []
+        for body in robot.hand_bodies:
+            parent = self.model.getFrameId(body)
+            frame = self.model.frames[parent]
+            palms.append((frame.parentJoint, parent, pin.SE3(np.eye(3), frame.placement.act(offset))))
         if payload_kg > 0.0:
             # the payload body of build_spec loses its inertia in MJCF export (a body with no geom
             # and no joint), so it goes onto the hands' joints here: a point mass at each palm, as
             # the simulator's compiled model has it
-            for body in robot.hand_bodies:
-                frame = self.model.frames[self.model.getFrameId(body)]
-                palm = frame.placement.act(np.asarray(robot.hand_site_offset, dtype=np.float64))
-                point = pin.Inertia(payload_kg, np.zeros(3), np.eye(3) * 1e-5)
-                self.model.appendBodyToJoint(frame.parentJoint, point, pin.SE3(np.eye(3), palm))
-        # an operational frame at each palm (the hand site): where a held object's weight acts
-        self._palms = []
-        for i, body in enumerate(robot.hand_bodies):
-            parent = self.model.getFrameId(body)
-            frame = self.model.frames[parent]
-            palm = frame.placement.act(np.asarray(robot.hand_site_offset, dtype=np.float64))
-            placement = pin.SE3(np.eye(3), palm)
-            op = pin.FrameType.OP_FRAME
-            self._palms.append(self.model.addFrame(pin.Frame(f"palm_{i}", frame.parentJoint, parent, placement, op)))
+            point = pin.Inertia(payload_kg, np.zeros(3), np.eye(3) * 1e-5)
+            for joint, _, placement in palms:
+                self.model.appendBodyToJoint(joint, point, placement)
+        # an operational frame at each palm: where a held object's weight acts
+        op = pin.FrameType.OP_FRAME
+        self._palms = [
+            self.model.addFrame(pin.Frame(f"palm_{i}", joint, parent, placement, op))
+            for i, (joint, parent, placement) in enumerate(palms)
+        ]
         self.data = self.model.createData()
         self.robot = robot
         self.payload_kg = float(payload_kg)
@@ -154,21 +156,23 @@ class CentroidalModel:
         a[self._v_idx] = ddq
         return np.asarray(self._pin.rnea(self.model, self.data, q_pin, v, a))[self._v_idx]
 
-    def palms(self, q_pin: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The palms' positions (2, 3; world) and the rows of their world-z Jacobians over the
-        joints (2, 27, control order): holding a weight of 1 N at palm h takes the joint torques
-        ``jz[h]`` beyond :meth:`gravity_torques`."""
+    def palm_jacobians_z(self, q_pin: np.ndarray) -> np.ndarray:
+        """The rows of the palms' world-z Jacobians over the joints (2, 27, control order) at
+        ``q_pin``: holding a weight of 1 N at palm h takes the joint torques ``jz[h]`` beyond
+        :meth:`gravity_torques`."""
         pin = self._pin
         pin.computeJointJacobians(self.model, self.data, q_pin)
         pin.updateFramePlacements(self.model, self.data)
-        pos = np.array([self.data.oMf[f].translation for f in self._palms])
-        jz = np.array(
-            [
-                pin.getFrameJacobian(self.model, self.data, f, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)[2, self._v_idx]
-                for f in self._palms
-            ]
-        )
-        return pos, jz
+        world = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        return np.array([pin.getFrameJacobian(self.model, self.data, f, world)[2, self._v_idx] for f in self._palms])
+
+    def com_and_palms(self, upper_q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The CoM (3,) and the palms' positions (2, 3), world, of the stance with ``upper_q``
+        (one forward-kinematics pass)."""
+        pin = self._pin
+        c = np.array(pin.centerOfMass(self.model, self.data, self.configuration(upper_q)))
+        pin.updateFramePlacements(self.model, self.data)
+        return c, np.array([self.data.oMf[f].translation for f in self._palms])
 
     def com(self, upper_q: np.ndarray) -> np.ndarray:
         return np.array(self._pin.centerOfMass(self.model, self.data, self.configuration(upper_q)))

@@ -113,7 +113,7 @@ class StanceLean:
         else:
             own = self.model.inverse_dynamics(qp, dq, np.zeros_like(dq) if ddq is None else ddq)
         r = np.asarray(tau, dtype=np.float64) - own
-        _, jz = self.model.palms(qp)
+        jz = self.model.palm_jacobians_z(qp)
         out = np.zeros(2)
         for h, arm in enumerate(self._arms):
             phi = GRAVITY * jz[h, arm]
@@ -123,9 +123,7 @@ class StanceLean:
 
     def static_com(self, upper_q: np.ndarray, payload_kg: np.ndarray) -> np.ndarray:
         """CoM (world, m) of the stance with ``upper_q`` and ``payload_kg`` (2,) at the palms."""
-        qp = self.model.configuration(upper_q)
-        c = self.model.com(upper_q)
-        palms, _ = self.model.palms(qp)
+        c, palms = self.model.com_and_palms(upper_q)
         m = np.asarray(payload_kg, dtype=np.float64)
         return (self.model.mass * c + m @ palms) / (self.model.mass + m.sum())
 

@@ -164,10 +164,10 @@ class LowerBodyEnv:
 
             shared = CentroidalModel(robot)
             self._leans = [StanceLean(robot, cfg.control_period, model=shared) for _ in range(n)]
-            # the last command of every joint: the torque the motors apply now (what a robot's
-            # torque estimate reports) is the PD law on it and the present state
-            self._q_des_prev = np.tile(robot.default_positions, (n, 1))
-            self._dq_des_prev = np.zeros((n, 27))
+            # the upper body's last command (the legs' is prev_leg_target): the torque the motors
+            # apply now (what a robot's torque estimate reports) is the PD law on it and the state
+            self._up_des_prev = np.tile(robot.default_positions[self._up], (n, 1))
+            self._dup_des_prev = np.zeros((n, len(self._up)))
             self._torque_limit = robot.torque_limits
         self.reset(np.arange(n))
 
@@ -215,8 +215,8 @@ class LowerBodyEnv:
         if self._leans is not None:
             for k in ids:
                 self._leans[k].reset()
-            self._q_des_prev[ids] = robot.default_positions
-            self._dq_des_prev[ids] = 0.0
+            self._up_des_prev[ids] = robot.default_positions[self._up]
+            self._dup_des_prev[ids] = 0.0
         q_up, _, _ = self._reference()
         d = self._scratch
         for k in ids:
@@ -328,8 +328,7 @@ class LowerBodyEnv:
         dq_des = np.zeros((n, 27))
         q_des[:, self._up], dq_des[:, self._up] = q_up, dq_up
         if self._leans is not None:
-            self._q_des_prev[:, self._up], self._dq_des_prev[:, self._up] = q_up, dq_up
-            self._q_des_prev[:, self._leg] = leg_t
+            self._up_des_prev[:], self._dup_des_prev[:] = q_up, dq_up
         ctrl = np.zeros((n, self.substeps, self.model.nu + self.model.nv))
         for k in range(self.substeps):
             legs = np.where((k < self.delay_steps)[:, None], self.prev_leg_target, leg_t)
@@ -430,9 +429,10 @@ class LowerBodyEnv:
         q = s[:, self._qpos0 + self._qidx]
         dq = s[:, self._qvel0 + self._didx]
         quat = s[:, self._qpos0 + 3 : self._qpos0 + 7]
-        tau = pd_torque(
-            q, dq, self._q_des_prev, self._dq_des_prev, self._kp, self._kd, np.zeros(27), self._torque_limit
-        )
+        q_des, dq_des = np.zeros((self.num_envs, 27)), np.zeros((self.num_envs, 27))
+        q_des[:, self._up], dq_des[:, self._up] = self._up_des_prev, self._dup_des_prev
+        q_des[:, self._leg] = self.prev_leg_target
+        tau = pd_torque(q, dq, q_des, dq_des, self._kp, self._kd, np.zeros(27), self._torque_limit)
         return np.stack([lean.update(q[k], dq[k], tau[k], quat[k]) for k, lean in enumerate(self._leans)])
 
     def _update_curriculum(self, ids: np.ndarray, fell: np.ndarray) -> None:
